@@ -1,0 +1,24 @@
+"""RANSAC roadway-edge detector for 2-D lidar scans (Bi, Duan & Ren 2020).
+
+Works on plain arrays in the sensor frame and knows nothing of any simulator::
+
+    from detector import detect
+    result = detect(ranges, angles, heading=0.0)
+    result.left, result.right, result.metrics, result.features()
+"""
+
+from .config import DetectorConfig
+from .core import BatchResult, EdgeDetector, EdgeResult, Metrics, Region, WallLine, detect, detect_batch, detect_scan
+
+__all__ = [
+    "BatchResult",
+    "DetectorConfig",
+    "EdgeDetector",
+    "EdgeResult",
+    "Metrics",
+    "Region",
+    "WallLine",
+    "detect",
+    "detect_batch",
+    "detect_scan",
+]

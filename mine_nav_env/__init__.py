@@ -1,0 +1,53 @@
+"""mine-nav's simulator: an articulated loader in mine roadways, its lidar, and ``MineNav-v0``.
+
+``import mine_nav_env`` registers ``MineNav-v0`` with Gymnasium.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from .config import EnvConfig, ObservationMode, RewardConfig, TaskConfig
+from .env import MineNavEnv
+from .sim.lidar import LidarConfig, LidarPreset
+from .sim.roadways import (
+    FAMILIES,
+    Command,
+    Family,
+    Junction,
+    Roughness,
+    RoadwayConfig,
+    Scenario,
+    ScenarioError,
+    generate,
+    load_scenario,
+    save_scenario,
+    scenario_from_dict,
+)
+from .sim.vehicle import VehicleConfig
+from .sim.world import PhysicsConfig
+
+if "MineNav-v0" not in registry:
+    register(id="MineNav-v0", entry_point="mine_nav_env.env:MineNavEnv")
+
+__all__ = [
+    "FAMILIES",
+    "Command",
+    "EnvConfig",
+    "Family",
+    "Junction",
+    "LidarConfig",
+    "LidarPreset",
+    "MineNavEnv",
+    "ObservationMode",
+    "PhysicsConfig",
+    "RewardConfig",
+    "RoadwayConfig",
+    "Roughness",
+    "Scenario",
+    "ScenarioError",
+    "TaskConfig",
+    "VehicleConfig",
+    "generate",
+    "load_scenario",
+    "save_scenario",
+    "scenario_from_dict",
+]

@@ -1,0 +1,113 @@
+"""Configuration of ``MineNav-v0``: one frozen dataclass per concern, composed in ``EnvConfig``."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+from detector import DetectorConfig
+from detector._options import build, enum_value, positive
+
+from .sim.lidar import LidarConfig
+from .sim.roadways import RoadwayConfig
+from .sim.vehicle import VehicleConfig
+from .sim.world import PhysicsConfig
+
+
+class ObservationMode(str, Enum):
+    """What the agent observes."""
+
+    EDGES = "edges"
+    SCAN = "scan"
+    BOTH = "both"
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the named reward terms (reward = sum of weight * term)."""
+
+    progress: float = 1.0
+    """Per metre of progress along the route."""
+    lateral: float = 0.1
+    """Per metre of lateral deviation from the centreline, each step (a penalty)."""
+    heading: float = 0.1
+    """Per radian of heading error against the route, each step (a penalty)."""
+    effort: float = 0.02
+    """Per unit of squared articulation-rate command (normalised), each step (a penalty)."""
+    collision: float = 20.0
+    """Once, on contact with a wall (a penalty)."""
+    off_route: float = 20.0
+    """Once, on leaving the roadway (a penalty)."""
+    goal: float = 20.0
+    """Once, on reaching the goal (a bonus)."""
+
+    def __post_init__(self) -> None:
+        positive(self, *[f.name for f in dataclasses.fields(self)], allow_zero=True)
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Episode rules."""
+
+    goal_tolerance: float = 3.0
+    """The goal is reached within this distance of the route's end (along the route), m."""
+    max_route_deviation: float = 8.0
+    """Farther than this from the route (articulation joint) counts as leaving the roadway, m."""
+    time_limit: float | None = None
+    """Episode time limit, s; None: 20 s + 3 x route length / top speed."""
+    start_lateral_noise: float = 0.4
+    """Start pose randomisation: uniform lateral offset in +- this, m (0: exact start)."""
+    start_heading_noise_deg: float = 5.0
+    """Start pose randomisation: uniform heading offset in +- this, deg."""
+
+    def __post_init__(self) -> None:
+        positive(self, "goal_tolerance", "max_route_deviation")
+        positive(self, "start_lateral_noise", "start_heading_noise_deg", allow_zero=True)
+        if self.time_limit is not None:
+            positive(self, "time_limit")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a ``MineNav-v0`` instance."""
+
+    observation: ObservationMode = ObservationMode.EDGES
+    """'edges', 'scan' or 'both'."""
+    scan_beams: int | None = None
+    """Decimate the 'scan' observation to this many beams (min over each group); None: all."""
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    lidar: LidarConfig = field(default_factory=LidarConfig)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    roadway: RoadwayConfig = field(default_factory=RoadwayConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "observation", enum_value(ObservationMode, self.observation, "observation"))
+        if self.scan_beams is not None:
+            n = self.lidar.n_beams
+            if not isinstance(self.scan_beams, int) or isinstance(self.scan_beams, bool) or not 1 <= self.scan_beams <= n:
+                raise ValueError(f"scan_beams must be an integer in [1, {n}] or None, got {self.scan_beams!r}")
+
+    @classmethod
+    def from_options(cls, options: Mapping[str, Any] | None = None) -> EnvConfig:
+        """Build from a nested mapping: top-level fields, and sub-mappings for each concern."""
+        options = dict(options or {})
+        names = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(options) - set(names))
+        if unknown:
+            raise ValueError(f"MineNav-v0: unknown option(s) {unknown}; valid options: {names}")
+        kinds = {f.name: f.default_factory for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING}
+        for name, factory in kinds.items():
+            if name in options:
+                options[name] = build(factory, options[name], name)  # type: ignore[arg-type]
+        return cls(**options)
+
+
+def default_time_limit(route_length: float, max_speed: float) -> float:
+    """20 s plus three times the route length at top speed, s."""
+    return 20.0 + 3.0 * route_length / max_speed

@@ -1,0 +1,203 @@
+"""A 2-D scanning lidar: exact ray-segment intersection plus a configurable noise model.
+
+``scan(segments, pose, config, rng)`` is a pure function of the wall geometry, the sensor pose
+and the generator. Each wall segment within range is rasterised into the beams its bearing span
+covers, so the cost is about beams x depth (walls a beam crosses), not beams x segments.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numba
+import numpy as np
+
+from detector._options import in_range, positive
+
+
+class LidarPreset(str, Enum):
+    """Scanners used on loaders (datasheet values, see shared/reference/lhd_and_sensors.md)."""
+
+    LMS111 = "lms111"
+    LMS511 = "lms511"
+    UTM30LX = "utm30lx"
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """Scanner geometry and noise; defaults are a SICK LMS111 (270 deg at 0.5 deg, 541 beams)."""
+
+    fov_deg: float = 270.0
+    """Field of view, deg, centred on the mount heading."""
+    resolution_deg: float = 0.5
+    """Angular step between beams, deg."""
+    range_min: float = 0.05
+    """Closest valid return, m."""
+    range_max: float = 20.0
+    """Farthest return, m; no return is reported as range_max."""
+    rate_hz: float = 25.0
+    """Scan rate, Hz (informational: the env scans once per control step)."""
+    range_sigma: float = 0.012
+    """Gaussian range noise (1 sigma), m; 0 turns it off."""
+    dropout_prob: float = 0.0
+    """Probability that a beam reports no return (range_max)."""
+    dust_prob: float = 0.0
+    """Probability that a beam returns from dust, at a uniform range in [range_min, true range]."""
+    mount_x: float = 4.0
+    """Sensor position on the front body, ahead of the articulation joint, m."""
+    mount_y: float = 0.0
+    """Sensor lateral offset on the front body (left positive), m."""
+    mount_heading_deg: float = 0.0
+    """Sensor heading relative to the front body, deg."""
+
+    def __post_init__(self) -> None:
+        positive(self, "resolution_deg", "range_max", "rate_hz", "range_min")
+        positive(self, "range_sigma", allow_zero=True)
+        in_range(self, "fov_deg", 1.0, 360.0)
+        in_range(self, "dropout_prob", 0.0, 1.0)
+        in_range(self, "dust_prob", 0.0, 1.0)
+        for name in ("mount_x", "mount_y", "mount_heading_deg"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"LidarConfig.{name} must be finite")
+        if self.range_min >= self.range_max:
+            raise ValueError("LidarConfig.range_min must be < range_max")
+
+    @classmethod
+    def preset(cls, name: str | LidarPreset, **overrides: object) -> LidarConfig:
+        """A datasheet preset, with optional field overrides."""
+        from detector._options import build, enum_value
+
+        preset = enum_value(LidarPreset, name, "LidarConfig.preset")
+        base = _PRESETS[preset]
+        return build(cls, {**base, **overrides}, "LidarConfig")
+
+    @property
+    def n_beams(self) -> int:
+        """Number of beams: fov / resolution + 1 (one fewer for a full circle)."""
+        n = int(round(self.fov_deg / self.resolution_deg))
+        return n if self.fov_deg >= 360.0 else n + 1
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Beam bearings in the sensor frame, rad, ascending (counter-clockwise)."""
+        a0 = -math.radians(self.fov_deg) / 2.0
+        return a0 + math.radians(self.resolution_deg) * np.arange(self.n_beams)
+
+    @functools.cached_property
+    def direction_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cosines and sines of the beam bearings (cached)."""
+        return np.cos(self.angles), np.sin(self.angles)
+
+    @property
+    def angle_min(self) -> float:
+        """Bearing of the first beam, rad."""
+        return -math.radians(self.fov_deg) / 2.0
+
+    @property
+    def angle_increment(self) -> float:
+        """Angular step, rad."""
+        return math.radians(self.resolution_deg)
+
+
+_PRESETS: dict[LidarPreset, dict[str, object]] = {
+    LidarPreset.LMS111: dict(fov_deg=270.0, resolution_deg=0.5, rate_hz=25.0, range_max=20.0, range_sigma=0.012),
+    LidarPreset.LMS511: dict(fov_deg=190.0, resolution_deg=0.5, rate_hz=25.0, range_max=80.0, range_sigma=0.008),
+    LidarPreset.UTM30LX: dict(
+        fov_deg=270.0, resolution_deg=0.25, rate_hz=40.0, range_min=0.1, range_max=30.0, range_sigma=0.03
+    ),
+}
+
+
+@numba.njit(cache=True)
+def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_max, out, hit):
+    """Fill ``out`` with the exact nearest hit per beam (range_max if none) and ``hit`` with the segment."""
+    two_pi = 2.0 * math.pi
+    n_beams = out.shape[0]
+    for k in range(n_beams):
+        out[k] = range_max
+        hit[k] = -1
+    c, s = math.cos(sth), math.sin(sth)
+    for j in range(segs.shape[0]):
+        # segment end points in the sensor frame
+        dx1, dy1 = segs[j, 0] - sx, segs[j, 1] - sy
+        dx2, dy2 = segs[j, 2] - sx, segs[j, 3] - sy
+        ax, ay = c * dx1 + s * dy1, -s * dx1 + c * dy1
+        bx, by = c * dx2 + s * dy2, -s * dx2 + c * dy2
+        ex, ey = bx - ax, by - ay
+        # cull segments wholly beyond range (distance from the origin to the segment)
+        ll = ex * ex + ey * ey
+        t = -(ax * ex + ay * ey) / ll
+        t = min(1.0, max(0.0, t))
+        px, py = ax + t * ex, ay + t * ey
+        if px * px + py * py >= range_max * range_max:
+            continue
+        a0 = math.atan2(ay, ax)
+        span = math.atan2(ax * by - ay * bx, ax * bx + ay * by)  # signed bearing sweep a -> b
+        lo = a0 if span >= 0 else a0 + span
+        width = abs(span)
+        rel = (lo - angle_min) % two_pi
+        for wrap in range(2):
+            r0 = rel - wrap * two_pi
+            i0 = int(math.ceil(r0 / angle_inc - 1e-9)) - 1
+            i1 = int(math.floor((r0 + width) / angle_inc + 1e-9)) + 1
+            if i1 < 0 or i0 >= n_beams:
+                continue
+            i0 = max(i0, 0)
+            i1 = min(i1, n_beams - 1)
+            for k in range(i0, i1 + 1):
+                dxr, dyr = cos_tab[k], sin_tab[k]
+                den = dxr * ey - dyr * ex
+                if den == 0.0:
+                    continue
+                u = (dyr * ax - dxr * ay) / den  # position along the segment, 0..1
+                if u < 0.0 or u > 1.0:
+                    continue
+                rng_ = (ax * ey - ay * ex) / den
+                if 0.0 < rng_ < out[k]:
+                    out[k] = rng_
+                    hit[k] = j
+    return out
+
+
+def raycast(
+    segments: np.ndarray, x: float, y: float, heading: float, config: LidarConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Noise-free ranges (m) and hit segment indices (-1: none) for a sensor at (x, y, heading)."""
+    cos_tab, sin_tab = config.direction_table
+    out = np.empty(cos_tab.shape[0])
+    hit = np.empty(cos_tab.shape[0], dtype=np.int64)
+    _raycast(segments, x, y, heading, config.angle_min, config.angle_increment, cos_tab, sin_tab, config.range_max, out, hit)
+    return out, hit
+
+
+def apply_noise(ranges: np.ndarray, config: LidarConfig, rng: np.random.Generator) -> np.ndarray:
+    """Add Gaussian range noise, dust returns and dropouts in place, drawing only from ``rng``."""
+    n = ranges.shape[0]
+    if config.range_sigma > 0:
+        valid = ranges < config.range_max
+        ranges += np.where(valid, rng.normal(0.0, config.range_sigma, n), 0.0)
+    if config.dust_prob > 0:
+        dust = rng.random(n) < config.dust_prob
+        if dust.any():
+            u = rng.random(int(dust.sum()))
+            ranges[dust] = config.range_min + u * (ranges[dust] - config.range_min)
+    if config.dropout_prob > 0:
+        ranges[rng.random(n) < config.dropout_prob] = config.range_max
+    np.clip(ranges, config.range_min, config.range_max, out=ranges)
+    return ranges
+
+
+def scan(
+    segments: np.ndarray, pose: tuple[float, float, float], config: LidarConfig, rng: np.random.Generator | None
+) -> np.ndarray:
+    """One scan from the sensor pose (x, y, heading) in the world frame: ranges in metres.
+
+    ``rng`` draws the noise; ``None`` gives the noise-free scan.
+    """
+    ranges, _ = raycast(segments, pose[0], pose[1], pose[2], config)
+    if rng is not None:
+        apply_noise(ranges, config, rng)
+    return ranges

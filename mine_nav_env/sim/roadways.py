@@ -1,0 +1,535 @@
+"""Roadway scenarios: wall polylines, a route with junction commands, a start pose.
+
+Built-in families (``FAMILIES``) are generated reproducibly from a generator; users script their
+own scenes as YAML or JSON files (``load_scenario`` / ``save_scenario``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+import yaml
+from shapely.geometry import LineString, Point, Polygon
+from shapely.ops import unary_union
+
+from detector._options import build, in_range, positive
+
+from .geometry import point_segment_distance, polylines_to_segments, resample, segments_intersect
+
+
+class Command(IntEnum):
+    """The branch to take at a junction."""
+
+    LEFT = 0
+    STRAIGHT = 1
+    RIGHT = 2
+
+
+class Family(str, Enum):
+    """Built-in scenario families (the paper's six scenes plus ``mixed`` for training)."""
+
+    STRAIGHT = "straight"
+    TURN = "turn"
+    INTERSECTION = "intersection"
+    MULTI_INTERSECTION = "multi_intersection"
+    IRREGULAR_INTERSECTION = "irregular_intersection"
+    STOPE = "stope"
+    MIXED = "mixed"
+
+
+@dataclass(frozen=True)
+class Roughness:
+    """Spatially correlated wall roughness: Gaussian offsets along the wall normal."""
+
+    sigma: float = 0.05
+    """Standard deviation of the offset, m (0-0.3)."""
+    correlation_length: float = 1.0
+    """Correlation length of the offsets along the wall, m."""
+    seed: int = 0
+    """Seed of the offsets, so a scenario's walls are reproducible."""
+
+    def __post_init__(self) -> None:
+        in_range(self, "sigma", 0.0, 0.3)
+        positive(self, "correlation_length")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ValueError(f"Roughness.seed must be a non-negative integer, got {self.seed!r}")
+
+
+@dataclass(frozen=True)
+class Junction:
+    """A junction on the route: arc length of its centre along the route (m) and the command."""
+
+    s: float
+    command: Command
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A roadway: nominal wall polylines, route, start pose, junction commands, roughness."""
+
+    walls: tuple[np.ndarray, ...]
+    """Wall polylines, each (n, 2) in metres (nominal, before roughness)."""
+    route: np.ndarray
+    """Centreline waypoints from start to goal, (m, 2) in metres."""
+    start: tuple[float, float, float]
+    """Start pose of the articulation joint: x (m), y (m), heading (rad)."""
+    junctions: tuple[Junction, ...] = ()
+    roughness: Roughness | None = None
+    name: str = "scenario"
+    width: float | None = None
+    """Design width of the roadway, m (None: unknown)."""
+
+    def wall_segments(self, rough: bool = True) -> np.ndarray:
+        """Wall segments (m, 4): with roughness applied (what the lidar and the physics see) or nominal."""
+        walls = self.walls
+        if rough and self.roughness is not None and self.roughness.sigma > 0:
+            walls = roughen(walls, self.roughness)
+        return polylines_to_segments(list(walls))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The file schema as plain data."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "walls": [np.round(w, 6).tolist() for w in self.walls],
+            "route": np.round(self.route, 6).tolist(),
+            "start": {"x": self.start[0], "y": self.start[1], "heading_deg": math.degrees(self.start[2])},
+        }
+        if self.roughness is not None:
+            r = self.roughness
+            out["roughness"] = {"sigma": r.sigma, "correlation_length": r.correlation_length, "seed": r.seed}
+        if self.junctions:
+            out["junctions"] = [{"s": j.s, "command": j.command.name.lower()} for j in self.junctions]
+        if self.width is not None:
+            out["width"] = self.width
+        return out
+
+
+def roughen(walls: tuple[np.ndarray, ...], roughness: Roughness) -> tuple[np.ndarray, ...]:
+    """Offset each wall along its normal by correlated Gaussian noise drawn from ``roughness.seed``."""
+    rng = np.random.default_rng(roughness.seed)
+    spacing = min(0.5, roughness.correlation_length / 2.0)
+    out = []
+    for wall in walls:
+        pts = resample(wall, spacing)
+        n = len(pts)
+        half = max(1, int(round(2.0 * roughness.correlation_length / spacing)))
+        kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * spacing / roughness.correlation_length) ** 2)
+        white = rng.standard_normal(n + 2 * half)
+        noise = np.convolve(white, kernel, mode="valid")[:n] / math.sqrt((kernel**2).sum())
+        tangent = np.gradient(pts, axis=0)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+        normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+        rough = pts + (roughness.sigma * noise)[:, None] * normal
+        if np.allclose(wall[0], wall[-1]):
+            rough[-1] = rough[0]
+        out.append(rough)
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------- file I/O
+
+
+class ScenarioError(ValueError):
+    """A scenario file or definition is invalid: names the file, the field and what is wrong."""
+
+
+_TOP_KEYS = ("name", "walls", "route", "start", "roughness", "junctions", "width")
+_START_CLEARANCE = 1.0  # m: the start point must be at least this far from every wall
+_START_ON_ROUTE = 1.0  # m: and at most this far from the route
+
+
+def _points(value: Any, where: str, fail: Callable[[str, str], ScenarioError]) -> np.ndarray:
+    if not isinstance(value, (list, tuple)) or len(value) < 2:
+        raise fail(where, "must be a list of at least two [x, y] points")
+    pts = []
+    for i, p in enumerate(value):
+        if not isinstance(p, (list, tuple)) or len(p) != 2:
+            raise fail(f"{where}[{i}]", f"must be a pair [x, y], got {p!r}")
+        for v in p:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise fail(f"{where}[{i}]", f"coordinates must be numbers, got {v!r}")
+            if not math.isfinite(v):
+                raise fail(f"{where}[{i}]", f"coordinates must be finite, got {v!r}")
+        pts.append((float(p[0]), float(p[1])))
+    return np.array(pts)
+
+
+def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
+    """Validate plain data in the file schema and build a ``Scenario``; raise ``ScenarioError``."""
+
+    def fail(where: str, what: str) -> ScenarioError:
+        return ScenarioError(f"{source}: field '{where}' {what}")
+
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{source}: the file must hold a mapping with keys {list(_TOP_KEYS)}")
+    unknown = sorted(set(data) - set(_TOP_KEYS))
+    if unknown:
+        raise ScenarioError(f"{source}: unknown key(s) {unknown}; valid keys: {list(_TOP_KEYS)}")
+    for key in ("walls", "route"):
+        if key not in data:
+            raise fail(key, "is missing (required)")
+    if not isinstance(data["walls"], list) or not data["walls"]:
+        raise fail("walls", "must be a non-empty list of polylines")
+    walls = tuple(_points(w, f"walls[{i}]", fail) for i, w in enumerate(data["walls"]))
+    route = _points(data["route"], "route", fail)
+    if np.all(np.hypot(*np.diff(route, axis=0).T) < 1e-9):
+        raise fail("route", "has zero length")
+    segs = polylines_to_segments(list(walls))
+    route_segs = polylines_to_segments([route])
+    crossing = segments_intersect(route_segs, segs)
+    if crossing.any():
+        i, j = np.argwhere(crossing)[0]
+        raise fail("route", f"crosses a wall (route segment {i} crosses wall segment {j})")
+
+    start_raw = data.get("start")
+    if start_raw is None:
+        d = route[1] - route[0]
+        start = (float(route[0, 0]), float(route[0, 1]), math.atan2(d[1], d[0]))
+    else:
+        if not isinstance(start_raw, Mapping):
+            raise fail("start", "must be a mapping {x, y, heading_deg}")
+        bad = sorted(set(start_raw) - {"x", "y", "heading_deg"})
+        if bad:
+            raise fail("start", f"has unknown key(s) {bad}; valid keys: ['x', 'y', 'heading_deg']")
+        vals = []
+        for k in ("x", "y", "heading_deg"):
+            v = start_raw.get(k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise fail(f"start.{k}", f"must be a finite number, got {v!r}")
+            vals.append(float(v))
+        start = (vals[0], vals[1], math.radians(vals[2]))
+    p = np.array([start[:2]])
+    if point_segment_distance(p, segs)[0] < _START_CLEARANCE:
+        raise fail("start", f"lies inside or within {_START_CLEARANCE} m of a wall")
+    if point_segment_distance(p, route_segs)[0] > _START_ON_ROUTE:
+        raise fail("start", f"is off the route (more than {_START_ON_ROUTE} m from it)")
+
+    roughness = None
+    if data.get("roughness") is not None:
+        try:
+            roughness = build(Roughness, data["roughness"], "roughness")
+        except (TypeError, ValueError) as exc:
+            raise fail("roughness", str(exc)) from None
+    junctions = []
+    for i, j in enumerate(data.get("junctions") or []):
+        if not isinstance(j, Mapping) or set(j) != {"s", "command"}:
+            raise fail(f"junctions[{i}]", "must be a mapping {s, command}")
+        if isinstance(j["s"], bool) or not isinstance(j["s"], (int, float)) or not math.isfinite(j["s"]):
+            raise fail(f"junctions[{i}].s", f"must be a finite number, got {j['s']!r}")
+        names = [c.name.lower() for c in Command]
+        if str(j["command"]).lower() not in names:
+            raise fail(f"junctions[{i}].command", f"must be one of {names}, got {j['command']!r}")
+        junctions.append(Junction(float(j["s"]), Command[str(j["command"]).upper()]))
+    width = data.get("width")
+    if width is not None and (isinstance(width, bool) or not isinstance(width, (int, float)) or not width > 0):
+        raise fail("width", f"must be a positive number, got {width!r}")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise fail("name", f"must be a string, got {name!r}")
+    return Scenario(walls, route, start, tuple(sorted(junctions, key=lambda j: j.s)), roughness, name, width)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a YAML (safe-loaded) or JSON scenario file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such scenario file")
+    text = path.read_text()
+    try:
+        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        raise ScenarioError(f"{path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'YAML'}: {exc}") from None
+    return scenario_from_dict(data, str(path))
+
+
+def save_scenario(scenario: Scenario, path: str | Path) -> Path:
+    """Write a scenario as YAML (``.yaml``/``.yml``) or JSON (``.json``)."""
+    path = Path(path)
+    data = scenario.to_dict()
+    if path.suffix.lower() == ".json":
+        path.write_text(json.dumps(data, indent=1))
+    elif path.suffix.lower() in (".yaml", ".yml"):
+        path.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
+    else:
+        raise ScenarioError(f"{path}: unknown scenario file type; valid: .yaml, .yml, .json")
+    return path
+
+
+# --------------------------------------------------------------------------- generation
+
+
+@dataclass(frozen=True)
+class RoadwayConfig:
+    """Parameters of the generated families."""
+
+    width: float = 5.0
+    """Roadway design width, m (4-7)."""
+    random_width: bool = False
+    """Sample the width uniformly in [4, 7] m per scenario instead of using ``width``."""
+    roughness: float = 0.05
+    """Wall roughness sigma, m (0-0.3)."""
+    correlation_length: float = 1.0
+    """Roughness correlation length along the wall, m."""
+    straight_length: tuple[float, float] = (50.0, 90.0)
+    """Length range of the straight family and of straight pieces, m."""
+    branch_length: float = 15.0
+    """Length of the side branches not taken, m."""
+
+    def __post_init__(self) -> None:
+        in_range(self, "width", 4.0, 7.0)
+        in_range(self, "roughness", 0.0, 0.3)
+        positive(self, "correlation_length", "branch_length")
+        lo, hi = self.straight_length
+        if not (20.0 <= lo <= hi):
+            raise ValueError(f"RoadwayConfig.straight_length must satisfy 20 <= lo <= hi, got {self.straight_length}")
+
+
+_LEAD = 8.0  # m of closed roadway behind the start and beyond the goal
+
+
+@dataclass
+class _Builder:
+    """Turtle that lays a route centreline and collects the roadway's area as polygons."""
+
+    rng: np.random.Generator
+    width: float
+    pts: list[tuple[float, float]] = field(default_factory=list)
+    heading: float = 0.0
+    areas: list[Polygon] = field(default_factory=list)
+    junctions: list[tuple[float, Command]] = field(default_factory=list)
+    _piece_start: int = 0
+
+    def __post_init__(self) -> None:
+        self.pts = [(-_LEAD, 0.0), (0.0, 0.0)]
+
+    @property
+    def pos(self) -> np.ndarray:
+        return np.array(self.pts[-1])
+
+    def length(self) -> float:
+        p = np.array(self.pts[1:])
+        return float(np.hypot(*np.diff(p, axis=0).T).sum())
+
+    def straight(self, length: float) -> None:
+        d = np.array([math.cos(self.heading), math.sin(self.heading)])
+        n = max(1, int(math.ceil(length / 2.0)))
+        x, y = self.pts[-1]
+        for k in range(1, n + 1):
+            self.pts.append((x + float(d[0]) * length * k / n, y + float(d[1]) * length * k / n))
+
+    def arc(self, radius: float, angle: float) -> None:
+        """Turn by ``angle`` (rad, left positive) on a circle of ``radius`` (m)."""
+        sign = 1.0 if angle > 0 else -1.0
+        cx = self.pos[0] - sign * radius * math.sin(self.heading)
+        cy = self.pos[1] + sign * radius * math.cos(self.heading)
+        a0 = self.heading - sign * math.pi / 2.0
+        n = max(2, int(math.ceil(abs(angle) * radius / 0.5)))
+        for k in range(1, n + 1):
+            a = a0 + angle * k / n
+            self.pts.append((cx + radius * math.cos(a), cy + radius * math.sin(a)))
+        self.heading += angle
+
+    def _close_piece(self) -> None:
+        piece = self.pts[self._piece_start :]
+        if len(piece) >= 2:
+            self.areas.append(LineString(piece).buffer(self.width / 2.0, cap_style="flat", join_style="round"))
+        self._piece_start = len(self.pts) - 1
+
+    def junction(
+        self,
+        branches: list[tuple[float, float]],
+        take: int | None,
+        through: bool = True,
+        approach: float = 12.0,
+    ) -> None:
+        """A junction ``approach`` m ahead. ``branches``: (angle rad, left positive; width m).
+
+        ``take`` is the index of the branch the route follows, or ``None`` to go straight on
+        (which needs ``through``: the drift continues beyond the junction).
+        """
+        w = self.width
+        taken = branches[take] if take is not None else None
+        radius = 1.0 * w
+        tangent = radius * math.tan(abs(taken[0]) / 2.0) if taken else 0.0
+        self.straight(approach - tangent)
+        d = np.array([math.cos(self.heading), math.sin(self.heading)])
+        centre = self.pos + d * tangent
+        route_s = self.length() + tangent
+        if taken is not None:  # a mined-out bell rounds the inside corners of the turn
+            self.areas.append(Point(centre).buffer(0.9 * max(w, taken[1])))
+        for i, (angle, bw) in enumerate(branches):
+            if i == take:
+                continue
+            a = self.heading + angle
+            tip = centre + self.branch_length * np.array([math.cos(a), math.sin(a)])
+            self.areas.append(LineString([centre, tip]).buffer(bw / 2.0, cap_style="flat"))
+        if taken is None:
+            if not through:
+                raise ValueError("a junction with no through drift needs a branch to take")
+            self.junctions.append((route_s, Command.STRAIGHT))
+            self.straight(2.0 * w)
+        else:
+            self._close_piece()
+            self.junctions.append((route_s, Command.LEFT if taken[0] > 0 else Command.RIGHT))
+            self.arc(radius, taken[0])
+            if through:
+                tip = centre + self.branch_length * d
+                self.areas.append(LineString([centre, tip]).buffer(w / 2.0, cap_style="flat"))
+            self._close_piece()
+            self.width = taken[1]
+            self.straight(w)
+
+    def chamber(self, across: float, length: float, drawpoints: int) -> None:
+        """A stope: a chamber ``across`` m wide and ``length`` m long along the route, with drawpoints."""
+        d = np.array([math.cos(self.heading), math.sin(self.heading)])
+        nrm = np.array([-d[1], d[0]])
+        self.straight(6.0)
+        start = self.pos.copy()
+        self.straight(length)
+        box = Polygon(
+            [
+                start + nrm * across / 2.0,
+                start + d * length + nrm * across / 2.0,
+                start + d * length - nrm * across / 2.0,
+                start - nrm * across / 2.0,
+            ]
+        )
+        self.areas.append(box)
+        for k in range(drawpoints):
+            side = 1.0 if k % 2 == 0 else -1.0
+            t = (k // 2 + 1) / (drawpoints // 2 + 2) * length
+            base = start + d * t + side * nrm * (across / 2.0 - 0.5)
+            tip = base + side * nrm * float(self.rng.uniform(6.0, 10.0))
+            self.areas.append(LineString([base, tip]).buffer(2.2, cap_style="flat"))
+        self.straight(6.0)
+
+    def finish(self, name: str, roughness: Roughness | None, tail: float = 15.0) -> Scenario:
+        self.straight(tail + _LEAD)
+        self._close_piece()
+        area = unary_union(self.areas)
+        if area.geom_type != "Polygon":
+            raise _Retry
+        rings = [area.exterior] + list(area.interiors)
+        walls = tuple(np.asarray(shapely.simplify(r, 0.01).coords)[:, :2] for r in rings)
+        full = np.array(self.pts)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(full, axis=0).T))])
+        keep = (s >= _LEAD - 1e-9) & (s <= s[-1] - _LEAD + 1e-9)
+        route = full[keep]
+        # self-overlap: distant parts of the route must not come close to each other
+        rs = resample(route, 2.0)
+        rs_s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rs, axis=0).T))])
+        dist = np.hypot(rs[:, None, 0] - rs[None, :, 0], rs[:, None, 1] - rs[None, :, 1])
+        far_along = np.abs(rs_s[:, None] - rs_s[None, :]) > 6.0 * self.width + 30.0
+        if (far_along & (dist < 2.0 * self.width + 2.0 * self.branch_length)).any():
+            raise _Retry
+        h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
+        junctions = tuple(Junction(js, c) for js, c in self.junctions)
+        return Scenario(walls, route, (float(route[0, 0]), float(route[0, 1]), h), junctions, roughness, name, self.width)
+
+    branch_length: float = 15.0
+
+
+class _Retry(Exception):
+    """The random layout overlapped itself; draw again."""
+
+
+def _turn_angle(rng: np.random.Generator, lo: float = 30.0, hi: float = 120.0) -> float:
+    return math.radians(rng.uniform(lo, hi)) * rng.choice([-1.0, 1.0])
+
+
+def _intersection(b: _Builder, rng: np.random.Generator, kind: str | None = None) -> None:
+    w = b.width
+    kind = kind or str(rng.choice(["side_t", "end_t", "cross"]))
+    left, right = (math.pi / 2, w), (-math.pi / 2, w)
+    if kind == "cross":
+        b.junction([left, right], take=[0, 1, None][rng.integers(3)])
+    elif kind == "end_t":
+        b.junction([left, right], take=int(rng.integers(2)), through=False)
+    else:
+        branch = left if rng.random() < 0.5 else right
+        b.junction([branch], take=None if rng.random() < 0.5 else 0)
+
+
+def _irregular(b: _Builder, rng: np.random.Generator) -> None:
+    n = int(rng.integers(1, 3))
+    sides = [1.0, -1.0] if n == 2 else [float(rng.choice([-1.0, 1.0]))]
+    branches = []
+    for side in sides:
+        angle = math.radians(rng.uniform(30.0, 150.0)) * side
+        bw = float(np.clip(b.width * rng.uniform(0.7, 1.3), 4.0, 7.0))
+        branches.append((angle, bw))
+    takeable = [i for i, (a, _) in enumerate(branches) if abs(a) <= math.radians(95.0)]
+    take = int(rng.choice(takeable)) if takeable and rng.random() < 0.6 else None
+    b.junction(branches, take=take)
+
+
+def _chamber(b: _Builder, rng: np.random.Generator) -> None:
+    b.chamber(float(rng.uniform(10.0, 25.0)), float(rng.uniform(20.0, 40.0)), int(rng.integers(2, 5)))
+
+
+def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConfig | Mapping | None = None) -> Scenario:
+    """Generate a scenario of a built-in family, reproducibly from ``rng``."""
+    from detector._options import enum_value
+
+    fam = enum_value(Family, family, "scenario family")
+    cfg = build(RoadwayConfig, config, "RoadwayConfig")
+    for _ in range(50):
+        width = float(rng.uniform(4.0, 7.0)) if cfg.random_width else cfg.width
+        b = _Builder(rng, width, branch_length=cfg.branch_length)
+        lo, hi = cfg.straight_length
+        try:
+            if fam is Family.STRAIGHT:
+                b.straight(float(rng.uniform(lo, hi)))
+            elif fam is Family.TURN:
+                b.straight(20.0)
+                b.arc(float(rng.uniform(8.0, 15.0)), _turn_angle(rng))
+            elif fam is Family.INTERSECTION:
+                b.straight(8.0)
+                _intersection(b, rng)
+            elif fam is Family.MULTI_INTERSECTION:
+                b.straight(8.0)
+                for k in range(int(rng.integers(3, 5))):
+                    _intersection(b, rng, kind="cross" if k % 2 else "side_t")
+                    b.straight(float(rng.uniform(8.0, 20.0)))
+            elif fam is Family.IRREGULAR_INTERSECTION:
+                b.straight(8.0)
+                _irregular(b, rng)
+            elif fam is Family.STOPE:
+                b.straight(10.0)
+                _chamber(b, rng)
+            else:
+                b.straight(10.0)
+                for _piece in range(int(rng.integers(3, 6))):
+                    kind = rng.choice(["straight", "turn", "intersection", "irregular", "stope"], p=[0.2, 0.25, 0.3, 0.15, 0.1])
+                    if kind == "straight":
+                        b.straight(float(rng.uniform(15.0, 35.0)))
+                    elif kind == "turn":
+                        b.straight(5.0)
+                        b.arc(float(rng.uniform(8.0, 15.0)), _turn_angle(rng))
+                    elif kind == "intersection":
+                        _intersection(b, rng)
+                    elif kind == "irregular":
+                        _irregular(b, rng)
+                    else:
+                        _chamber(b, rng)
+                    b.straight(5.0)
+            rough = (
+                Roughness(cfg.roughness, cfg.correlation_length, int(rng.integers(2**31)))
+                if cfg.roughness > 0
+                else None
+            )
+            return b.finish(f"{fam.value}", rough)
+        except _Retry:
+            continue
+    raise RuntimeError(f"could not lay out a {fam.value} scenario in 50 draws")
+
+
+FAMILIES: tuple[str, ...] = tuple(f.value for f in Family)

@@ -1,0 +1,212 @@
+"""The centre-articulated loader (LHD) as two pymunk bodies joined at the articulation pivot.
+
+Both bodies have their local origin at the articulation joint, x forward. Steering is a
+rate-limited ``SimpleMotor`` on the joint with a ``RotaryLimitJoint`` for the +-limit; each axle
+is held against lateral slip by a ``GrooveJoint`` to a kinematic rail that is re-laid under the
+axle, along its body, before every sub-step (the rail does not move, so the groove forbids lateral
+axle velocity up to the tyres' friction limit). Drive and brake are longitudinal forces at the axles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pymunk
+
+from detector._options import positive
+
+GRAVITY = 9.81  # m/s^2
+VEHICLE_COLLISION_TYPE = 1
+WALL_COLLISION_TYPE = 2
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Geometry and drive of a 10-14 t class articulated loader (defaults)."""
+
+    front_axle_to_joint: float = 1.8
+    """L1: front axle ahead of the articulation joint, m."""
+    rear_axle_to_joint: float = 1.9
+    """L2: rear axle behind the articulation joint, m."""
+    front_overhang: float = 4.6
+    """Joint to the front end (bucket lip), m."""
+    rear_overhang: float = 5.9
+    """Joint to the rear end, m (total length = front_overhang + rear_overhang)."""
+    width: float = 2.7
+    """Body width, m."""
+    front_mass: float = 5500.0
+    """Front body mass, kg."""
+    rear_mass: float = 6500.0
+    """Rear body mass, kg."""
+    max_speed: float = 4.0
+    """Top speed (front axle), m/s."""
+    max_drive_accel: float = 1.0
+    """Drive force limit divided by total mass, m/s^2."""
+    max_brake_decel: float = 3.0
+    """Brake force limit divided by total mass, m/s^2."""
+    speed_gain: float = 2.0
+    """Speed controller: force = gain * mass * (v_cmd - v), 1/s."""
+    max_articulation_deg: float = 42.0
+    """Articulation limit, +- deg."""
+    max_articulation_rate_deg: float = 15.0
+    """Articulation rate limit, deg/s."""
+    articulation_torque: float = 4.0e5
+    """Steering cylinder torque limit on the joint, N m."""
+    lateral_friction: float = 0.9
+    """Tyre friction coefficient limiting the lateral axle force (mu * g * axle load); inf = ideal."""
+
+    def __post_init__(self) -> None:
+        positive(
+            self,
+            "front_axle_to_joint",
+            "rear_axle_to_joint",
+            "front_overhang",
+            "rear_overhang",
+            "width",
+            "front_mass",
+            "rear_mass",
+            "max_speed",
+            "max_drive_accel",
+            "max_brake_decel",
+            "speed_gain",
+            "max_articulation_deg",
+            "max_articulation_rate_deg",
+            "articulation_torque",
+        )
+        if not (self.lateral_friction > 0):
+            raise ValueError(f"VehicleConfig.lateral_friction must be > 0 (inf allowed), got {self.lateral_friction!r}")
+        if self.max_articulation_deg >= 80:
+            raise ValueError(f"VehicleConfig.max_articulation_deg must be < 80, got {self.max_articulation_deg}")
+        if self.front_axle_to_joint >= self.front_overhang or self.rear_axle_to_joint >= self.rear_overhang:
+            raise ValueError("VehicleConfig: the axles must lie within the body (axle distance < overhang)")
+
+    @property
+    def length(self) -> float:
+        """Overall length, m."""
+        return self.front_overhang + self.rear_overhang
+
+    @property
+    def max_articulation(self) -> float:
+        """Articulation limit, rad."""
+        return math.radians(self.max_articulation_deg)
+
+    @property
+    def max_articulation_rate(self) -> float:
+        """Articulation rate limit, rad/s."""
+        return math.radians(self.max_articulation_rate_deg)
+
+    def turning_radius(self, articulation: float) -> float:
+        """Steady-state radius of the front axle's circle at a held articulation angle (rad), m."""
+        l1, l2 = self.front_axle_to_joint, self.rear_axle_to_joint
+        return (l1 * math.cos(articulation) + l2) / abs(math.sin(articulation))
+
+    def heading_rate(self, speed: float, articulation: float, articulation_rate: float) -> float:
+        """Front-body heading rate from the no-slip kinematics, rad/s (speed at the front axle)."""
+        l1, l2 = self.front_axle_to_joint, self.rear_axle_to_joint
+        g = articulation
+        return (speed * math.sin(g) + l2 * articulation_rate) / (l1 * math.cos(g) + l2)
+
+
+def _box_body(space: pymunk.Space, mass: float, x0: float, x1: float, width: float) -> pymunk.Body:
+    length = x1 - x0
+    body = pymunk.Body(mass, mass * (length**2 + width**2) / 12.0)
+    body.center_of_gravity = ((x0 + x1) / 2.0, 0.0)
+    h = width / 2.0
+    shape = pymunk.Poly(body, [(x0, -h), (x1, -h), (x1, h), (x0, h)])
+    shape.collision_type = VEHICLE_COLLISION_TYPE
+    shape.filter = pymunk.ShapeFilter(group=1)  # the two halves do not collide with each other
+    shape.friction = 0.3
+    space.add(body, shape)
+    return body
+
+
+class ArticulatedVehicle:
+    """An articulated loader living in a pymunk space; commands are held between sub-steps."""
+
+    def __init__(self, space: pymunk.Space, config: VehicleConfig, x: float, y: float, heading: float) -> None:
+        self.config = c = config
+        self.front = _box_body(space, c.front_mass, 0.0, c.front_overhang, c.width)
+        self.rear = _box_body(space, c.rear_mass, -c.rear_overhang, 0.0, c.width)
+        for body in (self.front, self.rear):
+            body.position = (x, y)
+            body.angle = heading
+        self._l1, self._l2 = c.front_axle_to_joint, c.rear_axle_to_joint
+        self._mass = c.front_mass + c.rear_mass
+        self.steer = pymunk.SimpleMotor(self.front, self.rear, 0.0)  # front.w - rear.w = rate
+        self.steer.max_force = c.articulation_torque
+        limit = pymunk.RotaryLimitJoint(self.rear, self.front, -c.max_articulation, c.max_articulation)
+        pivot = pymunk.PivotJoint(self.front, self.rear, (0.0, 0.0), (0.0, 0.0))
+        pivot.collide_bodies = False
+        space.add(self.steer, limit, pivot)
+        self._rails = []
+        # The friction limit takes each body's weight as its axle's load.
+        for body, anchor, load in ((self.front, (self._l1, 0.0), c.front_mass), (self.rear, (-self._l2, 0.0), c.rear_mass)):
+            rail = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            groove = pymunk.GrooveJoint(rail, body, (-1.0, 0.0), (1.0, 0.0), anchor)
+            groove.max_force = c.lateral_friction * GRAVITY * load
+            groove.collide_bodies = False
+            space.add(rail, groove)
+            self._rails.append(rail)
+        self.speed_command = 0.0
+        self.articulation_rate_command = 0.0
+        self._drive = 0.0
+        self._lay_rails()
+
+    def command(self, articulation_rate: float, speed: float) -> None:
+        """Hold an articulation-rate (rad/s) and speed (m/s) command, clipped to the limits."""
+        c = self.config
+        self.articulation_rate_command = max(-c.max_articulation_rate, min(c.max_articulation_rate, articulation_rate))
+        self.speed_command = max(0.0, min(c.max_speed, speed))
+        self.steer.rate = self.articulation_rate_command
+
+    def _lay_rails(self) -> None:
+        x, y = self.front.position
+        af, ar = self.front.angle, self.rear.angle
+        rail_f, rail_r = self._rails
+        rail_f.position = (x + self._l1 * math.cos(af), y + self._l1 * math.sin(af))
+        rail_f.angle = af
+        rail_r.position = (x - self._l2 * math.cos(ar), y - self._l2 * math.sin(ar))
+        rail_r.angle = ar
+
+    def update_drive(self) -> None:
+        """Set the drive/brake force from the speed error; held until the next call (one control step)."""
+        c = self.config
+        force = c.speed_gain * self._mass * (self.speed_command - self.speed)
+        self._drive = 0.5 * max(-c.max_brake_decel * self._mass, min(c.max_drive_accel * self._mass, force))
+
+    def before_substep(self) -> None:
+        """Re-lay the no-slip rails and apply the held drive force (split over both axles)."""
+        self._lay_rails()
+        self.front.apply_force_at_local_point((self._drive, 0.0), (self._l1, 0.0))
+        self.rear.apply_force_at_local_point((self._drive, 0.0), (-self._l2, 0.0))
+
+    def state(self) -> tuple[float, ...]:
+        """Full dynamic state (positions, angles, velocities, commands) for pickling."""
+        f, r = self.front, self.rear
+        return (
+            *f.position, f.angle, *f.velocity, f.angular_velocity,
+            *r.position, r.angle, *r.velocity, r.angular_velocity,
+            self.articulation_rate_command, self.speed_command, self._drive,
+        )  # fmt: skip
+
+    def set_state(self, state: tuple[float, ...]) -> None:
+        """Restore a state from :meth:`state`."""
+        for body, k in ((self.front, 0), (self.rear, 6)):
+            body.position = state[k : k + 2]
+            body.angle = state[k + 2]
+            body.velocity = state[k + 3 : k + 5]
+            body.angular_velocity = state[k + 5]
+        self.command(state[12], state[13])
+        self._drive = state[14]
+        self._lay_rails()
+
+    @property
+    def speed(self) -> float:
+        """Signed longitudinal speed of the front axle, m/s."""
+        return self.front.velocity_at_local_point((self._l1, 0.0)).dot(self.front.rotation_vector)
+
+    @property
+    def articulation(self) -> float:
+        """Articulation angle gamma = front heading - rear heading, rad."""
+        return self.front.angle - self.rear.angle
