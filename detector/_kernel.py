@@ -100,7 +100,7 @@ def _fit_line(px, py, idx, n, prm, state, rec):
                 break
             denom = math.log(1.0 - w * w)
             if denom < 0.0:
-                needed = min(max_trials, int(math.ceil(math.log(1.0 - stop_p) / denom)))
+                needed = min(max_trials, math.ceil(math.log(1.0 - stop_p) / denom))
     if best < 2:
         return False
     mask = np.zeros(n, dtype=np.bool_)
@@ -229,9 +229,12 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
                     elif rec[L_DIST] < dmin or rec[L_DIST] > wmax:
                         status = BAD_DISTANCE
                     else:
-                        # side of the foot of the perpendicular relative to the heading
-                        fx = 0.5 * (rec[L_X0] + rec[L_X1])
-                        fy = 0.5 * (rec[L_Y0] + rec[L_Y1])
+                        # side: where the line crosses the sensor's lateral axis, i.e. the foot of the
+                        # perpendicular from the sensor (not the extent's midpoint, which a yawed
+                        # sensor can see across the heading axis)
+                        ux, uy = math.cos(rec[L_ANGLE]), math.sin(rec[L_ANGLE])
+                        along = rec[L_X0] * ux + rec[L_Y0] * uy
+                        fx, fy = rec[L_X0] - along * ux, rec[L_Y0] - along * uy
                         lateral = math.cos(heading) * fy - math.sin(heading) * fx
                         status = LEFT if lateral > 0 else RIGHT
                         s = 0 if status == LEFT else 1
@@ -287,5 +290,7 @@ def features_kernel(lines, heading, scale, out):
 def batch_kernel(ranges, cos_a, sin_a, heading, prm, seeds, lines, regions, labels, counts):
     """``detect_kernel`` over a batch of scans (B, n) with angle cosines and sines (B, n)."""
     for b in range(ranges.shape[0]):
-        nreg, nv = detect_kernel(ranges[b], cos_a[b], sin_a[b], heading[b], prm, seeds[b], lines[b], regions[b], labels[b])
+        nreg, nv = detect_kernel(
+            ranges[b], cos_a[b], sin_a[b], heading[b], prm, seeds[b], lines[b], regions[b], labels[b]
+        )
         counts[b, 0], counts[b, 1] = nreg, nv

@@ -64,7 +64,15 @@ class DetectorConfig:
             "design_width_min",
             "design_width_max",
         )
-        positive(self, "gap_absolute", "gap_relative", "min_sample_distance", "min_wall_distance", "width_tolerance", allow_zero=True)
+        positive(
+            self,
+            "gap_absolute",
+            "gap_relative",
+            "min_sample_distance",
+            "min_wall_distance",
+            "width_tolerance",
+            allow_zero=True,
+        )
         for name, lo in (("curvature_window", 1), ("min_region_points", 2), ("max_trials", 1), ("min_inliers", 2)):
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:

@@ -70,7 +70,13 @@ class Region:
     line: WallLine | None
 
 
-_STATUS = {K.NO_LINE: "no_line", K.BAD_HEADING: "bad_heading", K.BAD_DISTANCE: "bad_distance", K.LEFT: "left", K.RIGHT: "right"}
+_STATUS = {
+    K.NO_LINE: "no_line",
+    K.BAD_HEADING: "bad_heading",
+    K.BAD_DISTANCE: "bad_distance",
+    K.LEFT: "left",
+    K.RIGHT: "right",
+}
 
 
 @dataclass(frozen=True)
@@ -279,13 +285,24 @@ class EdgeDetector:
         if r.shape != self.angles.shape:
             raise ValueError(f"ranges must have shape {self.angles.shape}, got {r.shape}")
         h = _check_heading(heading)
-        return K.detect_kernel(r, self._cos, self._sin, h, self.config.as_array, _seed(rng), self._lines, self._regions, self._labels)
+        return K.detect_kernel(
+            r, self._cos, self._sin, h, self.config.as_array, _seed(rng), self._lines, self._regions, self._labels
+        )
 
     def detect(self, ranges: np.ndarray, *, heading: float = 0.0, rng: SeedLike = None) -> EdgeResult:
         """Full result for one scan (see :func:`detect`)."""
         nreg, nv = self._run(ranges, heading, rng)
         r = np.array(ranges, dtype=np.float64)
-        return EdgeResult(self._lines.copy(), self._regions[:nreg].copy(), self._labels.copy(), r, self.angles, float(heading), nv, self.config)
+        return EdgeResult(
+            self._lines.copy(),
+            self._regions[:nreg].copy(),
+            self._labels.copy(),
+            r,
+            self.angles,
+            float(heading),
+            nv,
+            self.config,
+        )
 
     def features(self, ranges: np.ndarray, *, heading: float = 0.0, rng: SeedLike = None) -> np.ndarray:
         """Only the feature vector (float64 view of an internal buffer, overwritten by the next call)."""
@@ -384,7 +401,14 @@ class BatchResult:
         r, a = self._ranges[b], self._angles[b]
         nreg = int(self.counts[b, 0])
         return EdgeResult(
-            self.lines[b], self._regions[b, :nreg], self._labels[b], r, a, float(self.headings[b]), int(self.counts[b, 1]), self._config
+            self.lines[b],
+            self._regions[b, :nreg],
+            self._labels[b],
+            r,
+            a,
+            float(self.headings[b]),
+            int(self.counts[b, 1]),
+            self._config,
         )
 
     def features(self) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 from detector import DetectorConfig
@@ -17,7 +17,7 @@ from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
 
 
-class ObservationMode(str, Enum):
+class ObservationMode(StrEnum):
     """What the agent observes."""
 
     EDGES = "edges"
@@ -90,7 +90,11 @@ class EnvConfig:
         object.__setattr__(self, "observation", enum_value(ObservationMode, self.observation, "observation"))
         if self.scan_beams is not None:
             n = self.lidar.n_beams
-            if not isinstance(self.scan_beams, int) or isinstance(self.scan_beams, bool) or not 1 <= self.scan_beams <= n:
+            if (
+                not isinstance(self.scan_beams, int)
+                or isinstance(self.scan_beams, bool)
+                or not 1 <= self.scan_beams <= n
+            ):
                 raise ValueError(f"scan_beams must be an integer in [1, {n}] or None, got {self.scan_beams!r}")
 
     @classmethod
@@ -101,7 +105,9 @@ class EnvConfig:
         unknown = sorted(set(options) - set(names))
         if unknown:
             raise ValueError(f"MineNav-v0: unknown option(s) {unknown}; valid options: {names}")
-        kinds = {f.name: f.default_factory for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING}
+        kinds = {
+            f.name: f.default_factory for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING
+        }
         for name, factory in kinds.items():
             if name in options:
                 options[name] = build(factory, options[name], name)  # type: ignore[arg-type]

@@ -6,7 +6,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -93,7 +93,7 @@ class MineNavEnv(gym.Env):
     All randomness comes from ``np_random``: the same seed gives identical observations.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
     def __init__(
         self,
@@ -105,7 +105,9 @@ class MineNavEnv(gym.Env):
         **options: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: {render_mode!r} is not valid; valid options: {self.metadata['render_modes']}")
+            raise ValueError(
+                f"render_mode: {render_mode!r} is not valid; valid options: {self.metadata['render_modes']}"
+            )
         merged = dict(vars(config)) if isinstance(config, EnvConfig) else dict(config or {})
         merged.update(options)
         if observation is not None:
@@ -125,7 +127,11 @@ class MineNavEnv(gym.Env):
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
         mode = cfg.observation
         self.observation_space = (
-            edges if mode is ObservationMode.EDGES else scan if mode is ObservationMode.SCAN else spaces.Dict({"edges": edges, "scan": scan})
+            edges
+            if mode is ObservationMode.EDGES
+            else scan
+            if mode is ObservationMode.SCAN
+            else spaces.Dict({"edges": edges, "scan": scan})
         )
         self._detector = EdgeDetector(cfg.lidar.angles, cfg.detector)
         self._detector_heading = -math.radians(cfg.lidar.mount_heading_deg)
@@ -156,9 +162,13 @@ class MineNavEnv(gym.Env):
         self._time = 0.0
         self._s = 0.0
         self._s, _, _ = self._world.route_state(start[0], start[1], start[2], 0.0)
-        self._time_limit = task.time_limit or default_time_limit(self._world.route_length, self.config.vehicle.max_speed)
+        self._time_limit = task.time_limit or default_time_limit(
+            self._world.route_length, self.config.vehicle.max_speed
+        )
         obs, info = self._observe()
-        info["reward_terms"] = dict.fromkeys(("progress", "lateral", "heading", "effort", "collision", "off_route", "goal"), 0.0)
+        info["reward_terms"] = dict.fromkeys(
+            ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal"), 0.0
+        )
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -170,7 +180,7 @@ class MineNavEnv(gym.Env):
         a = self._check_action(action)
         vcfg = self.config.vehicle
         s_before = self._s
-        world.step(float(a[0]) * vcfg.max_articulation_rate, (float(a[1]) + 1.0) * 0.5 * vcfg.max_speed)
+        world.step(a[0] * vcfg.max_articulation_rate, (a[1] + 1.0) * 0.5 * vcfg.max_speed)
         self._time += self.config.physics.dt
         obs, info = self._observe()
         success = info["distance_to_goal"] <= self.config.task.goal_tolerance
@@ -180,7 +190,7 @@ class MineNavEnv(gym.Env):
             "progress": self._s - s_before,
             "lateral": abs(info["lateral_error"]),
             "heading": abs(info["heading_error"]),
-            "effort": float(a[0]) ** 2,
+            "effort": a[0] ** 2,
             "collision": float(collision),
             "off_route": float(off_route and not collision),
             "goal": float(success and not collision),
@@ -202,7 +212,11 @@ class MineNavEnv(gym.Env):
             self.render()
         return obs, float(reward), terminated, truncated, info
 
-    def _check_action(self, action: Any) -> np.ndarray:
+    def _check_action(self, action: Any) -> tuple[float, float]:
+        if isinstance(action, np.ndarray) and action.shape == (2,):
+            a0, a1 = float(action[0]), float(action[1])
+            if math.isfinite(a0) and math.isfinite(a1):
+                return max(-1.0, min(1.0, a0)), max(-1.0, min(1.0, a1))
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
@@ -211,7 +225,7 @@ class MineNavEnv(gym.Env):
             raise ValueError(f"MineNav-v0: action must have shape (2,), got shape {a.shape}")
         if not np.isfinite(a).all():
             raise ValueError(f"MineNav-v0: action must be finite, got {a.tolist()}")
-        return np.clip(a, -1.0, 1.0)
+        return float(np.clip(a[0], -1.0, 1.0)), float(np.clip(a[1], -1.0, 1.0))
 
     # ------------------------------------------------------------------ observation
 
@@ -244,7 +258,7 @@ class MineNavEnv(gym.Env):
             scan = ranges if self._n_scan == ranges.shape[0] else np.minimum.reduceat(ranges, self._groups)
             parts["scan"] = (scan / self.config.lidar.range_max).astype(np.float32)
         obs = parts if mode is ObservationMode.BOTH else parts[mode.value]
-        left, right = world.true_walls(sensor)
+        left_d, left_a, right_d, right_a = world.true_walls(sensor)
         info = {
             "lateral_error": lateral,
             "heading_error": heading_error,
@@ -253,10 +267,10 @@ class MineNavEnv(gym.Env):
             "collision": world.collided,
             "success": False,
             "off_route": False,
-            "true_left_distance": left.distance,
-            "true_left_angle": left.angle,
-            "true_right_distance": right.distance,
-            "true_right_angle": right.angle,
+            "true_left_distance": left_d,
+            "true_left_angle": left_a,
+            "true_right_distance": right_d,
+            "true_right_angle": right_a,
             "route_command": int(command),
             "speed": speed,
             "articulation": articulation,
@@ -303,7 +317,9 @@ class MineNavEnv(gym.Env):
         for rec in self._detector.last_lines:
             if rec[0] > 0:
                 p = np.array([[rec[3], rec[4]], [rec[5], rec[6]]])
-                lines.append(np.column_stack([sensor[0] + c * p[:, 0] - s * p[:, 1], sensor[1] + s * p[:, 0] + c * p[:, 1]]))
+                lines.append(
+                    np.column_stack([sensor[0] + c * p[:, 0] - s * p[:, 1], sensor[1] + s * p[:, 0] + c * p[:, 1]])
+                )
         frame = self._renderer.draw(self._world.snapshot(self._last_scan, lines))
         return frame if self.render_mode == "rgb_array" else None
 
@@ -318,4 +334,4 @@ class MineNavEnv(gym.Env):
         return state
 
 
-__all__ = ["MineNavEnv", "Command", "N_EDGE_OBS"]
+__all__ = ["N_EDGE_OBS", "Command", "MineNavEnv"]

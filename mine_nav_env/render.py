@@ -59,12 +59,16 @@ class Renderer:
         a = self._to_px(segs[:, 0:2], centre)
         b = self._to_px(segs[:, 2:4], centre)
         visible = ~(((a < 0) & (b < 0)) | ((a > self.size) & (b > self.size))).any(axis=1)
-        for p, q in zip(a[visible].tolist(), b[visible].tolist()):
+        for p, q in zip(a[visible].tolist(), b[visible].tolist(), strict=False):
             pg.draw.line(surf, ROCK, p, q, 3)
         v = snap.vehicle
         rear_colour = (255, 60, 60) if snap.collision else REAR
-        pg.draw.polygon(surf, rear_colour, self._to_px(self._body(snap.rear, -v.rear_overhang, 0.0, v.width), centre).tolist())
-        pg.draw.polygon(surf, FRONT, self._to_px(self._body(snap.front, 0.0, v.front_overhang, v.width), centre).tolist())
+        pg.draw.polygon(
+            surf, rear_colour, self._to_px(self._body(snap.rear, -v.rear_overhang, 0.0, v.width), centre).tolist()
+        )
+        pg.draw.polygon(
+            surf, FRONT, self._to_px(self._body(snap.front, 0.0, v.front_overhang, v.width), centre).tolist()
+        )
         for p in self._to_px(snap.scan_points, centre).astype(int).tolist():
             surf.fill(POINTS, (p[0] - 1, p[1] - 1, 3, 3))
         for line in snap.edge_lines:

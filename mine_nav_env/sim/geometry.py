@@ -50,7 +50,7 @@ def resample(polyline: np.ndarray, spacing: float) -> np.ndarray:
     s = cumulative_length(polyline)
     if s[-1] <= 0:
         return polyline.copy()
-    n = max(int(math.ceil(s[-1] / spacing)), 1)
+    n = max(math.ceil(s[-1] / spacing), 1)
     t = np.linspace(0.0, s[-1], n + 1)
     t = np.unique(np.concatenate([t, s]))
     return np.column_stack([np.interp(t, s, polyline[:, 0]), np.interp(t, s, polyline[:, 1])])

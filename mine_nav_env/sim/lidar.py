@@ -10,15 +10,16 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numba
 import numpy as np
 
+from detector._kernel import _uniform
 from detector._options import in_range, positive
 
 
-class LidarPreset(str, Enum):
+class LidarPreset(StrEnum):
     """Scanners used on loaders (datasheet values, see shared/reference/lhd_and_sensors.md)."""
 
     LMS111 = "lms111"
@@ -77,7 +78,7 @@ class LidarConfig:
     @property
     def n_beams(self) -> int:
         """Number of beams: fov / resolution + 1 (one fewer for a full circle)."""
-        n = int(round(self.fov_deg / self.resolution_deg))
+        n = round(self.fov_deg / self.resolution_deg)
         return n if self.fov_deg >= 360.0 else n + 1
 
     @property
@@ -111,6 +112,23 @@ _PRESETS: dict[LidarPreset, dict[str, object]] = {
 }
 
 
+@numba.njit(cache=True, inline="always")
+def _fast_atan2(y: float, x: float) -> float:
+    """atan2 to within 2e-5 rad (minimax polynomial); only used to bound which beams a segment spans."""
+    ax, ay = abs(x), abs(y)
+    mx = max(ax, ay)
+    if mx == 0.0:
+        return 0.0
+    a = min(ax, ay) / mx
+    s = a * a
+    r = a * (0.99997726 + s * (-0.33262347 + s * (0.19354346 + s * (-0.11643287 + s * (0.05265332 - s * 0.01172120)))))
+    if ay > ax:
+        r = 0.5 * math.pi - r
+    if x < 0.0:
+        r = math.pi - r
+    return -r if y < 0.0 else r
+
+
 @numba.njit(cache=True)
 def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_max, out, hit):
     """Fill ``out`` with the exact nearest hit per beam (range_max if none) and ``hit`` with the segment."""
@@ -126,23 +144,31 @@ def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_ma
         dx2, dy2 = segs[j, 2] - sx, segs[j, 3] - sy
         ax, ay = c * dx1 + s * dy1, -s * dx1 + c * dy1
         bx, by = c * dx2 + s * dy2, -s * dx2 + c * dy2
+        # cull segments wholly beyond range: first by bounding box, then by exact distance
+        if (
+            min(ax, bx) >= range_max
+            or max(ax, bx) <= -range_max
+            or min(ay, by) >= range_max
+            or max(ay, by) <= -range_max
+        ):
+            continue
         ex, ey = bx - ax, by - ay
-        # cull segments wholly beyond range (distance from the origin to the segment)
         ll = ex * ex + ey * ey
         t = -(ax * ex + ay * ey) / ll
         t = min(1.0, max(0.0, t))
         px, py = ax + t * ex, ay + t * ey
         if px * px + py * py >= range_max * range_max:
             continue
-        a0 = math.atan2(ay, ax)
-        span = math.atan2(ax * by - ay * bx, ax * bx + ay * by)  # signed bearing sweep a -> b
+        a0 = _fast_atan2(ay, ax)
+        span = _fast_atan2(ax * by - ay * bx, ax * bx + ay * by)  # signed bearing sweep a -> b
         lo = a0 if span >= 0 else a0 + span
         width = abs(span)
         rel = (lo - angle_min) % two_pi
         for wrap in range(2):
             r0 = rel - wrap * two_pi
-            i0 = int(math.ceil(r0 / angle_inc - 1e-9)) - 1
-            i1 = int(math.floor((r0 + width) / angle_inc + 1e-9)) + 1
+            # the slack covers the approximate bearings; the u test below is exact
+            i0 = math.ceil((r0 - 1e-4) / angle_inc)
+            i1 = math.floor((r0 + width + 1e-4) / angle_inc)
             if i1 < 0 or i0 >= n_beams:
                 continue
             i0 = max(i0, 0)
@@ -153,7 +179,7 @@ def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_ma
                 if den == 0.0:
                     continue
                 u = (dyr * ax - dxr * ay) / den  # position along the segment, 0..1
-                if u < 0.0 or u > 1.0:
+                if u < -1e-9 or u > 1.0 + 1e-9:  # tolerance: a beam through a joint of two segments must hit
                     continue
                 rng_ = (ax * ey - ay * ex) / den
                 if 0.0 < rng_ < out[k]:
@@ -169,29 +195,52 @@ def raycast(
     cos_tab, sin_tab = config.direction_table
     out = np.empty(cos_tab.shape[0])
     hit = np.empty(cos_tab.shape[0], dtype=np.int64)
-    _raycast(segments, x, y, heading, config.angle_min, config.angle_increment, cos_tab, sin_tab, config.range_max, out, hit)
+    _raycast(
+        segments, x, y, heading, config.angle_min, config.angle_increment, cos_tab, sin_tab, config.range_max, out, hit
+    )
     return out, hit
 
 
-def apply_noise(ranges: np.ndarray, config: LidarConfig, rng: np.random.Generator) -> np.ndarray:
-    """Add Gaussian range noise, dust returns and dropouts in place, drawing only from ``rng``."""
-    n = ranges.shape[0]
-    if config.range_sigma > 0:
-        valid = ranges < config.range_max
-        ranges += np.where(valid, rng.normal(0.0, config.range_sigma, n), 0.0)
-    if config.dust_prob > 0:
-        dust = rng.random(n) < config.dust_prob
-        if dust.any():
-            u = rng.random(int(dust.sum()))
-            ranges[dust] = config.range_min + u * (ranges[dust] - config.range_min)
-    if config.dropout_prob > 0:
-        ranges[rng.random(n) < config.dropout_prob] = config.range_max
-    np.clip(ranges, config.range_min, config.range_max, out=ranges)
+@numba.njit(cache=True)
+def _noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax):
+    state = np.empty(1, dtype=np.uint64)
+    state[0] = np.uint64(seed) | np.uint64(1)
+    spare, have_spare = 0.0, False
+    for k in range(ranges.shape[0]):
+        r = ranges[k]
+        if sigma > 0.0 and r < rmax:
+            if have_spare:
+                g, have_spare = spare, False
+            else:  # Marsaglia polar method: two normals per accepted pair
+                while True:
+                    u = 2.0 * _uniform(state) - 1.0
+                    v = 2.0 * _uniform(state) - 1.0
+                    q = u * u + v * v
+                    if 0.0 < q < 1.0:
+                        break
+                f = math.sqrt(-2.0 * math.log(q) / q)
+                g, spare, have_spare = u * f, v * f, True
+            r += sigma * g
+        if dust_p > 0.0 and _uniform(state) < dust_p:
+            r = rmin + _uniform(state) * (min(r, rmax) - rmin)
+        if drop_p > 0.0 and _uniform(state) < drop_p:
+            r = rmax
+        ranges[k] = min(rmax, max(rmin, r))
+
+
+def apply_noise(ranges: np.ndarray, config: LidarConfig, rng: np.random.Generator | int) -> np.ndarray:
+    """Add Gaussian range noise, dust returns and dropouts in place.
+
+    The noise stream is seeded by one draw from ``rng`` (or by ``rng`` itself when it is an int),
+    so a scan is a deterministic function of the generator's state.
+    """
+    seed = int(rng.integers(1, 2**63 - 1)) if isinstance(rng, np.random.Generator) else int(rng)
+    _noise(ranges, seed, config.range_sigma, config.dust_prob, config.dropout_prob, config.range_min, config.range_max)
     return ranges
 
 
 def scan(
-    segments: np.ndarray, pose: tuple[float, float, float], config: LidarConfig, rng: np.random.Generator | None
+    segments: np.ndarray, pose: tuple[float, float, float], config: LidarConfig, rng: np.random.Generator | int | None
 ) -> np.ndarray:
     """One scan from the sensor pose (x, y, heading) in the world frame: ranges in metres.
 

@@ -10,7 +10,7 @@ import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum
+from enum import IntEnum, StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +33,7 @@ class Command(IntEnum):
     RIGHT = 2
 
 
-class Family(str, Enum):
+class Family(StrEnum):
     """Built-in scenario families (the paper's six scenes plus ``mixed`` for training)."""
 
     STRAIGHT = "straight"
@@ -120,7 +120,7 @@ def roughen(walls: tuple[np.ndarray, ...], roughness: Roughness) -> tuple[np.nda
     for wall in walls:
         pts = resample(wall, spacing)
         n = len(pts)
-        half = max(1, int(round(2.0 * roughness.correlation_length / spacing)))
+        half = max(1, round(2.0 * roughness.correlation_length / spacing))
         kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * spacing / roughness.correlation_length) ** 2)
         white = rng.standard_normal(n + 2 * half)
         noise = np.convolve(white, kernel, mode="valid")[:n] / math.sqrt((kernel**2).sum())
@@ -246,7 +246,9 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise ScenarioError(f"{path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'YAML'}: {exc}") from None
+        raise ScenarioError(
+            f"{path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'YAML'}: {exc}"
+        ) from None
     return scenario_from_dict(data, str(path))
 
 
@@ -320,7 +322,7 @@ class _Builder:
 
     def straight(self, length: float) -> None:
         d = np.array([math.cos(self.heading), math.sin(self.heading)])
-        n = max(1, int(math.ceil(length / 2.0)))
+        n = max(1, math.ceil(length / 2.0))
         x, y = self.pts[-1]
         for k in range(1, n + 1):
             self.pts.append((x + float(d[0]) * length * k / n, y + float(d[1]) * length * k / n))
@@ -331,7 +333,7 @@ class _Builder:
         cx = self.pos[0] - sign * radius * math.sin(self.heading)
         cy = self.pos[1] + sign * radius * math.cos(self.heading)
         a0 = self.heading - sign * math.pi / 2.0
-        n = max(2, int(math.ceil(abs(angle) * radius / 0.5)))
+        n = max(2, math.ceil(abs(angle) * radius / 0.5))
         for k in range(1, n + 1):
             a = a0 + angle * k / n
             self.pts.append((cx + radius * math.cos(a), cy + radius * math.sin(a)))
@@ -341,7 +343,7 @@ class _Builder:
         piece = self.pts[self._piece_start :]
         if len(piece) >= 2:
             self.areas.append(LineString(piece).buffer(self.width / 2.0, cap_style="flat", join_style="round"))
-        self._piece_start = len(self.pts) - 1
+        self._piece_start = max(0, len(self.pts) - 2)  # overlap one segment: no sliver between pieces
 
     def junction(
         self,
@@ -380,9 +382,9 @@ class _Builder:
             self._close_piece()
             self.junctions.append((route_s, Command.LEFT if taken[0] > 0 else Command.RIGHT))
             self.arc(radius, taken[0])
-            if through:
+            if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
-                self.areas.append(LineString([centre, tip]).buffer(w / 2.0, cap_style="flat"))
+                self.areas.append(LineString([centre - tangent * d, tip]).buffer(w / 2.0, cap_style="flat"))
             self._close_piece()
             self.width = taken[1]
             self.straight(w)
@@ -417,7 +419,7 @@ class _Builder:
         area = unary_union(self.areas)
         if area.geom_type != "Polygon":
             raise _Retry
-        rings = [area.exterior] + list(area.interiors)
+        rings = [area.exterior, *list(area.interiors)]
         walls = tuple(np.asarray(shapely.simplify(r, 0.01).coords)[:, :2] for r in rings)
         full = np.array(self.pts)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(full, axis=0).T))])
@@ -432,7 +434,9 @@ class _Builder:
             raise _Retry
         h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
         junctions = tuple(Junction(js, c) for js, c in self.junctions)
-        return Scenario(walls, route, (float(route[0, 0]), float(route[0, 1]), h), junctions, roughness, name, self.width)
+        return Scenario(
+            walls, route, (float(route[0, 0]), float(route[0, 1]), h), junctions, roughness, name, self.width
+        )
 
     branch_length: float = 15.0
 
@@ -508,7 +512,9 @@ def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConf
             else:
                 b.straight(10.0)
                 for _piece in range(int(rng.integers(3, 6))):
-                    kind = rng.choice(["straight", "turn", "intersection", "irregular", "stope"], p=[0.2, 0.25, 0.3, 0.15, 0.1])
+                    kind = rng.choice(
+                        ["straight", "turn", "intersection", "irregular", "stope"], p=[0.2, 0.25, 0.3, 0.15, 0.1]
+                    )
                     if kind == "straight":
                         b.straight(float(rng.uniform(15.0, 35.0)))
                     elif kind == "turn":

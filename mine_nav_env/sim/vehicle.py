@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
 
 from detector._options import positive
 
@@ -141,7 +142,10 @@ class ArticulatedVehicle:
         space.add(self.steer, limit, pivot)
         self._rails = []
         # The friction limit takes each body's weight as its axle's load.
-        for body, anchor, load in ((self.front, (self._l1, 0.0), c.front_mass), (self.rear, (-self._l2, 0.0), c.rear_mass)):
+        for body, anchor, load in (
+            (self.front, (self._l1, 0.0), c.front_mass),
+            (self.rear, (-self._l2, 0.0), c.rear_mass),
+        ):
             rail = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
             groove = pymunk.GrooveJoint(rail, body, (-1.0, 0.0), (1.0, 0.0), anchor)
             groove.max_force = c.lateral_friction * GRAVITY * load
@@ -151,7 +155,22 @@ class ArticulatedVehicle:
         self.speed_command = 0.0
         self.articulation_rate_command = 0.0
         self._drive = 0.0
+        # Hot path: pymunk's public accessors cost ~1.5 us each here (Vec2d, checks), so the
+        # per-sub-step code calls the same chipmunk functions they wrap directly.
+        self._bind()
         self._lay_rails()
+
+    def _bind(self) -> None:
+        self._hf, self._hr = self.front._body, self.rear._body
+        self._hrails = [rail._body for rail in self._rails]
+
+    # pickling (pymunk pickles the bodies and constraints; the raw chipmunk handles are re-bound)
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k not in ("_hf", "_hr", "_hrails")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     def command(self, articulation_rate: float, speed: float) -> None:
         """Hold an articulation-rate (rad/s) and speed (m/s) command, clipped to the limits."""
@@ -160,14 +179,19 @@ class ArticulatedVehicle:
         self.speed_command = max(0.0, min(c.max_speed, speed))
         self.steer.rate = self.articulation_rate_command
 
-    def _lay_rails(self) -> None:
-        x, y = self.front.position
-        af, ar = self.front.angle, self.rear.angle
-        rail_f, rail_r = self._rails
-        rail_f.position = (x + self._l1 * math.cos(af), y + self._l1 * math.sin(af))
-        rail_f.angle = af
-        rail_r.position = (x - self._l2 * math.cos(ar), y - self._l2 * math.sin(ar))
-        rail_r.angle = ar
+    def _lay_rails(self, dt: float = 0.0) -> None:
+        """Lay each rail under its axle, along the body's heading at the middle of the coming step.
+
+        Using the mid-step heading (angle + omega dt / 2) makes the no-slip constraint second-order
+        accurate in dt; the current heading alone lags the turn by half a step.
+        """
+        p = _cp.cpBodyGetPosition(self._hf)
+        af, ar = _cp.cpBodyGetAngle(self._hf), _cp.cpBodyGetAngle(self._hr)
+        rail_f, rail_r = self._hrails
+        _cp.cpBodySetPosition(rail_f, (p.x + self._l1 * math.cos(af), p.y + self._l1 * math.sin(af)))
+        _cp.cpBodySetAngle(rail_f, af + 0.5 * dt * _cp.cpBodyGetAngularVelocity(self._hf))
+        _cp.cpBodySetPosition(rail_r, (p.x - self._l2 * math.cos(ar), p.y - self._l2 * math.sin(ar)))
+        _cp.cpBodySetAngle(rail_r, ar + 0.5 * dt * _cp.cpBodyGetAngularVelocity(self._hr))
 
     def update_drive(self) -> None:
         """Set the drive/brake force from the speed error; held until the next call (one control step)."""
@@ -175,38 +199,25 @@ class ArticulatedVehicle:
         force = c.speed_gain * self._mass * (self.speed_command - self.speed)
         self._drive = 0.5 * max(-c.max_brake_decel * self._mass, min(c.max_drive_accel * self._mass, force))
 
-    def before_substep(self) -> None:
-        """Re-lay the no-slip rails and apply the held drive force (split over both axles)."""
-        self._lay_rails()
-        self.front.apply_force_at_local_point((self._drive, 0.0), (self._l1, 0.0))
-        self.rear.apply_force_at_local_point((self._drive, 0.0), (-self._l2, 0.0))
-
-    def state(self) -> tuple[float, ...]:
-        """Full dynamic state (positions, angles, velocities, commands) for pickling."""
-        f, r = self.front, self.rear
-        return (
-            *f.position, f.angle, *f.velocity, f.angular_velocity,
-            *r.position, r.angle, *r.velocity, r.angular_velocity,
-            self.articulation_rate_command, self.speed_command, self._drive,
-        )  # fmt: skip
-
-    def set_state(self, state: tuple[float, ...]) -> None:
-        """Restore a state from :meth:`state`."""
-        for body, k in ((self.front, 0), (self.rear, 6)):
-            body.position = state[k : k + 2]
-            body.angle = state[k + 2]
-            body.velocity = state[k + 3 : k + 5]
-            body.angular_velocity = state[k + 5]
-        self.command(state[12], state[13])
-        self._drive = state[14]
-        self._lay_rails()
+    def before_substep(self, dt: float) -> None:
+        """Re-lay the no-slip rails for a sub-step of ``dt`` s and apply the held drive force."""
+        self._lay_rails(dt)
+        _cp.cpBodyApplyForceAtLocalPoint(self._hf, (self._drive, 0.0), (self._l1, 0.0))
+        _cp.cpBodyApplyForceAtLocalPoint(self._hr, (self._drive, 0.0), (-self._l2, 0.0))
 
     @property
     def speed(self) -> float:
         """Signed longitudinal speed of the front axle, m/s."""
-        return self.front.velocity_at_local_point((self._l1, 0.0)).dot(self.front.rotation_vector)
+        v = _cp.cpBodyGetVelocityAtLocalPoint(self._hf, (self._l1, 0.0))
+        a = _cp.cpBodyGetAngle(self._hf)
+        return v.x * math.cos(a) + v.y * math.sin(a)
 
     @property
     def articulation(self) -> float:
         """Articulation angle gamma = front heading - rear heading, rad."""
-        return self.front.angle - self.rear.angle
+        return _cp.cpBodyGetAngle(self._hf) - _cp.cpBodyGetAngle(self._hr)
+
+    def pose(self) -> tuple[float, float, float, float]:
+        """(x, y) of the articulation joint, front heading, rear heading (m, m, rad, rad)."""
+        p = _cp.cpBodyGetPosition(self._hf)
+        return p.x, p.y, _cp.cpBodyGetAngle(self._hf), _cp.cpBodyGetAngle(self._hr)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 import pymunk
 
@@ -38,14 +40,27 @@ class PhysicsConfig:
         return 1.0 / self.control_hz
 
 
-@dataclass(frozen=True)
-class WallTruth:
-    """The true wall beside the sensor, in the sensor frame (for judging a detector)."""
-
-    distance: float
-    """Perpendicular distance from the sensor to the wall line, m (nan: no wall in range)."""
-    angle: float
-    """Wall direction in the sensor frame, rad in (-pi/2, pi/2] (nan: none)."""
+@numba.njit(cache=True)
+def _wall_truth(segs, sx, sy, sth, range_max):
+    # two beams, at -90 deg (right) and +90 deg (left)
+    cos_t = np.zeros(2)
+    sin_t = np.array([-1.0, 1.0])
+    ranges = np.empty(2)
+    hit = np.empty(2, dtype=np.int64)
+    out = np.full(4, np.nan)
+    lidar._raycast(segs, sx, sy, sth, -0.5 * math.pi, math.pi, cos_t, sin_t, range_max, ranges, hit)
+    for side in range(2):  # left first
+        j = hit[1 - side]
+        if j < 0:
+            continue
+        x1, y1, x2, y2 = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
+        ang = (math.atan2(y2 - y1, x2 - x1) - sth + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+        if ang == -0.5 * math.pi:
+            ang = 0.5 * math.pi
+        length = math.hypot(x2 - x1, y2 - y1)
+        out[2 * side] = abs((x2 - x1) * (y1 - sy) - (y2 - y1) * (x1 - sx)) / length
+        out[2 * side + 1] = ang
+    return out[0], out[1], out[2], out[3]
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +76,10 @@ class Snapshot:
     scan_points: np.ndarray
     edge_lines: list[np.ndarray] = field(default_factory=list)
     collision: bool = False
+
+
+STREAM_RADIUS = 14.0  # m: wall segments this close to the joint are in the physics space
+STREAM_EVERY = 2.0  # m: re-select them after the loader has moved this far
 
 
 class World:
@@ -83,38 +102,49 @@ class World:
         self.route = np.ascontiguousarray(scenario.route, dtype=np.float64)
         self.route_s = cumulative_length(self.route)
         self.route_length = float(self.route_s[-1])
-        self._junction_s = np.array([j.s for j in scenario.junctions])
+        self._junction_s = [j.s for j in scenario.junctions]
         self._junction_cmd = [j.command for j in scenario.junctions]
         self._build(start or scenario.start)
 
     def _build(self, start: tuple[float, float, float]) -> None:
         self.space = space = pymunk.Space()
-        radius = self.physics.wall_thickness / 2.0
-        for x1, y1, x2, y2 in self.segments:
-            seg = pymunk.Segment(space.static_body, (x1, y1), (x2, y2), radius)
-            seg.collision_type = WALL_COLLISION_TYPE
-            space.add(seg)
         self.collided = False
         space.on_collision(VEHICLE_COLLISION_TYPE, WALL_COLLISION_TYPE, begin=self._on_contact)
         self.vehicle = ArticulatedVehicle(space, self.vehicle_config, *start)
         self._sub_dt = self.physics.dt / self.physics.substeps
+        segs = self.segments
+        self._mid = 0.5 * (segs[:, 0:2] + segs[:, 2:4])
+        self._half = 0.5 * np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
+        self._shapes: dict[int, pymunk.Segment] = {}
+        self._active: set[int] = set()
+        self._streamed_at = (math.inf, math.inf)
+        self._stream_walls(start[0], start[1])
+
+    def _stream_walls(self, x: float, y: float) -> None:
+        """Keep the wall segments within STREAM_RADIUS of the loader in the pymunk space.
+
+        Creating a pymunk shape costs ~15 us in Python, so a roadway's thousand segments are added
+        lazily as the loader approaches them instead of all at reset; far ones are removed.
+        """
+        if math.hypot(x - self._streamed_at[0], y - self._streamed_at[1]) < STREAM_EVERY:
+            return
+        self._streamed_at = (x, y)
+        near = np.hypot(self._mid[:, 0] - x, self._mid[:, 1] - y) < STREAM_RADIUS + self._half
+        want = set(np.flatnonzero(near).tolist())
+        radius = self.physics.wall_thickness / 2.0
+        for i in want - self._active:
+            shape = self._shapes.get(i)
+            if shape is None:
+                x1, y1, x2, y2 = self.segments[i]
+                shape = self._shapes[i] = pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), radius)
+                shape.collision_type = WALL_COLLISION_TYPE
+            self.space.add(shape)
+        for i in self._active - want:
+            self.space.remove(self._shapes[i])
+        self._active = want
 
     def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         self.collided = True
-
-    # pickling: pymunk callbacks hold bound methods, so rebuild the space from the state
-    def __getstate__(self) -> dict:
-        state = {k: v for k, v in self.__dict__.items() if k not in ("space", "vehicle")}
-        state["_vehicle_state"] = self.vehicle.state()
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        vehicle_state = state.pop("_vehicle_state")
-        collided = state["collided"]
-        self.__dict__.update(state)
-        self._build((0.0, 0.0, 0.0))
-        self.vehicle.set_state(vehicle_state)
-        self.collided = collided
 
     def step(self, articulation_rate: float, speed: float) -> None:
         """Advance one control period holding the commands (rad/s, m/s)."""
@@ -122,15 +152,17 @@ class World:
         v.command(articulation_rate, speed)
         v.update_drive()
         for _ in range(self.physics.substeps):
-            v.before_substep()
+            v.before_substep(self._sub_dt)
             self.space.step(self._sub_dt)
+        x, y, _, _ = v.pose()
+        self._stream_walls(x, y)
 
     # ---------------------------------------------------------------- state read-outs
 
     def poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """(x, y, heading) of the articulation joint with the front heading, and with the rear heading."""
-        x, y = self.vehicle.front.position
-        return (x, y, self.vehicle.front.angle), (x, y, self.vehicle.rear.angle)
+        x, y, af, ar = self.vehicle.pose()
+        return (x, y, af), (x, y, ar)
 
     def sensor_pose(self, front: tuple[float, float, float] | None = None) -> tuple[float, float, float]:
         """World pose of the lidar on the front body."""
@@ -158,32 +190,16 @@ class World:
 
     def next_command(self, s: float) -> Command:
         """The command at the next junction ahead (until its centre is passed); STRAIGHT when none."""
-        ahead = np.nonzero(self._junction_s > s)[0]
-        return self._junction_cmd[ahead[0]] if len(ahead) else Command.STRAIGHT
+        i = bisect.bisect_right(self._junction_s, s)
+        return self._junction_cmd[i] if i < len(self._junction_cmd) else Command.STRAIGHT
 
-    def true_walls(self, sensor: tuple[float, float, float]) -> tuple[WallTruth, WallTruth]:
-        """The nominal walls struck by the beams at +-90 deg from the sensor, as (left, right) lines."""
-        out = []
-        cos_t, sin_t = np.array([0.0, 0.0]), np.array([-1.0, 1.0])
-        ranges = np.empty(2)
-        hit = np.empty(2, dtype=np.int64)
-        lidar._raycast(
-            self.nominal_segments, *sensor, -math.pi / 2, math.pi, cos_t, sin_t, self.lidar_config.range_max, ranges, hit
-        )
-        for k in (1, 0):  # left (+90 deg) first
-            if hit[k] < 0:
-                out.append(WallTruth(math.nan, math.nan))
-                continue
-            x1, y1, x2, y2 = self.nominal_segments[hit[k]]
-            ang = wrap_angle(math.atan2(y2 - y1, x2 - x1) - sensor[2])
-            if ang <= -math.pi / 2:
-                ang += math.pi
-            elif ang > math.pi / 2:
-                ang -= math.pi
-            length = math.hypot(x2 - x1, y2 - y1)
-            dist = abs((x2 - x1) * (y1 - sensor[1]) - (y2 - y1) * (x1 - sensor[0])) / length
-            out.append(WallTruth(dist, ang))
-        return out[0], out[1]
+    def true_walls(self, sensor: tuple[float, float, float]) -> tuple[float, float, float, float]:
+        """The nominal walls struck by the beams at +-90 deg from the sensor, in the sensor frame.
+
+        Returns (left distance, left angle, right distance, right angle): perpendicular distance
+        to the struck segment's line (m) and its direction (rad, in (-pi/2, pi/2]); NaN if none.
+        """
+        return _wall_truth(self.nominal_segments, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
 
     def snapshot(self, scan: np.ndarray | None = None, edge_lines: list[np.ndarray] | None = None) -> Snapshot:
         """Copy out what a renderer needs."""

@@ -1,0 +1,207 @@
+import math
+import pickle
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+from gymnasium.utils.env_checker import check_env
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from stable_baselines3.common.vec_env import SubprocVecEnv
+
+import mine_nav_env
+from mine_nav_env import FAMILIES, MineNavEnv
+
+STRAIGHT_FILE = {
+    "name": "drift",
+    "walls": [[[-8, 2.5], [60, 2.5], [60, -2.5], [-8, -2.5], [-8, 2.5]]],
+    "route": [[0, 0], [50, 0]],
+}
+
+
+@pytest.fixture
+def drift_file(tmp_path: Path) -> Path:
+    p = tmp_path / "drift.yaml"
+    p.write_text(yaml.safe_dump(STRAIGHT_FILE))
+    return p
+
+
+@pytest.mark.parametrize("observation", ["edges", "scan", "both"])
+def test_check_env_every_observation_mode_without_warnings(observation: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make("MineNav-v0", observation=observation, scan_beams=90)
+        check_env(env.unwrapped)
+        sb3_check_env(MineNavEnv(observation=observation, scan_beams=90), warn=True)
+
+
+def test_spaces() -> None:
+    env = MineNavEnv(observation="scan")
+    assert env.observation_space.shape == (541,)
+    assert MineNavEnv(observation="scan", scan_beams=60).observation_space.shape == (60,)
+    assert MineNavEnv().observation_space.shape == (14,)
+    assert env.action_space.shape == (2,)
+
+
+def _rollout(env: gym.Env, seed: int, n: int = 40) -> list[np.ndarray]:
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    act_rng = np.random.default_rng(123)
+    for _ in range(n):
+        obs, _, term, trunc, _ = env.step(act_rng.uniform(-1, 1, 2).astype(np.float32))
+        out.append(obs)
+        if term or trunc:
+            obs, _ = env.reset()
+            out.append(obs)
+    return out
+
+
+@pytest.mark.parametrize("observation", ["edges", "scan"])
+def test_same_seed_bitwise_identical(observation: str) -> None:
+    a = _rollout(MineNavEnv(observation=observation, scenario="mixed"), 5)
+    b = _rollout(MineNavEnv(observation=observation, scenario="mixed"), 5)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    c = _rollout(MineNavEnv(observation=observation, scenario="mixed"), 6)
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=False))
+
+
+def test_pickle_round_trip_continues_the_episode() -> None:
+    # pymunk rebuilds the space on unpickling (solver order may differ): equal to rounding
+    env = MineNavEnv(scenario="turn")
+    env.reset(seed=3)
+    clone = pickle.loads(pickle.dumps(env))
+    for _ in range(30):
+        a = np.array([0.3, 0.5], dtype=np.float32)
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = clone.step(a)
+        np.testing.assert_allclose(o1, o2, atol=1e-5)
+        assert r1 == pytest.approx(r2, abs=1e-9)
+
+
+def test_async_vector_env_and_subproc() -> None:
+    venv = gym.make_vec("MineNav-v0", num_envs=2, vectorization_mode="async", scenario="straight")
+    obs, _ = venv.reset(seed=0)
+    assert obs.shape == (2, 14)
+    obs, rew, _term, _trunc, info = venv.step(np.zeros((2, 2), np.float32))
+    assert np.isfinite(rew).all() and "lateral_error" in info
+    venv.close()
+    sub = SubprocVecEnv([lambda: MineNavEnv(scenario="straight") for _ in range(2)])
+    obs = sub.reset()
+    obs, rew, _done, infos = sub.step(np.zeros((2, 2), np.float32))
+    assert obs.shape == (2, 14) and len(infos) == 2
+    sub.close()
+
+
+@pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros(3), [[0.0, 0.0]], "go"])
+def test_bad_action_raises_and_leaves_state(bad: object) -> None:
+    env = MineNavEnv(scenario="straight")
+    env.reset(seed=0)
+    env.step(np.array([0.2, 0.5], dtype=np.float32))
+    before = env.unwrapped._world.vehicle.pose(), env.np_random.bit_generator.state
+    with pytest.raises(ValueError, match="action"):
+        env.step(bad)
+    after = env.unwrapped._world.vehicle.pose(), env.np_random.bit_generator.state
+    assert before == after
+
+
+def test_render_frame_shape_and_not_blank() -> None:
+    env = gym.make("MineNav-v0", scenario="intersection", render_mode="rgb_array")
+    env.reset(seed=1)
+    env.step(np.array([0.0, 0.5], dtype=np.float32))
+    frame = env.render()
+    assert frame.shape == (600, 600, 3) and frame.dtype == np.uint8
+    colours = np.unique(frame.reshape(-1, 3), axis=0)
+    assert len(colours) > 4, "walls, bodies, points and edges are drawn"
+    env.close()
+
+
+def test_scenario_file_list_and_reset_option(drift_file: Path) -> None:
+    env = MineNavEnv(scenario=[str(drift_file), "turn"])
+    names = set()
+    for seed in range(8):
+        env.reset(seed=seed)
+        names.add(env.scenario.name)
+    assert names == {"drift", "turn"}
+    env.reset(seed=0, options={"scenario": "stope"})
+    assert env.scenario.name == "stope"
+
+
+def test_bad_options_list_valid_ones() -> None:
+    with pytest.raises(ValueError, match="valid options"):
+        MineNavEnv(wheels=6)
+    with pytest.raises(ValueError, match=r"valid options: \['edges', 'scan', 'both'\]"):
+        MineNavEnv(observation="camera")
+    with pytest.raises(ValueError, match="unknown option"):
+        MineNavEnv(lidar={"beams": 5})
+    with pytest.raises(ValueError, match="neither a family"):
+        MineNavEnv(scenario="moon")
+    with pytest.raises(ValueError, match="render_mode"):
+        MineNavEnv(render_mode="pdf")
+    with pytest.raises(ValueError, match="scan_beams"):
+        MineNavEnv(scan_beams=0)
+
+
+def test_info_ground_truth_and_goal(drift_file: Path) -> None:
+    env = MineNavEnv(scenario=str(drift_file), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0})
+    obs, info = env.reset(seed=0)
+    # sensor 4 m ahead of the joint on the centreline: walls 2.5 m either side, parallel
+    assert info["true_left_distance"] == pytest.approx(2.5) and info["true_right_distance"] == pytest.approx(2.5)
+    assert info["true_left_angle"] == pytest.approx(0.0, abs=1e-9)
+    assert obs[0] == 1.0 and obs[3] == 1.0, "both edges detected"
+    assert obs[1] * 20 == pytest.approx(2.5, abs=0.05) and obs[4] * 20 == pytest.approx(2.5, abs=0.05)
+    total = 0.0
+    for _ in range(400):
+        obs, _r, term, trunc, info = env.step(np.array([0.0, 1.0], dtype=np.float32))
+        total += info["reward_terms"]["progress"]
+        if term or trunc:
+            break
+    assert info["success"] and not info["collision"]
+    assert info["reward_terms"]["goal"] == 1.0
+    assert total == pytest.approx(info["progress"], abs=1e-6)
+
+
+def test_no_tunnelling_at_top_speed(tmp_path: Path) -> None:
+    data = dict(STRAIGHT_FILE, route=[[0, 0], [80, 0]])
+    data["walls"] = [[[-8, 2.5], [100, 2.5]], [[-8, -2.5], [100, -2.5]], [[30, -3], [30, 3]], [[-8, -2.5], [-8, 2.5]]]
+    p = tmp_path / "wall.yaml"
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(mine_nav_env.ScenarioError, match="crosses a wall"):
+        MineNavEnv(scenario=str(p))
+    data["route"] = [[0, 0], [29, 0]]  # the goal lies beyond what the front end can reach
+    p.write_text(yaml.safe_dump(data))
+    env = MineNavEnv(
+        scenario=str(p), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0, "goal_tolerance": 0.01}
+    )
+    env.reset(seed=0)
+    top = 0.0
+    for _ in range(200):
+        _, _, term, _, info = env.step(np.array([0.0, 1.0], dtype=np.float32))
+        top = max(top, info["speed"])
+        front_tip = info["pose"][0] + env.config.vehicle.front_overhang
+        assert front_tip < 30.0 + 0.2, "never passes through the wall"
+        if term:
+            break
+    assert info["collision"]
+    assert top == pytest.approx(4.0, abs=0.05), "it hit the wall at top speed"
+
+
+@given(
+    family=st.sampled_from(FAMILIES),
+    seed=st.integers(0, 2**16),
+    actions=st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=5, max_size=40),
+)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_random_actions_all_families_stay_in_space(family: str, seed: int, actions: list) -> None:
+    env = MineNavEnv(scenario=family, observation="both", scan_beams=64)
+    obs, _ = env.reset(seed=seed)
+    assert env.observation_space.contains(obs)
+    for a in actions:
+        obs, r, term, trunc, _info = env.step(np.array(a, dtype=np.float32))
+        assert env.observation_space.contains(obs)
+        assert math.isfinite(r)
+        if term or trunc:
+            break

@@ -1,0 +1,102 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mine_nav_env.sim.geometry import polylines_to_segments
+from mine_nav_env.sim.lidar import LidarConfig, LidarPreset, apply_noise, raycast, scan
+
+
+def _single_wall(x: float) -> np.ndarray:
+    """A wall along y at x = const, made of many short segments (so beams cross segment joints)."""
+    ys = np.linspace(-100, 100, 401)
+    return polylines_to_segments([np.column_stack([np.full_like(ys, x), ys])])
+
+
+@given(
+    distance=st.floats(0.5, 15.0),
+    yaw=st.floats(-1.2, 1.2),
+    sy=st.floats(-3.0, 3.0),
+)
+@settings(max_examples=60, deadline=None)
+def test_range_to_wall_matches_analytic_within_1mm(distance: float, yaw: float, sy: float) -> None:
+    cfg = LidarConfig(range_sigma=0.0)
+    segs = _single_wall(distance)
+    ranges, hit = raycast(segs, 0.0, sy, yaw, cfg)
+    world = cfg.angles + yaw
+    c = np.cos(world)
+    with np.errstate(divide="ignore"):
+        expected = np.where(c > 1e-12, distance / c, np.inf)
+    expected = np.where(expected < cfg.range_max, expected, cfg.range_max)
+    assert np.max(np.abs(ranges - expected)) < 1e-3
+    assert ((hit >= 0) == (expected < cfg.range_max)).all()
+
+
+def test_out_of_range_wall_gives_range_max_and_no_hit() -> None:
+    cfg = LidarConfig()
+    ranges, hit = raycast(_single_wall(25.0), 0.0, 0.0, 0.0, cfg)
+    assert np.all(ranges == cfg.range_max) and np.all(hit == -1)
+
+
+def test_occlusion_nearest_wall_wins() -> None:
+    cfg = LidarConfig(fov_deg=10.0, resolution_deg=1.0)
+    segs = np.vstack([_single_wall(8.0), _single_wall(3.0)])
+    ranges, _ = raycast(segs, 0.0, 0.0, 0.0, cfg)
+    np.testing.assert_allclose(ranges, 3.0 / np.cos(cfg.angles), atol=1e-9)
+
+
+def test_full_circle_scanner_sees_wall_behind() -> None:
+    cfg = LidarConfig(fov_deg=360.0, resolution_deg=1.0)
+    assert cfg.n_beams == 360
+    ranges, _ = raycast(_single_wall(-4.0), 0.0, 0.0, 0.0, cfg)
+    back = np.argmin(np.abs(np.abs(cfg.angles) - math.pi))
+    assert ranges[back] == pytest.approx(4.0, abs=1e-9)
+
+
+def test_presets_match_datasheets() -> None:
+    assert LidarConfig().n_beams == 541
+    lms511 = LidarConfig.preset("lms511")
+    assert (lms511.fov_deg, lms511.range_max, lms511.range_sigma) == (190.0, 80.0, 0.008)
+    utm = LidarConfig.preset(LidarPreset.UTM30LX)
+    assert utm.n_beams == 1081 and utm.range_max == 30.0
+    with pytest.raises(ValueError, match="valid options"):
+        LidarConfig.preset("velodyne")
+    with pytest.raises(ValueError, match="unknown option"):
+        LidarConfig.preset("lms111", beams=3)
+
+
+def test_noise_statistics_and_determinism() -> None:
+    cfg = LidarConfig(range_sigma=0.05)
+    segs = _single_wall(5.0)
+    clean, _ = raycast(segs, 0.0, 0.0, 0.0, cfg)
+    a = scan(segs, (0.0, 0.0, 0.0), cfg, np.random.default_rng(7))
+    b = scan(segs, (0.0, 0.0, 0.0), cfg, np.random.default_rng(7))
+    np.testing.assert_array_equal(a, b)
+    hit = clean < cfg.range_max
+    err = (a - clean)[hit]
+    assert abs(err.mean()) < 0.01 and 0.04 < err.std() < 0.06
+    assert np.all(a[~hit] == cfg.range_max)  # no return stays no return
+
+
+def test_dropouts_and_dust() -> None:
+    segs = _single_wall(5.0)
+    clean, _ = raycast(segs, 0.0, 0.0, 0.0, LidarConfig())
+    hit = clean < 20.0
+    drop = apply_noise(clean.copy(), LidarConfig(range_sigma=0.0, dropout_prob=0.3), 1)
+    frac = np.mean(drop[hit] == 20.0)
+    assert 0.2 < frac < 0.4
+    dust = apply_noise(clean.copy(), LidarConfig(range_sigma=0.0, dust_prob=0.2), 2)
+    short = dust[hit] < clean[hit] - 1e-9
+    assert 0.12 < short.mean() < 0.28
+    assert np.all(dust >= 0.05)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [dict(fov_deg=0.0), dict(resolution_deg=-1.0), dict(range_max=math.inf), dict(dust_prob=1.5), dict(range_min=30.0)],
+)
+def test_bad_lidar_config_raises(bad: dict) -> None:
+    with pytest.raises(ValueError):
+        LidarConfig(**bad)

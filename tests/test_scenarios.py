@@ -1,0 +1,141 @@
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from mine_nav_env import FAMILIES, Command, RoadwayConfig, ScenarioError, generate, load_scenario, save_scenario
+from mine_nav_env.sim.geometry import point_segment_distance, polylines_to_segments, segments_intersect
+
+GOOD = {
+    "name": "drift-a",
+    "walls": [[[0, 2.5], [60, 2.5]], [[0, -2.5], [60, -2.5]]],
+    "route": [[2, 0], [58, 0]],
+    "start": {"x": 2, "y": 0, "heading_deg": 0},
+    "roughness": {"sigma": 0.05, "correlation_length": 1.0, "seed": 0},
+}
+
+
+def _write(tmp_path: Path, data: object, name: str = "s.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(json.dumps(data) if name.endswith(".json") else yaml.safe_dump(data))
+    return p
+
+
+@pytest.mark.parametrize("name", ["s.yaml", "s.json"])
+def test_load_good_file_yaml_and_json(tmp_path: Path, name: str) -> None:
+    sc = load_scenario(_write(tmp_path, GOOD, name))
+    assert sc.name == "drift-a" and len(sc.walls) == 2
+    assert sc.start == (2.0, 0.0, 0.0)
+    assert sc.roughness is not None and sc.roughness.sigma == 0.05
+
+
+def test_default_start_faces_second_route_point(tmp_path: Path) -> None:
+    data = {k: v for k, v in GOOD.items() if k != "start"}
+    data["route"] = [[2, 0], [2, 1]]
+    data["walls"] = [[[-2.5, -10], [-2.5, 10]], [[2.5 + 4, -10], [2.5 + 4, 10]]]
+    sc = load_scenario(_write(tmp_path, data))
+    assert sc.start[2] == pytest.approx(math.pi / 2)
+
+
+def test_save_and_load_round_trip(tmp_path: Path) -> None:
+    sc = generate("intersection", np.random.default_rng(4))
+    for suffix in (".yaml", ".json"):
+        back = load_scenario(save_scenario(sc, tmp_path / f"x{suffix}"))
+        assert len(back.walls) == len(sc.walls)
+        np.testing.assert_allclose(back.route, sc.route, atol=1e-6)
+        assert [j.command for j in back.junctions] == [j.command for j in sc.junctions]
+        np.testing.assert_allclose(back.wall_segments(), sc.wall_segments(), atol=1e-5)
+
+
+BAD = [
+    ({k: v for k, v in GOOD.items() if k != "route"}, "'route' is missing"),
+    ({**GOOD, "walls": [[[0, 2.5]], [[0, -2.5], [60, -2.5]]]}, "'walls[0]' must be a list of at least two"),
+    ({**GOOD, "walls": [[[0, "a"], [60, 2.5]]]}, "'walls[0][0]' coordinates must be numbers"),
+    ({**GOOD, "walls": [[[0, float("nan")], [60, 2.5]]]}, "'walls[0][0]' coordinates must be finite"),
+    ({**GOOD, "route": [[2, 0], [float("inf"), 0]]}, "'route[1]' coordinates must be finite"),
+    ({**GOOD, "start": {"x": 2, "y": 2.4, "heading_deg": 0}}, "'start' lies inside"),
+    (
+        {**GOOD, "start": {"x": 30, "y": 1.5, "heading_deg": 0}, "walls": [[[0, 5], [60, 5]], [[0, -5], [60, -5]]]},
+        "off the route",
+    ),
+    ({**GOOD, "route": [[2, 0], [30, 4], [58, 0]]}, "'route' crosses a wall"),
+    ({**GOOD, "colour": "red"}, "unknown key(s) ['colour']"),
+    ({**GOOD, "start": {"x": 2, "y": 0, "yaw": 0}}, "'start' has unknown key"),
+    ({**GOOD, "roughness": {"sigma": 0.5}}, "'roughness'"),
+    ([1, 2, 3], "must hold a mapping"),
+]
+
+
+@pytest.mark.parametrize(("data", "message"), BAD)
+def test_bad_files_give_one_clear_error(tmp_path: Path, data: object, message: str) -> None:
+    path = _write(tmp_path, data)
+    with pytest.raises(ScenarioError, match=re.escape(message)) as info:
+        load_scenario(path)
+    assert str(path) in str(info.value), "the error names the file"
+
+
+def test_missing_file_and_bad_syntax(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="no such scenario file"):
+        load_scenario(tmp_path / "nope.yaml")
+    p = tmp_path / "broken.yaml"
+    p.write_text("walls: [[[0, 1], [2, 3]]\n  route: {")
+    with pytest.raises(ScenarioError, match="not valid YAML"):
+        load_scenario(p)
+
+
+def test_yaml_is_safe_loaded(tmp_path: Path) -> None:
+    p = tmp_path / "evil.yaml"
+    p.write_text("!!python/object/apply:os.system ['echo hi']\n")
+    with pytest.raises(ScenarioError):
+        load_scenario(p)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_families_are_reproducible_and_valid(family: str) -> None:
+    a = generate(family, np.random.default_rng(11))
+    b = generate(family, np.random.default_rng(11))
+    np.testing.assert_array_equal(a.wall_segments(), b.wall_segments())
+    segs = a.wall_segments(rough=False)
+    route = polylines_to_segments([a.route])
+    assert not segments_intersect(route, segs).any(), "the route never crosses a wall"
+    clearance = point_segment_distance(a.route[::3], segs)
+    assert clearance.min() > 1.5, "the route keeps clear of the walls"
+    assert point_segment_distance(np.array([a.start[:2]]), segs)[0] > 1.5
+
+
+def test_family_properties() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        multi = generate("multi_intersection", rng)
+        assert len(multi.junctions) >= 3
+        inter = generate("intersection", rng)
+        assert len(inter.junctions) == 1
+        turn = generate("turn", rng)
+        d = np.diff(turn.route, axis=0)
+        heading = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+        assert 30 - 1 <= abs(math.degrees(heading[-1] - heading[0])) <= 120 + 1
+    commands = {j.command for _ in range(20) for j in generate("intersection", rng).junctions}
+    assert commands == {Command.LEFT, Command.STRAIGHT, Command.RIGHT}
+
+
+def test_roadway_width_parameter() -> None:
+    sc = generate("straight", np.random.default_rng(0), {"width": 6.5, "roughness": 0.0})
+    d = point_segment_distance(sc.route[5:-5], sc.wall_segments())
+    assert d.min() == pytest.approx(3.25, abs=1e-6)
+    with pytest.raises(ValueError, match="width"):
+        RoadwayConfig(width=9.0)
+    with pytest.raises(ValueError, match="valid options"):
+        generate("spiral", np.random.default_rng(0))
+
+
+def test_roughness_has_the_requested_sigma() -> None:
+    sc = generate("straight", np.random.default_rng(3), {"roughness": 0.2, "straight_length": (80.0, 80.0)})
+    nominal = sc.wall_segments(rough=False)
+    rough = sc.wall_segments()
+    mids = 0.5 * (rough[:, :2] + rough[:, 2:])
+    off = point_segment_distance(mids, nominal)
+    assert 0.1 < np.sqrt(np.mean(off**2)) < 0.3
