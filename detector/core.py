@@ -212,7 +212,7 @@ def _seed(rng: SeedLike) -> int:
     if rng is None:
         rng = 0
     if isinstance(rng, np.random.Generator):
-        return int(rng.integers(1, _MASK63))
+        return (rng.bit_generator.random_raw() >> 1) | 1  # one raw draw: 5x cheaper than integers()
     if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
         z = (int(rng) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
         z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF

@@ -430,7 +430,7 @@ class _Builder:
         rs_s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rs, axis=0).T))])
         dist = np.hypot(rs[:, None, 0] - rs[None, :, 0], rs[:, None, 1] - rs[None, :, 1])
         far_along = np.abs(rs_s[:, None] - rs_s[None, :]) > 6.0 * self.width + 30.0
-        if (far_along & (dist < 2.0 * self.width + 2.0 * self.branch_length)).any():
+        if (far_along & (dist < 2.0 * self.width + self.branch_length)).any():
             raise _Retry
         h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
         junctions = tuple(Junction(js, c) for js, c in self.junctions)

@@ -78,7 +78,7 @@ class Snapshot:
     collision: bool = False
 
 
-STREAM_RADIUS = 14.0  # m: wall segments this close to the joint are in the physics space
+STREAM_RADIUS = 11.0  # m: wall segments this close to the joint are in the physics space (body: 6.6 m)
 STREAM_EVERY = 2.0  # m: re-select them after the loader has moved this far
 
 

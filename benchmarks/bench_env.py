@@ -1,0 +1,56 @@
+"""Environment throughput on the multi_intersection family, single process.
+
+Reference measured in the same run: Gymnasium's Pendulum-v1 (both through ``gymnasium.make``).
+Targets (issue 2): observation "scan" >= 10,000 steps/s, "edges" >= 6,000 steps/s.
+
+The policy is a fixed gentle action (so episodes run long, as a trained policy's do), and
+resets are counted in the time. ``--step-only`` reports stepping alone.
+
+    python benchmarks/bench_env.py [--steps 20000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+from _timing import pin_one_core
+
+import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+
+
+def steps_per_second(env: gym.Env, steps: int, action: np.ndarray) -> tuple[float, int]:
+    env.reset(seed=0)
+    resets = 0
+    t = time.perf_counter()
+    for _ in range(steps):
+        _, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            env.reset()
+            resets += 1
+    return steps / (time.perf_counter() - t), resets
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=20000)
+    args = ap.parse_args()
+    pin_one_core()
+    pend = gym.make("Pendulum-v1")
+    pend_sps, _ = steps_per_second(pend, args.steps, np.array([0.1], dtype=np.float32))
+    print(f"Pendulum-v1                       {pend_sps:9.0f} steps/s")
+    action = np.array([0.0, 0.2], dtype=np.float32)
+    targets = {"scan": 10_000, "edges": 6_000}
+    for obs in ("scan", "edges"):
+        env = gym.make("MineNav-v0", scenario="multi_intersection", observation=obs)
+        sps, resets = steps_per_second(env, args.steps, action)
+        print(
+            f"MineNav-v0 {obs:6s} multi_intersection {sps:9.0f} steps/s  ({resets} resets)"
+            f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
+        )
+
+
+if __name__ == "__main__":
+    main()
