@@ -9,16 +9,11 @@ the whole detector <= 0.3x that single fit.
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 from _timing import pin_one_core, sample, summary
 
 from detector import EdgeDetector, detect
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from conftest import corridor_scan  # noqa: E402
+from detector.synthetic import corridor_scan
 
 
 def main() -> None:

@@ -1,40 +1,6 @@
-"""Shared helpers: analytic corridor scans (no simulator involved)."""
-
-from __future__ import annotations
+"""Shared test set-up."""
 
 import os
 
-import numpy as np
-
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-
-
-def corridor_scan(
-    left: float,
-    right: float,
-    yaw: float,
-    *,
-    fov_deg: float = 270.0,
-    step_deg: float = 0.5,
-    range_max: float = 20.0,
-    sigma: float = 0.0,
-    rng: np.random.Generator | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Ranges of a sensor between two infinite parallel walls.
-
-    The walls run along the world x axis at y = +left and y = -right; the sensor sits at the
-    origin with heading ``yaw``. In the sensor frame the walls lie at distances ``left`` and
-    ``right`` with direction ``-yaw``.
-    """
-    n = round(fov_deg / step_deg) + 1
-    angles = np.deg2rad(-fov_deg / 2 + step_deg * np.arange(n))
-    s = np.sin(angles + yaw)
-    with np.errstate(divide="ignore", over="ignore"):
-        r_left = np.where(s > 1e-12, left / s, np.inf)
-        r_right = np.where(s < -1e-12, -right / s, np.inf)
-    ranges = np.minimum(np.minimum(r_left, r_right), range_max)
-    if sigma > 0:
-        assert rng is not None
-        hit = ranges < range_max
-        ranges = ranges + np.where(hit, rng.normal(0, sigma, n), 0.0)
-    return ranges, angles
+os.environ.setdefault("MPLBACKEND", "Agg")

@@ -2,12 +2,12 @@ import math
 
 import numpy as np
 import pytest
-from conftest import corridor_scan
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from detector import DetectorConfig, EdgeDetector, detect, detect_batch, detect_scan
+from detector.synthetic import corridor_scan
 
 
 def _angle_err(a: float, b: float) -> float:
