@@ -164,7 +164,7 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     """
     rmin, rmax, k, cthr = prm[0], prm[1], int(prm[2]), prm[3]
     gabs, grel, minreg = prm[4], prm[5], int(prm[6])
-    htol, dmin, wmin, wmax, wtol = prm[13], prm[14], prm[15], prm[16], prm[17]
+    thr, htol, dmin, wmin, wmax, wtol = prm[7], prm[13], prm[14], prm[15], prm[16], prm[17]
     state = np.empty(1, dtype=np.uint64)
     state[0] = np.uint64(seed) | np.uint64(1)
     n = ranges.shape[0]
@@ -238,9 +238,13 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
                         lateral = math.cos(heading) * fy - math.sin(heading) * fx
                         status = LEFT if lateral > 0 else RIGHT
                         s = 0 if status == LEFT else 1
-                        for q in range(m):
-                            side_idx[s, side_n[s] + q] = start + q
-                        side_n[s] += m
+                        # the surviving points: this region line's inliers
+                        nx, ny = -uy, ux
+                        c = nx * rec[L_X0] + ny * rec[L_Y0]
+                        for q in range(start, i):
+                            if abs(nx * px[q] + ny * py[q] - c) < thr:
+                                side_idx[s, side_n[s]] = q
+                                side_n[s] += 1
                 regions[nreg, R_START] = orig[start]
                 regions[nreg, R_END] = orig[i - 1]
                 regions[nreg, R_STATUS] = status

@@ -85,7 +85,7 @@ class Metrics:
 
     parallelism = 1 - |theta_L - theta_R| / (pi/2); heading_fit = 1 - mean(|theta_L - psi|,
     |theta_R - psi|) / (pi/2); inlier_share = final inliers / points of the regions that survived
-    the filter; reliability = their mean. With one side missing, parallelism and heading_fit use
+    the filter (the inliers of the kept region lines, merged per side); reliability = their mean. With one side missing, parallelism and heading_fit use
     the side present (parallelism against the heading) and ``one_sided`` is set; with none, all 0.
     """
 
