@@ -327,7 +327,7 @@ def main(argv: list[str] | None = None) -> dict:
     print(
         f"{'family':24s} {'dist RMS cm':>11s} {'angle RMS deg':>13s} {'both':>7s} {'one':>7s} {'none':>7s} {'correct':>8s}"
     )
-    for key, sc in scanners.items():
+    for sc in scanners.values():
         rate = detection_rate(sc, args.poses, args.seed + 1)
         r = results["scenes"][sc.family]
         r["detection"] = rate
