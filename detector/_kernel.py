@@ -13,15 +13,17 @@ import numba
 import numpy as np
 
 # Line record fields (one row per side in the ``lines`` output, and per region).
-L_VALID, L_DIST, L_ANGLE, L_X0, L_Y0, L_X1, L_Y1, L_NINL, L_RATIO, L_RMS, L_VDD, L_VDA, L_VAA, L_NPTS = range(14)
-LINE_FIELDS = 14
+L_VALID, L_DIST, L_ANGLE, L_X0, L_Y0, L_X1, L_Y1, L_NINL, L_RATIO, L_RMS, L_VDD, L_VDA, L_VAA, L_NPTS, L_AHEAD = range(
+    15
+)
+LINE_FIELDS = 15
 # Region record fields.
 R_START, R_END, R_STATUS = 0, 1, 2  # then a line record from column 3
 REGION_FIELDS = 3 + LINE_FIELDS
 # Region status codes.
 NO_LINE, BAD_HEADING, BAD_DISTANCE, LEFT, RIGHT = 0, 1, 2, 3, 4
 # Feature vector length (see ``detector.core.EdgeResult.features``).
-N_FEATURES = 9
+N_FEATURES = 11
 
 _INV_2_53 = 1.0 / 9007199254740992.0
 
@@ -155,6 +157,42 @@ def _fit_line(px, py, idx, n, prm, state, rec):
 
 
 @numba.njit(cache=True)
+def _free_ahead(px, py, idx, n, rec, heading, thr, gabs, grel):
+    """How far ahead (along the heading) the edge runs without a gap, from abeam of the sensor, m.
+
+    Walks the line's inliers forward from the one nearest abeam; a gap wider than the scan's gap
+    threshold ends the run (a junction mouth or the end of the wall).
+    """
+    ux, uy = math.cos(rec[L_ANGLE]), math.sin(rec[L_ANGLE])
+    if ux * math.cos(heading) + uy * math.sin(heading) < 0.0:
+        ux, uy = -ux, -uy
+    nx, ny = -uy, ux
+    c = nx * rec[L_X0] + ny * rec[L_Y0]
+    along = np.empty(n)
+    m = 0
+    for q in range(n):
+        k = idx[q]
+        if abs(nx * px[k] + ny * py[k] - c) < thr:
+            along[m] = ux * px[k] + uy * py[k]
+            m += 1
+    if m == 0:
+        return 0.0
+    a = np.sort(along[:m])
+    start = 0
+    for q in range(m):
+        if abs(a[q]) < abs(a[start]):
+            start = q
+    if a[start] > gabs:  # the wall begins ahead of the sensor: no run from abeam
+        return 0.0
+    reach = a[start]
+    for q in range(start + 1, m):
+        if a[q] - reach > gabs + grel * abs(a[q]) + 1.0:
+            break
+        reach = a[q]
+    return max(reach, 0.0)
+
+
+@numba.njit(cache=True)
 def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labels):
     """Run the pipeline on one scan given its ranges and the cosines and sines of its beam angles.
 
@@ -259,7 +297,8 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     # final edges: RANSAC over the merged points of each side
     for s in range(2):
         if side_n[s] > 0:
-            _fit_line(px, py, side_idx[s], side_n[s], prm, state, rec)
+            if _fit_line(px, py, side_idx[s], side_n[s], prm, state, rec):
+                rec[L_AHEAD] = _free_ahead(px, py, side_idx[s], side_n[s], rec, heading, thr, gabs, grel)
             for f in range(LINE_FIELDS):
                 lines[s, f] = rec[f]
             lines[s, L_NPTS] = side_n[s]
@@ -288,6 +327,9 @@ def features_kernel(lines, heading, scale, out):
         out[6] = min((lines[0, L_DIST] + lines[1, L_DIST]) / (2.0 * scale), 1.0)
         out[7] = max(-1.0, min(1.0, 0.5 * (lines[0, L_DIST] - lines[1, L_DIST]) / scale))
         out[8] = 0.5 * (out[2] + out[5])
+    for s in range(2):
+        if lines[s, L_VALID] > 0:
+            out[9 + s] = min(1.0, lines[s, L_AHEAD] / scale)
 
 
 @numba.njit(cache=True)

@@ -34,6 +34,8 @@ class WallLine:
     """RMS of the inliers' perpendicular residuals, m."""
     covariance: np.ndarray
     """2x2 covariance of (distance m, angle rad) from the least-squares refit."""
+    free_ahead: float = math.nan
+    """How far ahead of the sensor the edge runs without a gap, m (final edges only)."""
 
     @property
     def length(self) -> float:
@@ -54,6 +56,7 @@ class WallLine:
             float(rec[K.L_RATIO]),
             float(rec[K.L_RMS]),
             cov,
+            float(rec[K.L_AHEAD]),
         )
 
 
@@ -108,7 +111,7 @@ class EdgeResult:
     """The detector's output for one scan. ``left``/``right`` are ``None`` when not found."""
 
     lines: np.ndarray
-    """(2, 14) raw line records, left then right (see ``detector._kernel``)."""
+    """(2, 15) raw line records, left then right (see ``detector._kernel``)."""
     region_records: np.ndarray
     labels: np.ndarray
     """Region index of each beam, -1 for invalid returns and break points."""
@@ -191,13 +194,15 @@ class EdgeResult:
         return Metrics(parallel, heading_fit, share, (parallel + heading_fit + share) / 3.0, len(sides) == 1, False)
 
     def features(self) -> np.ndarray:
-        """Fixed-length float32 vector (9) used by the ``edges`` observation.
+        """Fixed-length float32 vector (11) used by the ``edges`` observation.
 
         Layout: [left_valid, left_distance / s, left_angle / (pi/2), right_valid,
         right_distance / s, right_angle / (pi/2), width / (2 s), centre_offset / s,
-        centre_heading / (pi/2)], with s = ``range_scale`` (the config's range_max), angles
-        relative to the heading, each clipped to [-1, 1]; a missing side's entries are 0, and the
-        last three are 0 unless both sides are found.
+        centre_heading / (pi/2), left_free_ahead / s, right_free_ahead / s], with s =
+        ``range_scale`` (the config's range_max), angles relative to the heading, and
+        ``*_free_ahead`` how far ahead of the sensor the edge runs without a gap (a junction
+        mouth on that side shows as a small value); each clipped to [-1, 1]. A missing side's entries are 0; width,
+        centre offset and centre heading are 0 unless both sides are found.
         """
         out = np.empty(K.N_FEATURES)
         K.features_kernel(self.lines, self.heading, self.range_scale, out)
@@ -312,7 +317,7 @@ class EdgeDetector:
 
     @property
     def last_lines(self) -> np.ndarray:
-        """Line records (2, 14) of the last call."""
+        """Line records (2, 15) of the last call."""
         return self._lines
 
 
@@ -382,7 +387,7 @@ class BatchResult:
     """Detector output for a batch of scans: raw records plus per-scan ``EdgeResult`` on demand."""
 
     lines: np.ndarray
-    """(B, 2, 14) line records."""
+    """(B, 2, 15) line records."""
     counts: np.ndarray
     """(B, 2): number of regions, number of valid points."""
     _regions: np.ndarray
@@ -412,7 +417,7 @@ class BatchResult:
         )
 
     def features(self) -> np.ndarray:
-        """(B, 9) float32 feature vectors (layout of ``EdgeResult.features``)."""
+        """(B, 11) float32 feature vectors (layout of ``EdgeResult.features``)."""
         out = np.empty((len(self), K.N_FEATURES))
         for b in range(len(self)):
             K.features_kernel(self.lines[b], self.headings[b], self.range_scale, out[b])

@@ -58,6 +58,8 @@ class TaskConfig:
     """Farther than this from the route (articulation joint) counts as leaving the roadway, m."""
     time_limit: float | None = None
     """Episode time limit, s; None: 20 s + 3 x route length / top speed."""
+    stall_time: float | None = 15.0
+    """Truncate when progress has grown by less than 1 m in this long, s (None: never)."""
     start_lateral_noise: float = 0.4
     """Start pose randomisation: uniform lateral offset in +- this, m (0: exact start)."""
     start_heading_noise_deg: float = 5.0
@@ -68,6 +70,8 @@ class TaskConfig:
         positive(self, "start_lateral_noise", "start_heading_noise_deg", allow_zero=True)
         if self.time_limit is not None:
             positive(self, "time_limit")
+        if self.stall_time is not None:
+            positive(self, "stall_time")
 
 
 @dataclass(frozen=True)

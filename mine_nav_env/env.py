@@ -19,7 +19,8 @@ from .sim.roadways import FAMILIES, Command, Scenario, generate, load_scenario
 from .sim.world import World
 
 ScenarioSpec = str | os.PathLike | Scenario
-N_EDGE_OBS = 14
+N_EDGE_OBS = 16
+N_FEATURES = 11  # detector.EdgeResult.features
 
 
 def _resolve_scenarios(spec: ScenarioSpec | Sequence[ScenarioSpec]) -> list[str | Scenario]:
@@ -56,11 +57,11 @@ class MineNavEnv(gym.Env):
 
     **Observation** (``observation=``):
 
-    - ``"edges"`` (default): ``Box(-1, 1, (14,), float32)``: the detector's 9 features
+    - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``: the detector's 11 features
       (``detector.EdgeResult.features``: per side valid flag, distance / range_max, angle /
-      (pi/2); width / (2 range_max), centre offset / range_max, centre heading / (pi/2)), then
-      speed / max_speed, articulation / max articulation, and the next junction's command
-      one-hot [left, straight, right].
+      (pi/2); width / (2 range_max), centre offset / range_max, centre heading / (pi/2); per
+      side how far ahead the edge reaches / range_max), then speed / max_speed, articulation /
+      max articulation, and the next junction's command one-hot [left, straight, right].
     - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
       ``scan_beams`` (minimum over each group of beams).
     - ``"both"``: ``Dict(edges=..., scan=...)``.
@@ -74,13 +75,16 @@ class MineNavEnv(gym.Env):
     **Termination**: wall contact (``info["collision"]``), goal reached (within
     ``task.goal_tolerance`` m of the route's end, ``info["success"]``), or left the roadway (the
     articulation joint over ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
-    **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed).
+    **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed), or
+    stalled: less than 1 m of progress in ``task.stall_time`` s (15 s; ``info["stalled"]``).
 
     **Info** (ground truth, SI units): ``lateral_error`` (m, left +), ``heading_error`` (rad),
     ``progress`` (m), ``distance_to_goal`` (m along the route), ``collision``, ``success``,
-    ``off_route``, ``true_left_distance``/``true_left_angle``/``true_right_distance``/
+    ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
+    ``true_left_distance``/``true_left_angle``/``true_right_distance``/
     ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
-    out of range), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
+    out of range), ``clearance`` (smallest distance from the loader's outline to a wall, m; inf
+    when none is within 11 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
     ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
     ``scenario`` (name), ``time`` (s).
 
@@ -165,6 +169,7 @@ class MineNavEnv(gym.Env):
         self._time_limit = task.time_limit or default_time_limit(
             self._world.route_length, self.config.vehicle.max_speed
         )
+        self._stall_mark = (self._s, 0.0)  # (progress, time) when progress last grew by 1 m
         obs, info = self._observe()
         info["reward_terms"] = dict.fromkeys(
             ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal"), 0.0
@@ -206,8 +211,13 @@ class MineNavEnv(gym.Env):
             + w.goal * terms["goal"]
         )
         terminated = bool(collision or success or off_route)
-        truncated = bool(not terminated and self._time >= self._time_limit - 1e-9)
-        info.update(success=bool(success and not collision), off_route=bool(off_route), reward_terms=terms)
+        if self._s >= self._stall_mark[0] + 1.0:
+            self._stall_mark = (self._s, self._time)
+        stall = self.config.task.stall_time
+        stalled = stall is not None and self._time - self._stall_mark[1] >= stall
+        truncated = bool(not terminated and (self._time >= self._time_limit - 1e-9 or stalled))
+        ok = bool(success and not collision)
+        info.update(success=ok, is_success=ok, off_route=bool(off_route), stalled=bool(stalled), reward_terms=terms)
         if self.render_mode == "human":
             self.render()
         return obs, float(reward), terminated, truncated, info
@@ -247,11 +257,11 @@ class MineNavEnv(gym.Env):
         if mode is not ObservationMode.SCAN:
             feats = self._detector.features(ranges, heading=self._detector_heading, rng=self.np_random)
             edges = np.empty(N_EDGE_OBS, dtype=np.float32)
-            edges[:9] = feats
-            edges[9] = speed / self.config.vehicle.max_speed
-            edges[10] = articulation / self.config.vehicle.max_articulation
-            edges[11:] = 0.0
-            edges[11 + int(command)] = 1.0
+            edges[:N_FEATURES] = feats
+            edges[N_FEATURES] = speed / self.config.vehicle.max_speed
+            edges[N_FEATURES + 1] = articulation / self.config.vehicle.max_articulation
+            edges[N_FEATURES + 2 :] = 0.0
+            edges[N_FEATURES + 2 + int(command)] = 1.0
             np.clip(edges, -1.0, 1.0, out=edges)
             parts["edges"] = edges
         if mode is not ObservationMode.EDGES:
@@ -266,12 +276,15 @@ class MineNavEnv(gym.Env):
             "distance_to_goal": max(0.0, world.route_length - s),
             "collision": world.collided,
             "success": False,
+            "is_success": False,
             "off_route": False,
+            "stalled": False,
             "true_left_distance": left_d,
             "true_left_angle": left_a,
             "true_right_distance": right_d,
             "true_right_angle": right_a,
             "route_command": int(command),
+            "clearance": world.clearance(),
             "speed": speed,
             "articulation": articulation,
             "pose": front,

@@ -118,7 +118,7 @@ def test_arbitrary_scans_never_raise_and_give_finite_output(ranges, heading, see
         math.isfinite(x) and 0.0 <= x <= 1.0 for x in (m.parallelism, m.heading_fit, m.inlier_share, m.reliability)
     )
     f = res.features()
-    assert f.shape == (9,) and np.isfinite(f).all() and (np.abs(f) <= 1.0).all()
+    assert f.shape == (11,) and np.isfinite(f).all() and (np.abs(f) <= 1.0).all()
     for line in (res.left, res.right):
         if line is not None:
             assert line.distance >= 0 and -math.pi / 2 < line.angle <= math.pi / 2
@@ -156,7 +156,7 @@ def test_same_seed_same_output_and_batch_matches() -> None:
         assert single.left is not None
         np.testing.assert_array_equal(batch[i].lines, batch.lines[i])
         np.testing.assert_allclose(batch[i].left.distance, 2.0 + 0.1 * i, atol=0.02)
-    assert batch.features().shape == (6, 9)
+    assert batch.features().shape == (6, 11)
     assert len(seeds) == 6
 
 

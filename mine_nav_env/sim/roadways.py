@@ -381,7 +381,11 @@ class _Builder:
         else:
             self._close_piece()
             self.junctions.append((route_s, Command.LEFT if taken[0] > 0 else Command.RIGHT))
+            arc_from = len(self.pts) - 1
             self.arc(radius, taken[0])
+            # intersections are mined out for the turn: the swept path of a 10 m loader needs it
+            turn = LineString(self.pts[arc_from:]).buffer(0.5 * w + 0.4 * w)
+            self.areas.append(turn)
             if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
                 self.areas.append(LineString([centre - tangent * d, tip]).buffer(w / 2.0, cap_style="flat"))

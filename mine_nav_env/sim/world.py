@@ -82,6 +82,39 @@ STREAM_RADIUS = 11.0  # m: wall segments this close to the joint are in the phys
 STREAM_EVERY = 2.0  # m: re-select them after the loader has moved this far
 
 
+def _outline(v: VehicleConfig, spacing: float = 0.5) -> np.ndarray:
+    """Points on both bodies' outlines in body frames: (n, 3) of x, y, 0 front / 1 rear."""
+    pts = []
+    h = v.width / 2.0
+    for body, x0, x1 in ((0, 0.0, v.front_overhang), (1, -v.rear_overhang, 0.0)):
+        corners = [(x0, -h), (x1, -h), (x1, h), (x0, h), (x0, -h)]
+        for (ax, ay), (bx, by) in zip(corners[:-1], corners[1:], strict=True):
+            n = max(1, int(math.ceil(math.hypot(bx - ax, by - ay) / spacing)))
+            for k in range(n):
+                pts.append((ax + (bx - ax) * k / n, ay + (by - ay) * k / n, body))
+    return np.array(pts)
+
+
+@numba.njit(cache=True)
+def _clearance(outline, segs, x, y, af, ar):
+    best = np.inf
+    cf, sf, cr, sr = math.cos(af), math.sin(af), math.cos(ar), math.sin(ar)
+    for i in range(outline.shape[0]):
+        lx, ly = outline[i, 0], outline[i, 1]
+        if outline[i, 2] == 0.0:
+            px, py = x + cf * lx - sf * ly, y + sf * lx + cf * ly
+        else:
+            px, py = x + cr * lx - sr * ly, y + sr * lx + cr * ly
+        for j in range(segs.shape[0]):
+            ax, ay = segs[j, 0], segs[j, 1]
+            ex, ey = segs[j, 2] - ax, segs[j, 3] - ay
+            t = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+            t = min(1.0, max(0.0, t))
+            dx, dy = px - ax - t * ex, py - ay - t * ey
+            best = min(best, dx * dx + dy * dy)
+    return math.sqrt(best)
+
+
 class World:
     """One roadway with one loader. Pure simulation: no gymnasium, no drawing."""
 
@@ -118,6 +151,7 @@ class World:
         self._shapes: dict[int, pymunk.Segment] = {}
         self._active: set[int] = set()
         self._streamed_at = (math.inf, math.inf)
+        self._outline = _outline(self.vehicle_config)
         self._stream_walls(start[0], start[1])
 
     def _stream_walls(self, x: float, y: float) -> None:
@@ -142,6 +176,7 @@ class World:
         for i in self._active - want:
             self.space.remove(self._shapes[i])
         self._active = want
+        self._active_segs = self.segments[sorted(want)] if want else np.zeros((0, 4))
 
     def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         self.collided = True
@@ -200,6 +235,11 @@ class World:
         to the struck segment's line (m) and its direction (rad, in (-pi/2, pi/2]); NaN if none.
         """
         return _wall_truth(self.nominal_segments, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
+
+    def clearance(self) -> float:
+        """Smallest distance from the loader's outline to a wall segment in the physics space, m."""
+        x, y, af, ar = self.vehicle.pose()
+        return _clearance(self._outline, self._active_segs, x, y, af, ar)
 
     def snapshot(self, scan: np.ndarray | None = None, edge_lines: list[np.ndarray] | None = None) -> Snapshot:
         """Copy out what a renderer needs."""

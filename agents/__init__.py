@@ -1,0 +1,8 @@
+"""Controllers for ``MineNav-v0``: a PID roadway follower, PPO policies, and evaluation.
+
+Agents use only the environment's public API (observations, actions, ``info``, ``config``).
+"""
+
+from .pid import FollowMode, OracleFollower, PIDFollower, PIDGains
+
+__all__ = ["FollowMode", "OracleFollower", "PIDFollower", "PIDGains"]

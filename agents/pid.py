@@ -1,0 +1,229 @@
+"""A classic PID roadway follower on the edge detector's features, and a ground-truth oracle.
+
+The follower reads only the ``edges`` observation of ``MineNav-v0`` (layout in the env's
+docstring): wall distances and angles per side, own speed and articulation, and the route
+command. A PID on a look-ahead lateral error sets the desired articulation angle; a
+proportional loop turns that into the articulation-rate action.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from detector._options import enum_value, positive
+
+HALF_PI = 0.5 * math.pi
+
+
+class FollowMode(str, Enum):
+    """What the follower tracks."""
+
+    CENTRE = "centre"
+    LEFT = "left"
+    RIGHT = "right"
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Gains and limits of the follower (tuned by ``python -m agents.tune_pid``)."""
+
+    kp: float = 0.5
+    """Desired articulation per metre of look-ahead lateral error, rad/m."""
+    ki: float = 0.01
+    """Integral gain, rad/(m s)."""
+    kd: float = 0.0
+    """Derivative gain, rad s/m."""
+    derivative_tau: float = 0.3
+    """Time constant of the derivative's low-pass filter, s."""
+    integral_limit: float = 2.0
+    """Anti-windup clamp of the error integral, m s."""
+    look_ahead: float = 4.0
+    """Look-ahead distance ahead of the sensor for the lateral error, m."""
+    k_articulation: float = 8.0
+    """Articulation-rate action per radian of articulation error (then clipped to +-1)."""
+    max_articulation: float = 0.70
+    """Limit on the desired articulation, rad (the machine's limit is 0.73)."""
+    clearance: float = 2.5
+    """Wall distance kept in LEFT/RIGHT mode, m."""
+    cruise_speed: float = 2.5
+    """Speed with both edges in view and small heading error, m/s."""
+    slow_speed: float = 1.5
+    """Speed when an edge is missing or the heading error is large, m/s."""
+    slow_heading: float = 0.25
+    """Heading error above which the follower slows down, rad."""
+    slow_articulation: float = 0.15
+    """Articulation above which the follower slows down (a curve), rad."""
+    junction_articulation: float = 0.7
+    """Articulation held to turn into a commanded branch whose mouth is in view, rad."""
+    mouth_ahead: float = 1.0
+    """The commanded side counts as open when its edge ends less than this far ahead, m."""
+    turn_delay: float = 6.0
+    """Distance driven after the commanded side opens before turning into the branch, m."""
+
+    def __post_init__(self) -> None:
+        positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
+        positive(
+            self, "max_articulation", "clearance", "cruise_speed", "slow_speed", "slow_heading", "slow_articulation"
+        )
+        positive(self, "ki", "kd", "junction_articulation", "mouth_ahead", "turn_delay", allow_zero=True)
+
+
+class PIDFollower:
+    """Reactive wall/centre follower. Call :meth:`reset` per episode, :meth:`act` per step."""
+
+    def __init__(
+        self,
+        gains: PIDGains | None = None,
+        mode: FollowMode | str = FollowMode.CENTRE,
+        *,
+        range_scale: float = 20.0,
+        max_speed: float = 4.0,
+        max_articulation: float = math.radians(42.0),
+        dt: float = 0.1,
+        default_width: float = 5.0,
+    ) -> None:
+        self.gains = gains or PIDGains()
+        self.mode = enum_value(FollowMode, mode, "mode")
+        self.range_scale, self.max_speed, self.dt = range_scale, max_speed, dt
+        self.max_articulation = max_articulation
+        self.default_width = default_width
+        self.reset()
+
+    @classmethod
+    def for_env(
+        cls, env: Any, gains: PIDGains | None = None, mode: FollowMode | str = FollowMode.CENTRE
+    ) -> PIDFollower:
+        """A follower scaled to an env's public config (range_max, top speed, control period)."""
+        cfg = env.unwrapped.config
+        return cls(
+            gains,
+            mode,
+            range_scale=cfg.lidar.range_max,
+            max_speed=cfg.vehicle.max_speed,
+            max_articulation=cfg.vehicle.max_articulation,
+            dt=cfg.physics.dt,
+            default_width=cfg.roadway.width,
+        )
+
+    def reset(self) -> None:
+        self.integral = 0.0
+        self.derivative = 0.0
+        self.last_error: float | None = None
+        self.half_width = self.default_width / 2.0
+        self.open_for = 0.0  # m driven since the commanded side opened
+
+    def _pid(self, error: float, articulation: float, heading_error: float, edges_seen: bool) -> tuple[float, float]:
+        g, dt = self.gains, self.dt
+        if self.last_error is None:
+            self.last_error = error
+        raw_d = (error - self.last_error) / dt
+        alpha = dt / (g.derivative_tau + dt)
+        self.derivative += alpha * (raw_d - self.derivative)
+        self.last_error = error
+        candidate = self.integral + error * dt
+        target = g.kp * error + g.ki * candidate + g.kd * self.derivative
+        saturated = abs(target) > g.max_articulation
+        if not saturated:  # anti-windup: integrate only while the output is not saturated
+            self.integral = max(-g.integral_limit, min(g.integral_limit, candidate))
+        target = max(-g.max_articulation, min(g.max_articulation, target))
+        steer = max(-1.0, min(1.0, g.k_articulation * (target - articulation)))
+        slow = not edges_seen or abs(heading_error) > g.slow_heading or abs(articulation) > g.slow_articulation
+        speed = g.slow_speed if slow else g.cruise_speed
+        return steer, 2.0 * speed / self.max_speed - 1.0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Action for one ``edges`` observation."""
+        o = np.asarray(obs, dtype=np.float64)
+        g = self.gains
+        lv, rv = o[0] > 0.5, o[3] > 0.5
+        dl, dr = o[1] * self.range_scale, o[4] * self.range_scale
+        al, ar = o[2] * HALF_PI, o[5] * HALF_PI
+        ahead_l, ahead_r = o[9] * self.range_scale, o[10] * self.range_scale
+        articulation = o[12] * self.max_articulation
+        command = int(np.argmax(o[13:16]))  # 0 left, 1 straight, 2 right
+        if lv and rv:
+            self.half_width = 0.5 * (dl + dr)
+        heading = 0.5 * (al + ar) if lv and rv else al if lv else ar if rv else 0.0
+        mode = self.mode
+        if mode is FollowMode.CENTRE and command != 1:
+            # at a junction follow the wall on the commanded side through it
+            mode = FollowMode.LEFT if command == 0 else FollowMode.RIGHT
+            open_l = not lv or ahead_l < g.mouth_ahead
+            open_r = not rv or ahead_r < g.mouth_ahead
+            is_open = open_l if mode is FollowMode.LEFT else open_r
+            self.open_for = self.open_for + max(o[11], 0.0) * self.max_speed * self.dt if is_open else 0.0
+            if is_open and self.open_for >= g.turn_delay:
+                # the commanded side opened into the branch mouth and the front has reached it: turn
+                turn = g.junction_articulation * (1.0 if mode is FollowMode.LEFT else -1.0)
+                steer = max(-1.0, min(1.0, g.k_articulation * (turn - articulation)))
+                return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
+        clearance = self.half_width if self.mode is FollowMode.CENTRE else g.clearance
+        if mode is FollowMode.CENTRE:
+            if lv and rv:
+                error = 0.5 * (dl - dr)
+            elif lv:
+                error = dl - self.half_width
+            elif rv:
+                error = self.half_width - dr
+            else:
+                error = 0.0
+        elif mode is FollowMode.LEFT:
+            error = dl - clearance if lv else (self.half_width - dr if rv else 0.0)
+        else:
+            error = clearance - dr if rv else (dl - self.half_width if lv else 0.0)
+        error += g.look_ahead * math.sin(heading)
+        steer, speed = self._pid(error, articulation, heading, lv and rv)
+        return np.array([steer, speed], dtype=np.float32)
+
+
+class OracleFollower:
+    """Reference controller on ground truth: pure pursuit of the true route from the front axle.
+
+    Reads the env's public ``scenario`` (the route) and ``info`` (pose, progress, articulation);
+    the speed law and the articulation loop are the PID follower's. The pursuit origin is the
+    front axle, the point that moves along the front body's heading, and the desired
+    articulation inverts the articulated kinematics, curvature = sin g / (L1 cos g + L2).
+    """
+
+    def __init__(self, env: Any, gains: PIDGains | None = None, look_ahead: float = 5.0) -> None:
+        cfg = env.unwrapped.config
+        self.env, self.gains, self.look_ahead = env, gains or PIDGains(), look_ahead
+        self.max_speed = cfg.vehicle.max_speed
+        self.l1, self.l2 = cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint
+
+    @classmethod
+    def for_env(cls, env: Any, gains: PIDGains | None = None) -> OracleFollower:
+        return cls(env, gains)
+
+    def reset(self) -> None:
+        route = self.env.unwrapped.scenario.route
+        self._route = route
+        self._s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
+
+    def _articulation_for(self, curvature: float) -> float:
+        # solve k (L1 cos g + L2) = sin g for g: a sin g - b cos g = ... with a = 1, b = k L1
+        k = curvature
+        r = math.hypot(1.0, k * self.l1)
+        return math.atan2(k * self.l1, 1.0) + math.asin(max(-1.0, min(1.0, k * self.l2 / r)))
+
+    def act_info(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        g = self.gains
+        x, y, th = info["pose"]
+        c, sn = math.cos(th), math.sin(th)
+        ax, ay = x + self.l1 * c, y + self.l1 * sn
+        s = min(float(info["progress"]) + self.l1 + self.look_ahead, self._s[-1])
+        tx, ty = np.interp(s, self._s, self._route[:, 0]), np.interp(s, self._s, self._route[:, 1])
+        dx, dy = tx - ax, ty - ay
+        fx, fy = c * dx + sn * dy, -sn * dx + c * dy
+        curvature = 2.0 * fy / max(fx * fx + fy * fy, 1e-6)
+        target = max(-g.max_articulation, min(g.max_articulation, self._articulation_for(curvature)))
+        articulation = float(info["articulation"])
+        steer = max(-1.0, min(1.0, g.k_articulation * (target - articulation)))
+        slow = abs(float(info["heading_error"])) > g.slow_heading or abs(articulation) > g.slow_articulation
+        speed = g.slow_speed if slow else g.cruise_speed
+        return np.array([steer, 2.0 * speed / self.max_speed - 1.0], dtype=np.float32)

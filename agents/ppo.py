@@ -1,0 +1,276 @@
+"""PPO policies (stable-baselines3) for ``MineNav-v0``: hyperparameters, training, save and load.
+
+A saved policy is a directory (or the zip inside it) holding ``model.zip`` (the SB3 PPO) and
+``vecnormalize.pkl`` (observation/reward normalisation statistics) plus ``meta.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """All PPO hyperparameters in one place (SB3 names)."""
+
+    learning_rate: float = 3e-4
+    n_steps: int = 512
+    """Steps per env per update."""
+    batch_size: int = 256
+    n_epochs: int = 5
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    net_arch: tuple[int, ...] = (64, 64)
+    log_std_init: float = -0.5
+    normalize_obs: bool = True
+    normalize_reward: bool = True
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def policy_kwargs(self) -> dict[str, Any]:
+        return {"net_arch": list(self.net_arch), "log_std_init": self.log_std_init}
+
+
+class PolicyFileError(ValueError):
+    """A saved policy is missing or unreadable."""
+
+
+def make_env_fn(scenario: Any, observation: str, seed: int, rank: int, **kwargs: Any):
+    """A picklable env factory for SB3's vector envs."""
+
+    def _init() -> gym.Env:
+        from stable_baselines3.common.monitor import Monitor
+
+        env = gym.make("MineNav-v0", scenario=scenario, observation=observation, **kwargs)
+        env = Monitor(env, info_keywords=("success", "collision"))
+        env.reset(seed=seed + rank)
+        return env
+
+    return _init
+
+
+def make_vec_env(scenario: Any, observation: str, n_envs: int, seed: int, subprocess: bool = True, **kwargs: Any):
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [make_env_fn(scenario, observation, seed, i, **kwargs) for i in range(n_envs)]
+    if subprocess and n_envs > 1:
+        return SubprocVecEnv(fns, start_method="fork" if os.name == "posix" else "spawn")
+    return DummyVecEnv(fns)
+
+
+def save_policy(model: Any, vecnorm: Any, path: Path, meta: dict[str, Any]) -> Path:
+    """Write ``model.zip``, ``vecnormalize.pkl`` and ``meta.json`` into directory ``path``."""
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    model.save(path / "model.zip")
+    if vecnorm is not None:
+        vecnorm.save(str(path / "vecnormalize.pkl"))
+    (path / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
+    return path
+
+
+@dataclass
+class LoadedPolicy:
+    """A PPO policy with its normalisation, acting on raw env observations."""
+
+    model: Any
+    obs_rms: Any
+    clip_obs: float
+    epsilon: float
+    meta: dict[str, Any]
+
+    @property
+    def observation(self) -> str:
+        return str(self.meta.get("observation", "edges"))
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if self.obs_rms is None:
+            return obs
+        return np.clip(
+            (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs
+        )
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(self.normalize(np.asarray(obs, dtype=np.float32)), deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+
+def load_policy(path: str | Path) -> LoadedPolicy:
+    """Load a policy directory (or its ``model.zip``); a missing or corrupt file raises ``PolicyFileError``."""
+    import pickle
+    import zipfile
+
+    from stable_baselines3 import PPO
+
+    p = Path(path)
+    directory = p.parent if p.suffix == ".zip" else p
+    model_file = directory / "model.zip"
+    if not model_file.is_file():
+        raise PolicyFileError(f"{path}: no policy here (expected {model_file})")
+    try:
+        model = PPO.load(model_file, device="cpu")
+    except (zipfile.BadZipFile, ValueError, KeyError, EOFError, RuntimeError, pickle.UnpicklingError) as exc:
+        raise PolicyFileError(f"{model_file}: not a readable stable-baselines3 PPO model ({exc})") from None
+    meta_file = directory / "meta.json"
+    meta = json.loads(meta_file.read_text()) if meta_file.is_file() else {}
+    obs_rms, clip, eps = None, 10.0, 1e-8
+    norm_file = directory / "vecnormalize.pkl"
+    if norm_file.is_file():
+        try:
+            with norm_file.open("rb") as fh:
+                vn = pickle.load(fh)
+        except (pickle.UnpicklingError, EOFError, AttributeError) as exc:
+            raise PolicyFileError(f"{norm_file}: corrupt normalisation statistics ({exc})") from None
+        if getattr(vn, "norm_obs", False):
+            obs_rms, clip, eps = vn.obs_rms, vn.clip_obs, vn.epsilon
+    return LoadedPolicy(model, obs_rms, clip, eps, meta)
+
+
+def train(
+    *,
+    observation: str = "edges",
+    scenario: Any = "mixed",
+    total_timesteps: int = 100_000,
+    n_envs: int = 4,
+    seed: int = 0,
+    out_dir: Path,
+    resume: Path | None = None,
+    eval_freq: int = 20_000,
+    eval_episodes: int = 10,
+    checkpoint_freq: int = 50_000,
+    config: PPOConfig | None = None,
+    progress_bar: bool = True,
+    subprocess: bool = True,
+) -> Path:
+    """Train (or resume) a PPO policy; returns the directory of the final policy.
+
+    Writes TensorBoard logs, periodic checkpoints, the best model by the evaluation callback,
+    ``final/``, and ``eval_curve.json`` (success rate and return against steps). Ctrl-C saves
+    ``interrupted/`` before exiting.
+    """
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    cfg = config or PPOConfig()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    venv = make_vec_env(scenario, observation, n_envs, seed, subprocess, **cfg.env_kwargs)
+    eval_env = make_vec_env(scenario, observation, 1, seed + 10_000, False, **cfg.env_kwargs)
+    if resume is not None:
+        loaded_dir = Path(resume).parent if Path(resume).suffix == ".zip" else Path(resume)
+        if not (loaded_dir / "model.zip").is_file():
+            raise PolicyFileError(f"{resume}: no checkpoint to resume (expected {loaded_dir / 'model.zip'})")
+        venv = (
+            VecNormalize.load(str(loaded_dir / "vecnormalize.pkl"), venv)
+            if (loaded_dir / "vecnormalize.pkl").is_file()
+            else VecNormalize(venv)
+        )
+        model = PPO.load(loaded_dir / "model.zip", env=venv, device="cpu", tensorboard_log=str(out_dir / "tb"))
+    else:
+        venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma)
+        model = PPO(
+            "MlpPolicy",
+            venv,
+            learning_rate=cfg.learning_rate,
+            n_steps=cfg.n_steps,
+            batch_size=cfg.batch_size,
+            n_epochs=cfg.n_epochs,
+            gamma=cfg.gamma,
+            gae_lambda=cfg.gae_lambda,
+            clip_range=cfg.clip_range,
+            ent_coef=cfg.ent_coef,
+            vf_coef=cfg.vf_coef,
+            max_grad_norm=cfg.max_grad_norm,
+            policy_kwargs=cfg.policy_kwargs(),
+            seed=seed,
+            device="cpu",
+            verbose=0,
+            tensorboard_log=str(out_dir / "tb"),
+        )
+    eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+    meta = {
+        "observation": observation,
+        "scenario": scenario,
+        "seed": seed,
+        "n_envs": n_envs,
+        "ppo": asdict(cfg),
+    }
+    curve: list[dict[str, float]] = []
+
+    class SyncAndRecord(BaseCallback):
+        """Copies normalisation into the eval env and records success/return at each evaluation."""
+
+        def __init__(self, evaluator: EvalCallback) -> None:
+            super().__init__()
+            self.evaluator = evaluator
+
+        def _on_step(self) -> bool:
+            eval_env.obs_rms = venv.obs_rms
+            return True
+
+    class Recorder(BaseCallback):
+        def _on_step(self) -> bool:
+            ev = self.parent
+            curve.append(
+                {
+                    "steps": int(self.num_timesteps),
+                    "mean_return": float(ev.last_mean_reward),
+                    "success_rate": float(np.mean(ev._is_success_buffer)) if ev._is_success_buffer else 0.0,
+                }
+            )
+            (out_dir / "eval_curve.json").write_text(json.dumps(curve, indent=1))
+            return True
+
+    evaluator = EvalCallback(
+        eval_env,
+        n_eval_episodes=eval_episodes,
+        eval_freq=max(eval_freq // n_envs, 1),
+        best_model_save_path=str(out_dir / "best"),
+        deterministic=True,
+        callback_after_eval=Recorder(),
+        verbose=0,
+    )
+    checkpoints = CheckpointCallback(
+        max(checkpoint_freq // n_envs, 1), str(out_dir / "checkpoints"), name_prefix="ppo", save_vecnormalize=True
+    )
+    callbacks = CallbackList([SyncAndRecord(evaluator), evaluator, checkpoints])
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        model.learn(
+            total_timesteps=total_timesteps,
+            callback=callbacks,
+            progress_bar=progress_bar,
+            reset_num_timesteps=resume is None,
+            tb_log_name=f"ppo_{observation}_{seed}",
+        )
+    except KeyboardInterrupt:
+        path = save_policy(model, venv, out_dir / "interrupted", meta | {"steps": int(model.num_timesteps)})
+        print(f"\ninterrupted: checkpoint saved to {path} at {model.num_timesteps} steps")
+        raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        venv.close()
+        eval_env.close()
+    final = save_policy(model, venv, out_dir / "final", meta | {"steps": int(model.num_timesteps)})
+    best = out_dir / "best" / "best_model.zip"
+    if best.is_file():  # give the best model the same layout as the final one
+        (out_dir / "best" / "model.zip").write_bytes(best.read_bytes())
+        venv.save(str(out_dir / "best" / "vecnormalize.pkl"))
+        (out_dir / "best" / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
+    return final

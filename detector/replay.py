@@ -1,0 +1,295 @@
+"""Run the edge detector over a whole recorded laser log and report how it did.
+
+    python -m detector.replay LOG [--format carmen|g2o|rosbag|csv] [--json OUT] [--plot PNG]
+        [--video MP4] [--strict] [--design-width MIN MAX] [--expect-open]
+
+Reports how many scans had both, one or no edges, the distribution of the paper's metrics,
+roadway width statistics and detection speed. When the log has poses, it also measures
+world-frame consistency: each detected wall, moved into the world frame with its scan's pose,
+is compared with the same side's wall in the following scans (line-to-line distance and angle).
+``--expect-open`` marks a log of open halls, where any detected roadway is a false one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from . import _kernel as K
+from .config import DetectorConfig
+from .core import detect_batch
+from .io import LogData, LogFormatError, iter_batches, read_log
+
+
+@dataclasses.dataclass
+class ReplayResult:
+    log: LogData
+    lines: np.ndarray
+    """(N, 2, fields) line records per scan."""
+    metrics: np.ndarray
+    """(N, 4): parallelism, heading fit, inlier share, reliability."""
+    seconds: float
+
+
+def run(log: LogData, config: DetectorConfig, seed: int = 0, progress: bool = True) -> ReplayResult:
+    """Detect edges in every scan of a log, in batches."""
+    from .core import EdgeResult
+
+    rng = np.random.default_rng(seed)
+    lines, metrics = [], []
+    elapsed = 0.0
+    for batch in tqdm(list(iter_batches(log.scans)), desc="detecting", disable=not progress):
+        ranges = np.stack([s.ranges for s in batch])
+        angles = np.stack([s.angles for s in batch])
+        cfg = dataclasses.replace(config, range_max=min(config.range_max, batch[0].range_max))
+        t = time.perf_counter()
+        res = detect_batch(ranges, angles, config=cfg, rng=rng)
+        elapsed += time.perf_counter() - t
+        for b in range(len(res)):
+            r: EdgeResult = res[b]
+            m = r.metrics
+            metrics.append((m.parallelism, m.heading_fit, m.inlier_share, m.reliability))
+        lines.append(res.lines)
+    empty = np.zeros((0, 2, K.LINE_FIELDS))
+    return ReplayResult(log, np.concatenate(lines) if lines else empty, np.array(metrics).reshape(-1, 4), elapsed)
+
+
+def _world_line(rec: np.ndarray, pose: tuple[float, float, float]) -> tuple[np.ndarray, float, np.ndarray]:
+    """(unit normal, offset, midpoint of the extent) of a sensor-frame line in the world frame."""
+    x, y, th = pose
+    c, s = math.cos(th), math.sin(th)
+    rot = np.array([[c, -s], [s, c]])
+    p0 = rot @ np.array([rec[K.L_X0], rec[K.L_Y0]]) + (x, y)
+    p1 = rot @ np.array([rec[K.L_X1], rec[K.L_Y1]]) + (x, y)
+    d = (p1 - p0) / max(np.linalg.norm(p1 - p0), 1e-12)
+    n = np.array([-d[1], d[0]])
+    return n, float(n @ p0), 0.5 * (p0 + p1)
+
+
+def consistency(result: ReplayResult, neighbours: int = 3) -> dict[str, float] | None:
+    """Median and p90 of distance (m) and angle (deg) between each wall and the same side's wall
+    in the next ``neighbours`` scans, all in the world frame. None when the log has no poses."""
+    scans = result.log.scans
+    if not scans or any(s.pose is None for s in scans):
+        return None
+    dists, angs = [], []
+    for i in range(len(scans)):
+        for side in (0, 1):
+            if result.lines[i, side, K.L_VALID] <= 0:
+                continue
+            ni, ci, mid = _world_line(result.lines[i, side], scans[i].pose)
+            for j in range(i + 1, min(len(scans), i + 1 + neighbours)):
+                if result.lines[j, side, K.L_VALID] <= 0:
+                    continue
+                nj, cj, _ = _world_line(result.lines[j, side], scans[j].pose)
+                dists.append(abs(nj @ mid - cj))
+                cosang = min(1.0, abs(float(ni @ nj)))
+                angs.append(math.degrees(math.acos(cosang)))
+    if not dists:
+        return {"pairs": 0}
+    return {
+        "pairs": len(dists),
+        "distance_median_m": float(np.median(dists)),
+        "distance_p90_m": float(np.percentile(dists, 90)),
+        "angle_median_deg": float(np.median(angs)),
+        "angle_p90_deg": float(np.percentile(angs, 90)),
+    }
+
+
+def summarise(result: ReplayResult, expect_open: bool = False) -> dict:
+    lines = result.lines
+    n = len(lines)
+    valid = lines[:, :, K.L_VALID] > 0 if n else np.zeros((0, 2), bool)
+    both = valid.all(axis=1)
+    none = ~valid.any(axis=1)
+    width = lines[both, 0, K.L_DIST] + lines[both, 1, K.L_DIST] if n else np.zeros(0)
+    found = ~none
+    names = ("parallelism", "heading_fit", "inlier_share", "reliability")
+    dist = {}
+    for k, name in enumerate(names):
+        v = result.metrics[found, k] if n else np.zeros(0)
+        dist[name] = (
+            {q: float(np.percentile(v, p)) for q, p in (("p10", 10), ("median", 50), ("p90", 90))} if len(v) else {}
+        )
+        if len(v):
+            dist[name]["mean"] = float(v.mean())
+    out = {
+        "log": str(result.log.path),
+        "format": result.log.format.value,
+        "scans": n,
+        "skipped_lines": result.log.skipped,
+        "both_edges": int(both.sum()),
+        "one_edge": int((found & ~both).sum()),
+        "no_edges": int(none.sum()),
+        "metrics_of_scans_with_edges": dist,
+        "width_m": {
+            "mean": float(width.mean()),
+            "median": float(np.median(width)),
+            "p10": float(np.percentile(width, 10)),
+            "p90": float(np.percentile(width, 90)),
+        }
+        if len(width)
+        else {},
+        "scans_per_second": n / result.seconds if result.seconds > 0 else math.inf,
+        "world_consistency": consistency(result),
+    }
+    if expect_open:
+        out["false_roadway_rate"] = float(both.mean()) if n else 0.0
+    return out
+
+
+def plot(result: ReplayResult, path: Path, every: int = 1) -> None:
+    """Map of the scans in the world frame with detected edges, and histograms of the metrics."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scans = result.log.scans
+    has_pose = scans and all(s.pose is not None for s in scans)
+    fig = plt.figure(figsize=(14, 7))
+    ax = fig.add_subplot(1, 2, 1)
+    if has_pose:
+        pts, segs = [], {0: [], 1: []}
+        for i in range(0, len(scans), every):
+            s = scans[i]
+            x, y, th = s.pose
+            ok = np.isfinite(s.ranges) & (s.ranges < s.range_max)
+            a = s.angles[ok] + th
+            pts.append(np.column_stack([x + s.ranges[ok] * np.cos(a), y + s.ranges[ok] * np.sin(a)])[::3])
+            for side in (0, 1):
+                rec = result.lines[i, side]
+                if rec[K.L_VALID] > 0:
+                    c, sn = math.cos(th), math.sin(th)
+                    q = np.array([[rec[K.L_X0], rec[K.L_Y0]], [rec[K.L_X1], rec[K.L_Y1]]])
+                    segs[side].append(np.column_stack([x + c * q[:, 0] - sn * q[:, 1], y + sn * q[:, 0] + c * q[:, 1]]))
+        allp = np.concatenate(pts)
+        ax.scatter(allp[:, 0], allp[:, 1], s=0.2, c="0.6", label="scan points")
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(LineCollection(segs[0], colors="tab:green", linewidths=0.6, label="left edges"))
+        ax.add_collection(LineCollection(segs[1], colors="tab:red", linewidths=0.6, label="right edges"))
+        ax.plot([s.pose[0] for s in scans], [s.pose[1] for s in scans], "k-", lw=0.5, label="trajectory")
+        ax.set_aspect("equal")
+        ax.legend(loc="upper right", fontsize=8, markerscale=10)
+        ax.set_title(f"{result.log.path.name}: {len(scans)} scans, detected edges in the world frame")
+    else:
+        ax.text(0.5, 0.5, "log has no poses: no map", ha="center", transform=ax.transAxes)
+    found = result.lines[:, :, K.L_VALID].max(axis=1) > 0
+    for k, name in enumerate(("parallelism", "heading fit", "inlier share", "reliability")):
+        h = fig.add_subplot(4, 2, 2 * k + 2)
+        h.hist(100 * result.metrics[found, k], bins=40, color="tab:blue")
+        h.set_xlabel(f"{name} (%)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def video(result: ReplayResult, path: Path, config: DetectorConfig, fps: int = 20, limit: int | None = None) -> None:
+    """Per-scan animation: points coloured by region, and the edges (needs imageio-ffmpeg)."""
+    import imageio.v2 as imageio
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .core import detect
+
+    scans = result.log.scans[:limit] if limit else result.log.scans
+    fig, ax = plt.subplots(figsize=(6, 6))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    reach = min(config.range_max, max((s.range_max for s in scans), default=20.0), 25.0)
+    with imageio.get_writer(path, fps=fps, codec="libx264", quality=6, macro_block_size=1) as writer:
+        for i, s in enumerate(tqdm(scans, desc="video")):
+            cfg = dataclasses.replace(config, range_max=min(config.range_max, s.range_max))
+            r = detect(s.ranges, s.angles, config=cfg, rng=i)
+            ax.clear()
+            pts = r.points
+            ax.scatter(
+                pts[:, 0], pts[:, 1], s=3, c=np.where(r.labels >= 0, r.labels % 10, -1), cmap="tab10", vmin=-1, vmax=9
+            )
+            for line, colour in ((r.left, "tab:green"), (r.right, "tab:red")):
+                if line is not None:
+                    ax.plot([line.start[0], line.end[0]], [line.start[1], line.end[1]], color=colour, lw=3)
+            ax.plot(0, 0, "k^")
+            ax.set_xlim(-reach, reach)
+            ax.set_ylim(-reach, reach)
+            ax.set_aspect("equal")
+            ax.set_title(f"scan {i}: reliability {100 * r.metrics.reliability:.1f} %")
+            fig.canvas.draw()
+            writer.append_data(np.asarray(fig.canvas.buffer_rgba())[..., :3])
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(prog="python -m detector.replay", description=__doc__.split("\n\n")[0])
+    ap.add_argument("log", type=Path)
+    ap.add_argument("--format", choices=["carmen", "g2o", "rosbag", "csv"])
+    ap.add_argument("--topic", help="ROS bags: the LaserScan topic (default: all)")
+    ap.add_argument("--strict", action="store_true", help="stop at the first corrupt line")
+    ap.add_argument(
+        "--design-width", nargs=2, type=float, metavar=("MIN", "MAX"), help="roadway design width bounds, m"
+    )
+    ap.add_argument(
+        "--expect-open", action="store_true", help="the log shows open halls: report the false-roadway rate"
+    )
+    ap.add_argument("--json", type=Path)
+    ap.add_argument("--plot", type=Path)
+    ap.add_argument("--video", type=Path)
+    ap.add_argument("--video-scans", type=int, help="only the first N scans in the video")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    config = DetectorConfig(range_max=1e6)
+    if args.design_width:
+        config = dataclasses.replace(
+            config, design_width_min=args.design_width[0], design_width_max=args.design_width[1]
+        )
+    try:
+        log = read_log(args.log, args.format, strict=args.strict, topic=args.topic)
+    except LogFormatError as exc:
+        ap.exit(2, f"error: {exc}\n")
+    result = run(log, config, args.seed)
+    summary = summarise(result, args.expect_open)
+    print(
+        f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} corrupt lines skipped"
+    )
+    n = max(summary["scans"], 1)
+    print(
+        f"  both edges {summary['both_edges']} ({100 * summary['both_edges'] / n:.1f} %), one {summary['one_edge']} ({100 * summary['one_edge'] / n:.1f} %), none {summary['no_edges']} ({100 * summary['no_edges'] / n:.1f} %)"
+    )
+    for name, d in summary["metrics_of_scans_with_edges"].items():
+        if d:
+            print(
+                f"  {name:13s} mean {100 * d['mean']:6.2f} %  median {100 * d['median']:6.2f} %  p10 {100 * d['p10']:6.2f} %"
+            )
+    if summary["width_m"]:
+        w = summary["width_m"]
+        print(f"  roadway width: median {w['median']:.2f} m (p10 {w['p10']:.2f}, p90 {w['p90']:.2f})")
+    print(f"  detection speed: {summary['scans_per_second']:.0f} scans/s")
+    c = summary["world_consistency"]
+    if c and c.get("pairs"):
+        print(
+            f"  world-frame consistency over {c['pairs']} wall pairs: distance median {100 * c['distance_median_m']:.1f} cm, p90 {100 * c['distance_p90_m']:.1f} cm; angle median {c['angle_median_deg']:.2f} deg, p90 {c['angle_p90_deg']:.2f} deg"
+        )
+    if args.expect_open:
+        print(f"  false-roadway rate (open halls): {100 * summary['false_roadway_rate']:.1f} %")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(summary | {"problems": log.problems[:100]}, indent=1))
+    if args.plot:
+        plot(result, args.plot)
+    if args.video:
+        video(result, args.video, config, limit=args.video_scans)
+    return summary
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,173 @@
+import json
+import zipfile
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import mine_nav_env  # noqa: F401
+from agents import PIDFollower, PIDGains
+from agents.evaluate import METRICS
+from agents.evaluate import main as evaluate_main
+from agents.ppo import PolicyFileError, PPOConfig, load_policy, train
+
+
+def _drive(family: str, seed: int) -> tuple[dict, list[float]]:
+    env = gym.make("MineNav-v0", scenario=family)
+    pid = PIDFollower.for_env(env)
+    obs, info = env.reset(seed=seed)
+    pid.reset()
+    lat = []
+    while True:
+        obs, _, term, trunc, info = env.step(pid.act(obs))
+        lat.append(info["lateral_error"])
+        if term or trunc:
+            return info, lat
+
+
+@pytest.mark.parametrize(("family", "bound"), [("straight", 0.5), ("turn", 0.8)])
+def test_pid_completes_straight_and_turn_with_bounded_lateral_error(family: str, bound: float) -> None:
+    info, lat = _drive(family, seed=3)
+    assert info["success"] and not info["collision"]
+    assert np.max(np.abs(lat)) < bound
+
+
+def test_pid_gains_validate() -> None:
+    with pytest.raises(ValueError, match="kp"):
+        PIDGains(kp=-1.0)
+    with pytest.raises(ValueError, match="valid options"):
+        PIDFollower(mode="zigzag")
+
+
+def test_pid_holds_the_other_wall_when_one_edge_is_missing() -> None:
+    pid = PIDFollower()
+    obs = np.zeros(16, dtype=np.float32)
+    obs[14] = 1.0  # command straight
+    obs[0], obs[1] = 1.0, 2.5 / 20  # left only, 2.5 m away = the default half width: no correction
+    a = pid.act(obs)
+    assert abs(a[0]) < 1e-6
+    obs[1] = 3.5 / 20  # left wall 1 m farther: the centre is to the left, steer left
+    pid.reset()
+    assert pid.act(obs)[0] > 0
+    assert pid.act(obs)[1] < 2 * pid.gains.cruise_speed / 4.0 - 1.0, "slows down with an edge missing"
+
+
+STRAIGHT = {
+    "name": "short-drift",
+    "walls": [[[-8, 2.5], [45, 2.5], [45, -2.5], [-8, -2.5], [-8, 2.5]]],
+    "route": [[0, 0], [35, 0]],
+}
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ppo")
+    (out / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
+    cfg = PPOConfig(n_steps=256, batch_size=64, n_epochs=4, learning_rate=1e-3)
+    train(
+        observation="edges",
+        scenario=str(out / "drift.yaml"),
+        total_timesteps=3072,
+        n_envs=2,
+        seed=0,
+        out_dir=out / "run",
+        eval_freq=1024,
+        eval_episodes=2,
+        checkpoint_freq=1024,
+        config=cfg,
+        progress_bar=False,
+        subprocess=False,
+    )
+    return out
+
+
+def test_short_ppo_run_improves_its_return(trained: Path) -> None:
+    curve = json.loads((trained / "run" / "eval_curve.json").read_text())
+    assert len(curve) >= 2
+    assert curve[-1]["mean_return"] > curve[0]["mean_return"]
+
+
+def test_saved_policy_loads_and_acts(trained: Path) -> None:
+    policy = load_policy(trained / "run" / "final")
+    assert policy.observation == "edges" and policy.obs_rms is not None
+    env = gym.make("MineNav-v0", scenario=str(trained / "drift.yaml"))
+    obs, _ = env.reset(seed=0)
+    act = policy.act(obs)
+    assert act.shape == (2,) and np.all(np.abs(act) <= 1.0 + 1e-6)
+
+
+def test_resume_continues_the_step_count(trained: Path) -> None:
+    ckpt = sorted((trained / "run" / "checkpoints").glob("ppo_*_steps.zip"))[-1]
+    # SB3 names the statistics beside the checkpoint; put them where the loader looks
+    resume_dir = trained / "resume_from"
+    resume_dir.mkdir(exist_ok=True)
+    (resume_dir / "model.zip").write_bytes(ckpt.read_bytes())
+    stats = ckpt.with_name(ckpt.name.replace("ppo_", "ppo_vecnormalize_").replace(".zip", ".pkl"))
+    (resume_dir / "vecnormalize.pkl").write_bytes(stats.read_bytes())
+    steps_before = int(ckpt.stem.split("_")[1])
+    final = train(
+        observation="edges",
+        scenario=str(trained / "drift.yaml"),
+        total_timesteps=1024,
+        n_envs=2,
+        seed=1,
+        out_dir=trained / "resumed",
+        resume=resume_dir,
+        eval_freq=10_000,
+        config=PPOConfig(n_steps=256, batch_size=64),
+        progress_bar=False,
+        subprocess=False,
+    )
+    meta = json.loads((final / "meta.json").read_text())
+    assert meta["steps"] >= steps_before + 1024
+
+
+def test_bad_model_path_gives_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(PolicyFileError, match="no policy here"):
+        load_policy(tmp_path / "nothing")
+    (tmp_path / "model.zip").write_bytes(b"not a zip")
+    with pytest.raises(PolicyFileError, match="not a readable"):
+        load_policy(tmp_path)
+    with zipfile.ZipFile(tmp_path / "model.zip", "w") as z:
+        z.writestr("data", "{}")
+    with pytest.raises(PolicyFileError):
+        load_policy(tmp_path / "model.zip")
+
+
+def test_evaluate_on_a_scenario_file_writes_the_json(tmp_path: Path) -> None:
+    f = tmp_path / "drift.yaml"
+    f.write_text(yaml.safe_dump(STRAIGHT))
+    out = tmp_path / "eval.json"
+    evaluate_main(
+        [
+            "--controller",
+            "pid",
+            "--controller",
+            "oracle",
+            "--scenario-file",
+            str(f),
+            "--episodes",
+            "2",
+            "--seed",
+            "4",
+            "--json",
+            str(out),
+            "--plots",
+            str(tmp_path),
+        ]
+    )
+    data = json.loads(out.read_text())
+    row = data["results"]["drift"]["pid"]
+    for key in METRICS:
+        assert key in row
+    assert row["success_rate"] == 1.0 and row["collision_rate"] == 0.0
+    assert 0 < row["mean_speed"] <= 4.0 and row["min_clearance"] > 0
+    assert (tmp_path / "trajectories_drift.png").is_file()
+
+
+def test_evaluate_rejects_unknown_family(capsys) -> None:
+    with pytest.raises(SystemExit):
+        evaluate_main(["--controller", "pid", "--scenarios", "moon"])
+    assert "unknown scenario families" in capsys.readouterr().err

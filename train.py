@@ -1,0 +1,145 @@
+"""Train a PPO navigation policy on MineNav-v0 and compare it with the PID follower.
+
+    python train.py                      # the main job: edges policy on mixed roadways, then the report
+    python train.py --observation scan --timesteps 200000 --seed 1
+    python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
+    python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
+
+Outputs go to ``runs/<name>/``: TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``,
+``eval_curve.json``, and ``report.md`` with the comparison table and trajectory plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_TIMESTEPS = 500_000  # about 8 minutes of training on 2 cores, 11 with the evaluation
+FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
+
+
+def _train(args: argparse.Namespace, observation: str, seed: int, out: Path) -> Path:
+    from agents.ppo import train
+
+    return train(
+        observation=observation,
+        scenario=args.scenarios.split(",") if "," in args.scenarios else args.scenarios,
+        total_timesteps=args.timesteps,
+        n_envs=args.n_envs,
+        seed=seed,
+        out_dir=out,
+        resume=args.resume,
+        eval_freq=args.eval_freq,
+        progress_bar=not args.no_progress,
+    )
+
+
+def _report(out: Path, controllers: list[str], args: argparse.Namespace, extra: str = "") -> str:
+    from agents.evaluate import evaluate, markdown_table
+
+    results = evaluate(
+        controllers,
+        args.eval_scenarios.split(","),
+        args.eval_episodes,
+        1_000,
+        out / "plots",
+        progress=not args.no_progress,
+    )
+    table = markdown_table(results)
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    plots = "\n".join(f"![{p.stem}](plots/{p.name})" for p in sorted((out / "plots").glob("*.png")))
+    report = (
+        f"# {out.name}\n\nCommand: `python {' '.join(sys.argv)}`\n\n"
+        f"Evaluation: {args.eval_episodes} episodes per family, seeds 1000+.\n\n{table}\n\n{extra}\n{plots}\n"
+    )
+    (out / "report.md").write_text(report)
+    return table
+
+
+def main_job(args: argparse.Namespace) -> None:
+    name = args.name or f"{args.observation}-s{args.seed}"
+    out = Path(args.out) / name
+    t0 = time.time()
+    policy = _train(args, args.observation, args.seed, out)
+    minutes = (time.time() - t0) / 60
+    print(f"trained {args.timesteps} steps in {minutes:.1f} min -> {policy}")
+    table = _report(
+        out, ["pid", "oracle", f"ppo:{policy}"], args, f"Training: {args.timesteps} steps, {minutes:.1f} min.\n"
+    )
+    print(table)
+    print(f"\nreport: {out / 'report.md'}")
+
+
+def compare(args: argparse.Namespace) -> None:
+    """Edges vs scan over several seeds: learning curves (mean and spread) and the final table."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    out = Path(args.out) / (args.name or "compare")
+    seeds = [int(s) for s in args.seeds.split(",")]
+    finals: dict[str, list[Path]] = {"edges": [], "scan": []}
+    for observation in ("edges", "scan"):
+        for seed in seeds:
+            finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}"))
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for observation, colour in (("edges", "tab:blue"), ("scan", "tab:orange")):
+        curves = [json.loads((p.parent / "eval_curve.json").read_text()) for p in finals[observation]]
+        n = min(len(c) for c in curves)
+        steps = np.array([c["steps"] for c in curves[0][:n]])
+        for ax, key in zip(axs, ("success_rate", "mean_return"), strict=True):
+            y = np.array([[c[key] for c in curve[:n]] for curve in curves])
+            ax.plot(steps, y.mean(0), color=colour, label=f"{observation} (mean of {len(seeds)} seeds)")
+            ax.fill_between(steps, y.min(0), y.max(0), color=colour, alpha=0.2)
+    axs[0].set_ylabel("evaluation success rate")
+    axs[1].set_ylabel("evaluation return")
+    for ax in axs:
+        ax.set_xlabel("environment steps")
+        ax.legend()
+    fig.suptitle("PPO on MineNav-v0 (mixed roadways): edge features vs raw scan")
+    fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out / "learning_curves.png", dpi=110)
+    controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
+    table = _report(out, controllers, args, "![learning curves](learning_curves.png)\n")
+    print(table)
+    print(f"\nreport: {out / 'report.md'}")
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare"])
+    ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
+    ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
+    ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
+    ap.add_argument("--n-envs", type=int, default=4)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", default="0,1,2", help="compare mode: seeds per observation")
+    ap.add_argument("--out", default="runs")
+    ap.add_argument("--name", help="run name (default: <observation>-s<seed>)")
+    ap.add_argument("--resume", type=Path, help="checkpoint (.zip or policy directory) to continue from")
+    ap.add_argument("--eval-freq", type=int, default=50_000, help="evaluate every this many steps")
+    ap.add_argument("--eval-scenarios", default=FAMILIES6)
+    ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    if args.timesteps < 1 or args.n_envs < 1:
+        ap.error("--timesteps and --n-envs must be >= 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse(argv)
+    try:
+        (compare if args.mode == "compare" else main_job)(args)
+    except KeyboardInterrupt:
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()
