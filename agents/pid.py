@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,7 @@ from detector._options import enum_value, positive
 HALF_PI = 0.5 * math.pi
 
 
-class FollowMode(str, Enum):
+class FollowMode(StrEnum):
     """What the follower tracks."""
 
     CENTRE = "centre"

@@ -213,15 +213,19 @@ def train(
     }
     curve: list[dict[str, float]] = []
 
-    class SyncAndRecord(BaseCallback):
-        """Copies normalisation into the eval env and records success/return at each evaluation."""
-
-        def __init__(self, evaluator: EvalCallback) -> None:
-            super().__init__()
-            self.evaluator = evaluator
+    class SyncNormalisation(BaseCallback):
+        """Evaluate with the training env's current observation statistics."""
 
         def _on_step(self) -> bool:
             eval_env.obs_rms = venv.obs_rms
+            return True
+
+    class SaveStatsOnBest(BaseCallback):
+        """Keep the normalisation statistics that go with the best model."""
+
+        def _on_step(self) -> bool:
+            (out_dir / "best").mkdir(parents=True, exist_ok=True)
+            venv.save(str(out_dir / "best" / "vecnormalize.pkl"))
             return True
 
     class Recorder(BaseCallback):
@@ -244,12 +248,13 @@ def train(
         best_model_save_path=str(out_dir / "best"),
         deterministic=True,
         callback_after_eval=Recorder(),
+        callback_on_new_best=SaveStatsOnBest(),
         verbose=0,
     )
     checkpoints = CheckpointCallback(
         max(checkpoint_freq // n_envs, 1), str(out_dir / "checkpoints"), name_prefix="ppo", save_vecnormalize=True
     )
-    callbacks = CallbackList([SyncAndRecord(evaluator), evaluator, checkpoints])
+    callbacks = CallbackList([SyncNormalisation(), evaluator, checkpoints])
     previous = signal.getsignal(signal.SIGINT)
     try:
         model.learn(
@@ -271,6 +276,5 @@ def train(
     best = out_dir / "best" / "best_model.zip"
     if best.is_file():  # give the best model the same layout as the final one
         (out_dir / "best" / "model.zip").write_bytes(best.read_bytes())
-        venv.save(str(out_dir / "best" / "vecnormalize.pkl"))
         (out_dir / "best" / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
     return final

@@ -12,6 +12,8 @@ import math
 import numba
 import numpy as np
 
+from ._random import uniform as _uniform
+
 # Line record fields (one row per side in the ``lines`` output, and per region).
 L_VALID, L_DIST, L_ANGLE, L_X0, L_Y0, L_X1, L_Y1, L_NINL, L_RATIO, L_RMS, L_VDD, L_VDA, L_VAA, L_NPTS, L_AHEAD = range(
     15
@@ -24,18 +26,6 @@ REGION_FIELDS = 3 + LINE_FIELDS
 NO_LINE, BAD_HEADING, BAD_DISTANCE, LEFT, RIGHT = 0, 1, 2, 3, 4
 # Feature vector length (see ``detector.core.EdgeResult.features``).
 N_FEATURES = 11
-
-_INV_2_53 = 1.0 / 9007199254740992.0
-
-
-@numba.njit(cache=True, inline="always")
-def _uniform(state: np.ndarray) -> float:
-    x = state[0]
-    x ^= x >> np.uint64(12)
-    x ^= x << np.uint64(25)
-    x ^= x >> np.uint64(27)
-    state[0] = x
-    return float((x * np.uint64(0x2545F4914F6CDD1D)) >> np.uint64(11)) * _INV_2_53
 
 
 @numba.njit(cache=True, fastmath=True)

@@ -18,13 +18,13 @@ import math
 import zipfile
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
 
 
-class LogFormat(str, Enum):
+class LogFormat(StrEnum):
     CARMEN = "carmen"
     G2O = "g2o"
     ROSBAG = "rosbag"

@@ -84,7 +84,7 @@ def consistency(result: ReplayResult, neighbours: int = 3) -> dict[str, float] |
         for side in (0, 1):
             if result.lines[i, side, K.L_VALID] <= 0:
                 continue
-            ni, ci, mid = _world_line(result.lines[i, side], scans[i].pose)
+            ni, _ci, mid = _world_line(result.lines[i, side], scans[i].pose)
             for j in range(i + 1, min(len(scans), i + 1 + neighbours)):
                 if result.lines[j, side, K.L_VALID] <= 0:
                     continue

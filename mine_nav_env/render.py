@@ -14,7 +14,7 @@ ROCK = (150, 140, 120)
 ROUTE = (70, 110, 200)
 FRONT = (240, 190, 40)
 REAR = (220, 130, 30)
-POINTS = (230, 60, 60)
+POINTS = (90, 200, 255)
 EDGES = (60, 230, 120)
 SENSOR = (255, 255, 255)
 
@@ -22,7 +22,7 @@ SENSOR = (255, 255, 255)
 class Renderer:
     """Draws snapshots into a ``size`` px square view centred on the loader, ``scale`` px/m."""
 
-    def __init__(self, size: int = 600, scale: float = 10.0, human: bool = False, fps: float = 10.0) -> None:
+    def __init__(self, size: int = 600, scale: float = 12.0, human: bool = False, fps: float = 10.0) -> None:
         if not human:
             os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
         import pygame
@@ -70,7 +70,7 @@ class Renderer:
             surf, FRONT, self._to_px(self._body(snap.front, 0.0, v.front_overhang, v.width), centre).tolist()
         )
         for p in self._to_px(snap.scan_points, centre).astype(int).tolist():
-            surf.fill(POINTS, (p[0] - 1, p[1] - 1, 3, 3))
+            surf.fill(POINTS, (p[0] - 1, p[1] - 1, 2, 2))
         for line in snap.edge_lines:
             pg.draw.line(surf, EDGES, *self._to_px(line, centre).tolist(), 3)
         sx, sy = self._to_px(np.array([snap.sensor[:2]]), centre)[0]

@@ -151,6 +151,7 @@ def test_info_ground_truth_and_goal(drift_file: Path) -> None:
     # sensor 4 m ahead of the joint on the centreline: walls 2.5 m either side, parallel
     assert info["true_left_distance"] == pytest.approx(2.5) and info["true_right_distance"] == pytest.approx(2.5)
     assert info["true_left_angle"] == pytest.approx(0.0, abs=1e-9)
+    assert info["clearance"] == pytest.approx(2.5 - 2.7 / 2, abs=1e-6), "centred 2.7 m loader in a 5 m drift"
     assert obs[0] == 1.0 and obs[3] == 1.0, "both edges detected"
     assert obs[1] * 20 == pytest.approx(2.5, abs=0.05) and obs[4] * 20 == pytest.approx(2.5, abs=0.05)
     total = 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -82,30 +83,43 @@ STREAM_RADIUS = 11.0  # m: wall segments this close to the joint are in the phys
 STREAM_EVERY = 2.0  # m: re-select them after the loader has moved this far
 
 
-def _outline(v: VehicleConfig, spacing: float = 0.5) -> np.ndarray:
+def _outline(v: VehicleConfig, spacing: float = 1.0) -> np.ndarray:
     """Points on both bodies' outlines in body frames: (n, 3) of x, y, 0 front / 1 rear."""
     pts = []
     h = v.width / 2.0
     for body, x0, x1 in ((0, 0.0, v.front_overhang), (1, -v.rear_overhang, 0.0)):
         corners = [(x0, -h), (x1, -h), (x1, h), (x0, h), (x0, -h)]
-        for (ax, ay), (bx, by) in zip(corners[:-1], corners[1:], strict=True):
-            n = max(1, int(math.ceil(math.hypot(bx - ax, by - ay) / spacing)))
+        for (ax, ay), (bx, by) in itertools.pairwise(corners):
+            n = max(1, math.ceil(math.hypot(bx - ax, by - ay) / spacing))
             for k in range(n):
                 pts.append((ax + (bx - ax) * k / n, ay + (by - ay) * k / n, body))
     return np.array(pts)
 
 
 @numba.njit(cache=True)
-def _clearance(outline, segs, x, y, af, ar):
+def _clearance(outline, segs, x, y, af, ar, reach):
     best = np.inf
     cf, sf, cr, sr = math.cos(af), math.sin(af), math.cos(ar), math.sin(ar)
+    # only segments whose bounding box comes within reach of the bodies can be the nearest
+    near = np.empty(segs.shape[0], dtype=np.int64)
+    m = 0
+    for j in range(segs.shape[0]):
+        if (
+            min(segs[j, 0], segs[j, 2]) < x + reach
+            and max(segs[j, 0], segs[j, 2]) > x - reach
+            and min(segs[j, 1], segs[j, 3]) < y + reach
+            and max(segs[j, 1], segs[j, 3]) > y - reach
+        ):
+            near[m] = j
+            m += 1
     for i in range(outline.shape[0]):
         lx, ly = outline[i, 0], outline[i, 1]
         if outline[i, 2] == 0.0:
             px, py = x + cf * lx - sf * ly, y + sf * lx + cf * ly
         else:
             px, py = x + cr * lx - sr * ly, y + sr * lx + cr * ly
-        for j in range(segs.shape[0]):
+        for q in range(m):
+            j = near[q]
             ax, ay = segs[j, 0], segs[j, 1]
             ex, ey = segs[j, 2] - ax, segs[j, 3] - ay
             t = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
@@ -152,6 +166,8 @@ class World:
         self._active: set[int] = set()
         self._streamed_at = (math.inf, math.inf)
         self._outline = _outline(self.vehicle_config)
+        # farthest outline point from the joint plus a margin: clearances beyond it read as inf
+        self._reach = float(np.hypot(self._outline[:, 0], self._outline[:, 1]).max()) + 3.0
         self._stream_walls(start[0], start[1])
 
     def _stream_walls(self, x: float, y: float) -> None:
@@ -237,9 +253,12 @@ class World:
         return _wall_truth(self.nominal_segments, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
 
     def clearance(self) -> float:
-        """Smallest distance from the loader's outline to a wall segment in the physics space, m."""
+        """Smallest distance from the loader's outline (sampled every 1 m) to a wall, m.
+
+        Walls farther than about 3 m from the bodies are not searched: the result is then inf.
+        """
         x, y, af, ar = self.vehicle.pose()
-        return _clearance(self._outline, self._active_segs, x, y, af, ar)
+        return _clearance(self._outline, self._active_segs, x, y, af, ar, self._reach)
 
     def snapshot(self, scan: np.ndarray | None = None, edge_lines: list[np.ndarray] | None = None) -> Snapshot:
         """Copy out what a renderer needs."""
