@@ -42,7 +42,7 @@ class PIDGains:
     """Time constant of the derivative's low-pass filter, s."""
     integral_limit: float = 2.0
     """Anti-windup clamp of the error integral, m s."""
-    look_ahead: float = 4.0
+    look_ahead: float = 6.0
     """Look-ahead distance ahead of the sensor for the lateral error, m."""
     k_articulation: float = 8.0
     """Articulation-rate action per radian of articulation error (then clipped to +-1)."""
@@ -111,11 +111,15 @@ class PIDFollower:
         )
 
     def reset(self) -> None:
+        self.reset_loop()
+        self.half_width = self.default_width / 2.0
+        self.open_for = 0.0  # m driven since the commanded side opened
+
+    def reset_loop(self) -> None:
+        """Clear the PID's integral and derivative memory."""
         self.integral = 0.0
         self.derivative = 0.0
         self.last_error: float | None = None
-        self.half_width = self.default_width / 2.0
-        self.open_for = 0.0  # m driven since the commanded side opened
 
     def _pid(self, error: float, articulation: float, heading_error: float, edges_seen: bool) -> tuple[float, float]:
         g, dt = self.gains, self.dt

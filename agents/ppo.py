@@ -63,6 +63,32 @@ def make_env_fn(scenario: Any, observation: str, seed: int, rank: int, **kwargs:
     return _init
 
 
+def make_model(venv: Any, config: PPOConfig, seed: int, tensorboard_log: str | None = None) -> Any:
+    """An SB3 PPO with the MLP policy and these hyperparameters, on the CPU."""
+    from stable_baselines3 import PPO
+
+    c = config
+    return PPO(
+        "MlpPolicy",
+        venv,
+        learning_rate=c.learning_rate,
+        n_steps=c.n_steps,
+        batch_size=c.batch_size,
+        n_epochs=c.n_epochs,
+        gamma=c.gamma,
+        gae_lambda=c.gae_lambda,
+        clip_range=c.clip_range,
+        ent_coef=c.ent_coef,
+        vf_coef=c.vf_coef,
+        max_grad_norm=c.max_grad_norm,
+        policy_kwargs=c.policy_kwargs(),
+        seed=seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=tensorboard_log,
+    )
+
+
 def make_vec_env(scenario: Any, observation: str, n_envs: int, seed: int, subprocess: bool = True, **kwargs: Any):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -184,25 +210,7 @@ def train(
         model = PPO.load(loaded_dir / "model.zip", env=venv, device="cpu", tensorboard_log=str(out_dir / "tb"))
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma)
-        model = PPO(
-            "MlpPolicy",
-            venv,
-            learning_rate=cfg.learning_rate,
-            n_steps=cfg.n_steps,
-            batch_size=cfg.batch_size,
-            n_epochs=cfg.n_epochs,
-            gamma=cfg.gamma,
-            gae_lambda=cfg.gae_lambda,
-            clip_range=cfg.clip_range,
-            ent_coef=cfg.ent_coef,
-            vf_coef=cfg.vf_coef,
-            max_grad_norm=cfg.max_grad_norm,
-            policy_kwargs=cfg.policy_kwargs(),
-            seed=seed,
-            device="cpu",
-            verbose=0,
-            tensorboard_log=str(out_dir / "tb"),
-        )
+        model = make_model(venv, cfg, seed, tensorboard_log=str(out_dir / "tb"))
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         "observation": observation,

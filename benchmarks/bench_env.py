@@ -3,8 +3,8 @@
 Reference measured in the same run: Gymnasium's Pendulum-v1 (both through ``gymnasium.make``).
 Targets (issue 2): observation "scan" >= 10,000 steps/s, "edges" >= 6,000 steps/s.
 
-The policy is a fixed gentle action (so episodes run long, as a trained policy's do), and
-resets are counted in the time. ``--step-only`` reports stepping alone.
+The policy is a fixed gentle action; resets are counted in the time, and the time of the
+steps alone is printed too.
 
     python benchmarks/bench_env.py [--steps 20000]
 """
@@ -21,16 +21,20 @@ from _timing import pin_one_core
 import mine_nav_env  # noqa: F401  (registers MineNav-v0)
 
 
-def steps_per_second(env: gym.Env, steps: int, action: np.ndarray) -> tuple[float, int]:
+def steps_per_second(env: gym.Env, steps: int, action: np.ndarray) -> tuple[float, float, int]:
+    """(steps/s including resets, steps/s of the steps alone, number of resets)."""
     env.reset(seed=0)
-    resets = 0
+    resets, in_reset = 0, 0.0
     t = time.perf_counter()
     for _ in range(steps):
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:
+            r = time.perf_counter()
             env.reset()
+            in_reset += time.perf_counter() - r
             resets += 1
-    return steps / (time.perf_counter() - t), resets
+    total = time.perf_counter() - t
+    return steps / total, steps / (total - in_reset), resets
 
 
 def main() -> None:
@@ -39,15 +43,15 @@ def main() -> None:
     args = ap.parse_args()
     pin_one_core()
     pend = gym.make("Pendulum-v1")
-    pend_sps, _ = steps_per_second(pend, args.steps, np.array([0.1], dtype=np.float32))
+    pend_sps, _, _ = steps_per_second(pend, args.steps, np.array([0.1], dtype=np.float32))
     print(f"Pendulum-v1                       {pend_sps:9.0f} steps/s")
     action = np.array([0.0, 0.2], dtype=np.float32)
     targets = {"scan": 10_000, "edges": 6_000}
     for obs in ("scan", "edges"):
         env = gym.make("MineNav-v0", scenario="multi_intersection", observation=obs)
-        sps, resets = steps_per_second(env, args.steps, action)
+        sps, step_only, resets = steps_per_second(env, args.steps, action)
         print(
-            f"MineNav-v0 {obs:6s} multi_intersection {sps:9.0f} steps/s  ({resets} resets)"
+            f"MineNav-v0 {obs:6s} multi_intersection {sps:9.0f} steps/s with {resets} resets, {step_only:7.0f} steps alone"
             f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
         )
 

@@ -14,11 +14,10 @@ import time
 
 import gymnasium as gym
 import torch
-from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
 import mine_nav_env  # noqa: F401
-from agents.ppo import PPOConfig
+from agents.ppo import PPOConfig, make_model
 
 
 def _pendulum() -> gym.Env:
@@ -32,17 +31,7 @@ def _minenav() -> gym.Env:
 def steps_per_second(factory, steps: int) -> float:
     cfg = PPOConfig()
     venv = VecNormalize(SubprocVecEnv([factory] * 4, start_method="fork"))
-    model = PPO(
-        "MlpPolicy",
-        venv,
-        n_steps=cfg.n_steps,
-        batch_size=cfg.batch_size,
-        n_epochs=cfg.n_epochs,
-        policy_kwargs=cfg.policy_kwargs(),
-        device="cpu",
-        seed=0,
-        verbose=0,
-    )
+    model = make_model(venv, cfg, seed=0)
     model.learn(4 * cfg.n_steps)  # warm-up: worker start, numba caches
     t = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)

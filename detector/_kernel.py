@@ -23,7 +23,7 @@ LINE_FIELDS = 15
 R_START, R_END, R_STATUS = 0, 1, 2  # then a line record from column 3
 REGION_FIELDS = 3 + LINE_FIELDS
 # Region status codes.
-NO_LINE, BAD_HEADING, BAD_DISTANCE, LEFT, RIGHT = 0, 1, 2, 3, 4
+NO_LINE, BAD_HEADING, BAD_DISTANCE, LEFT, RIGHT, DISAGREES = 0, 1, 2, 3, 4, 5
 # Feature vector length (see ``detector.core.EdgeResult.features``).
 N_FEATURES = 11
 
@@ -151,34 +151,40 @@ def _free_ahead(px, py, idx, n, rec, heading, thr, gabs, grel):
     """How far ahead (along the heading) the edge runs without a gap, from abeam of the sensor, m.
 
     Walks the line's inliers forward from the one nearest abeam; a gap wider than the scan's gap
-    threshold ends the run (a junction mouth or the end of the wall).
+    threshold ends the run (a junction mouth or the end of the wall). The points come in scan
+    order, in which a line's inliers are monotonic along it, so no sort is needed.
     """
     ux, uy = math.cos(rec[L_ANGLE]), math.sin(rec[L_ANGLE])
     if ux * math.cos(heading) + uy * math.sin(heading) < 0.0:
         ux, uy = -ux, -uy
     nx, ny = -uy, ux
     c = nx * rec[L_X0] + ny * rec[L_Y0]
-    along = np.empty(n)
-    m = 0
+    start, nearest = -1, np.inf
+    first = last = 0.0
     for q in range(n):
         k = idx[q]
         if abs(nx * px[k] + ny * py[k] - c) < thr:
-            along[m] = ux * px[k] + uy * py[k]
-            m += 1
-    if m == 0:
+            a = ux * px[k] + uy * py[k]
+            if start < 0:
+                first = a
+            last = a
+            if abs(a) < nearest:
+                start, nearest = q, abs(a)
+    if start < 0:
         return 0.0
-    a = np.sort(along[:m])
-    start = 0
-    for q in range(m):
-        if abs(a[q]) < abs(a[start]):
-            start = q
-    if a[start] > gabs:  # the wall begins ahead of the sensor: no run from abeam
+    reach = ux * px[idx[start]] + uy * py[idx[start]]
+    if reach > gabs:  # the wall begins ahead of the sensor: no run from abeam
         return 0.0
-    reach = a[start]
-    for q in range(start + 1, m):
-        if a[q] - reach > gabs + grel * abs(a[q]) + 1.0:
-            break
-        reach = a[q]
+    step = 1 if last > first else -1
+    q = start + step
+    while 0 <= q < n:
+        k = idx[q]
+        if abs(nx * px[k] + ny * py[k] - c) < thr:
+            a = ux * px[k] + uy * py[k]
+            if a - reach > gabs + grel * abs(a) + 1.0:
+                break
+            reach = max(reach, a)
+        q += step
     return max(reach, 0.0)
 
 
@@ -193,6 +199,7 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     rmin, rmax, k, cthr = prm[0], prm[1], int(prm[2]), prm[3]
     gabs, grel, minreg = prm[4], prm[5], int(prm[6])
     thr, htol, dmin, wmin, wmax, wtol = prm[7], prm[13], prm[14], prm[15], prm[16], prm[17]
+    mdist, mang = prm[18], prm[19]
     state = np.empty(1, dtype=np.uint64)
     state[0] = np.uint64(seed) | np.uint64(1)
     n = ranges.shape[0]
@@ -239,6 +246,8 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     start = -1
     side_idx = np.empty((2, nv), dtype=np.int64)
     side_n = np.zeros(2, dtype=np.int64)
+    first = np.empty(regions.shape[0], dtype=np.int64)
+    count = np.empty(regions.shape[0], dtype=np.int64)
     rec = np.empty(LINE_FIELDS)
     for i in range(nv + 1):
         close = i == nv or edge[i] or brk[i]
@@ -265,14 +274,7 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
                         fx, fy = rec[L_X0] - along * ux, rec[L_Y0] - along * uy
                         lateral = math.cos(heading) * fy - math.sin(heading) * fx
                         status = LEFT if lateral > 0 else RIGHT
-                        s = 0 if status == LEFT else 1
-                        # the surviving points: this region line's inliers
-                        nx, ny = -uy, ux
-                        c = nx * rec[L_X0] + ny * rec[L_Y0]
-                        for q in range(start, i):
-                            if abs(nx * px[q] + ny * py[q] - c) < thr:
-                                side_idx[s, side_n[s]] = q
-                                side_n[s] += 1
+                first[nreg], count[nreg] = start, m
                 regions[nreg, R_START] = orig[start]
                 regions[nreg, R_END] = orig[i - 1]
                 regions[nreg, R_STATUS] = status
@@ -284,6 +286,31 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
             start = -1
         if i < nv and not edge[i] and start < 0:
             start = i
+    # merge, per side, the inliers of the kept region lines that agree with the side's
+    # dominant line (most inliers): a parallel wall farther out (a bulge, a branch) is left out
+    for s in range(2):
+        status_s = LEFT if s == 0 else RIGHT
+        best, best_n = -1, -1.0
+        for r in range(nreg):
+            if regions[r, R_STATUS] == status_s and regions[r, 3 + L_NINL] > best_n:
+                best, best_n = r, regions[r, 3 + L_NINL]
+        if best < 0:
+            continue
+        d0, a0 = regions[best, 3 + L_DIST], regions[best, 3 + L_ANGLE]
+        for r in range(nreg):
+            if regions[r, R_STATUS] != status_s:
+                continue
+            da = (regions[r, 3 + L_ANGLE] - a0 + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+            if abs(regions[r, 3 + L_DIST] - d0) > mdist or abs(da) > mang:
+                regions[r, R_STATUS] = DISAGREES
+                continue
+            ang = regions[r, 3 + L_ANGLE]
+            nx, ny = -math.sin(ang), math.cos(ang)
+            c = nx * regions[r, 3 + L_X0] + ny * regions[r, 3 + L_Y0]
+            for q in range(first[r], first[r] + count[r]):
+                if abs(nx * px[q] + ny * py[q] - c) < thr:
+                    side_idx[s, side_n[s]] = q
+                    side_n[s] += 1
     # final edges: RANSAC over the merged points of each side
     for s in range(2):
         if side_n[s] > 0:

@@ -51,6 +51,11 @@ class DetectorConfig:
     """Widest roadway design width, m: a kept line lies at most this far from the sensor."""
     width_tolerance: float = 0.15
     """Both edges are kept only if their spacing is within the design widths +- this fraction."""
+    merge_distance: float = 0.3
+    """A kept region joins its side's merge only if its line lies within this of the side's
+    dominant line (the one with most inliers), m."""
+    merge_angle_deg: float = 5.0
+    """... and within this angle of it, deg."""
 
     def __post_init__(self) -> None:
         positive(
@@ -63,6 +68,8 @@ class DetectorConfig:
             "heading_tolerance_deg",
             "design_width_min",
             "design_width_max",
+            "merge_distance",
+            "merge_angle_deg",
         )
         positive(
             self,
@@ -108,6 +115,8 @@ class DetectorConfig:
                 self.design_width_min,
                 self.design_width_max,
                 self.width_tolerance,
+                self.merge_distance,
+                math.radians(self.merge_angle_deg),
             ],
             dtype=np.float64,
         )

@@ -69,7 +69,8 @@ class Region:
     end: int
     """Index of its last beam (inclusive)."""
     status: str
-    """'left', 'right' (kept), 'bad_heading', 'bad_distance' (rejected) or 'no_line'."""
+    """'left', 'right' (kept and merged), 'bad_heading', 'bad_distance', 'disagrees' (with its side's
+    dominant line: not merged) or 'no_line'."""
     line: WallLine | None
 
 
@@ -79,6 +80,7 @@ _STATUS = {
     K.BAD_DISTANCE: "bad_distance",
     K.LEFT: "left",
     K.RIGHT: "right",
+    K.DISAGREES: "disagrees",
 }
 
 

@@ -59,9 +59,9 @@ def _representative_s(family: str, scenario) -> float:
     """Where the paper's figure would stand: beside the feature the scene is named for."""
     j = [jn.s for jn in scenario.junctions]
     if family in ("intersection", "irregular_intersection"):
-        return j[0] - 9.0  # approaching the junction, its mouth in view
+        return j[0] - 12.0  # approaching the junction, its mouth in view
     if family == "multi_intersection":
-        return j[1] - 9.0
+        return j[1] - 12.0
     if family == "turn":
         return 12.0  # on the lead-in, the curve beginning 8 m ahead
     if family == "stope":

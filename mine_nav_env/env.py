@@ -84,7 +84,7 @@ class MineNavEnv(gym.Env):
     ``true_left_distance``/``true_left_angle``/``true_right_distance``/
     ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
     out of range), ``clearance`` (smallest distance from the loader's outline to a wall, m; inf
-    when none is within 3 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
+    when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
     ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
     ``scenario`` (name), ``time`` (s).
 
@@ -304,16 +304,6 @@ class MineNavEnv(gym.Env):
     def last_scan(self) -> np.ndarray | None:
         """The ranges (m) of the last observation's scan."""
         return self._last_scan
-
-    @property
-    def scan_angles(self) -> np.ndarray:
-        """Beam bearings in the sensor frame, rad."""
-        return self.config.lidar.angles
-
-    def trajectory_point(self) -> tuple[float, float, float]:
-        """Pose (x, y, heading) of the articulation joint with the front heading, world frame."""
-        assert self._world is not None
-        return self._world.poses()[0]
 
     # ------------------------------------------------------------------ rendering
 

@@ -241,14 +241,29 @@ def apply_noise(ranges: np.ndarray, config: LidarConfig, rng: np.random.Generato
     return ranges
 
 
+@numba.njit(cache=True)
+def _scan(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, rmin, rmax, sigma, dust_p, drop_p, seed, out, hit):
+    _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, rmax, out, hit)
+    _noise(out, seed, sigma, dust_p, drop_p, rmin, rmax)
+
+
 def scan(
     segments: np.ndarray, pose: tuple[float, float, float], config: LidarConfig, rng: np.random.Generator | int | None
 ) -> np.ndarray:
     """One scan from the sensor pose (x, y, heading) in the world frame: ranges in metres.
 
-    ``rng`` draws the noise; ``None`` gives the noise-free scan.
+    ``rng`` draws the noise (one raw 64-bit draw seeds the scan's noise stream); ``None`` gives
+    the noise-free scan.
     """
-    ranges, _ = raycast(segments, pose[0], pose[1], pose[2], config)
-    if rng is not None:
-        apply_noise(ranges, config, rng)
-    return ranges
+    if rng is None:
+        return raycast(segments, pose[0], pose[1], pose[2], config)[0]
+    seed = rng.bit_generator.random_raw() >> 1 if isinstance(rng, np.random.Generator) else int(rng)
+    cos_tab, sin_tab = config.direction_table
+    n = cos_tab.shape[0]
+    out = np.empty(n)
+    c = config
+    _scan(
+        segments, pose[0], pose[1], pose[2], c.angle_min, c.angle_increment, cos_tab, sin_tab,
+        c.range_min, c.range_max, c.range_sigma, c.dust_prob, c.dropout_prob, seed, out, np.empty(n, dtype=np.int64),
+    )  # fmt: skip
+    return out

@@ -284,11 +284,15 @@ class RoadwayConfig:
     """Length range of the straight family and of straight pieces, m."""
     branch_length: float = 15.0
     """Length of the side branches not taken, m."""
+    turn_widening: float = 2.0
+    """Where the route turns at a junction, the roadway is mined out this much wider on both
+    sides along the turn (so that a 10 m loader can make it), m."""
 
     def __post_init__(self) -> None:
         in_range(self, "width", 4.0, 7.0)
         in_range(self, "roughness", 0.0, 0.3)
         positive(self, "correlation_length", "branch_length")
+        positive(self, "turn_widening", allow_zero=True)
         lo, hi = self.straight_length
         if not (20.0 <= lo <= hi):
             raise ValueError(f"RoadwayConfig.straight_length must satisfy 20 <= lo <= hi, got {self.straight_length}")
@@ -383,9 +387,8 @@ class _Builder:
             self.junctions.append((route_s, Command.LEFT if taken[0] > 0 else Command.RIGHT))
             arc_from = len(self.pts) - 1
             self.arc(radius, taken[0])
-            # intersections are mined out for the turn: the swept path of a 10 m loader needs it
-            turn = LineString(self.pts[arc_from:]).buffer(0.5 * w + 0.4 * w)
-            self.areas.append(turn)
+            # intersections are mined out along the turn so that a 10 m loader can make it
+            self.areas.append(LineString(self.pts[arc_from:]).buffer(0.5 * w + self.turn_widening))
             if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
                 self.areas.append(LineString([centre - tangent * d, tip]).buffer(w / 2.0, cap_style="flat"))
@@ -443,6 +446,7 @@ class _Builder:
         )
 
     branch_length: float = 15.0
+    turn_widening: float = 2.0
 
 
 class _Retry(Exception):
@@ -491,7 +495,7 @@ def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConf
     cfg = build(RoadwayConfig, config, "RoadwayConfig")
     for _ in range(50):
         width = float(rng.uniform(4.0, 7.0)) if cfg.random_width else cfg.width
-        b = _Builder(rng, width, branch_length=cfg.branch_length)
+        b = _Builder(rng, width, branch_length=cfg.branch_length, turn_widening=cfg.turn_widening)
         lo, hi = cfg.straight_length
         try:
             if fam is Family.STRAIGHT:

@@ -79,6 +79,7 @@ class Snapshot:
     collision: bool = False
 
 
+CLEARANCE_RANGE = 2.0  # m: walls farther than this from the bodies are not searched for clearance
 STREAM_RADIUS = 11.0  # m: wall segments this close to the joint are in the physics space (body: 6.6 m)
 STREAM_EVERY = 2.0  # m: re-select them after the loader has moved this far
 
@@ -97,35 +98,38 @@ def _outline(v: VehicleConfig, spacing: float = 1.0) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _clearance(outline, segs, x, y, af, ar, reach):
+def _clearance(outline, bodies, segs, x, y, af, ar):
+    """Smallest distance from the outline points to segments given as (x1, y1, ex, ey, 1/|e|^2).
+
+    ``bodies`` holds per body (front, rear) its centre x in the body frame and a search radius:
+    only segments within it of the body's centre are tried against that body's points.
+    """
     best = np.inf
-    cf, sf, cr, sr = math.cos(af), math.sin(af), math.cos(ar), math.sin(ar)
-    # only segments whose bounding box comes within reach of the bodies can be the nearest
     near = np.empty(segs.shape[0], dtype=np.int64)
-    m = 0
-    for j in range(segs.shape[0]):
-        if (
-            min(segs[j, 0], segs[j, 2]) < x + reach
-            and max(segs[j, 0], segs[j, 2]) > x - reach
-            and min(segs[j, 1], segs[j, 3]) < y + reach
-            and max(segs[j, 1], segs[j, 3]) > y - reach
-        ):
-            near[m] = j
-            m += 1
-    for i in range(outline.shape[0]):
-        lx, ly = outline[i, 0], outline[i, 1]
-        if outline[i, 2] == 0.0:
-            px, py = x + cf * lx - sf * ly, y + sf * lx + cf * ly
-        else:
-            px, py = x + cr * lx - sr * ly, y + sr * lx + cr * ly
-        for q in range(m):
-            j = near[q]
-            ax, ay = segs[j, 0], segs[j, 1]
-            ex, ey = segs[j, 2] - ax, segs[j, 3] - ay
-            t = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
-            t = min(1.0, max(0.0, t))
-            dx, dy = px - ax - t * ex, py - ay - t * ey
-            best = min(best, dx * dx + dy * dy)
+    for body in range(2):
+        th = af if body == 0 else ar
+        c, s = math.cos(th), math.sin(th)
+        cx, cy = x + c * bodies[body, 0], y + s * bodies[body, 0]
+        r2 = bodies[body, 1] ** 2
+        m = 0
+        for j in range(segs.shape[0]):
+            ax, ay, ex, ey = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
+            t = min(1.0, max(0.0, ((cx - ax) * ex + (cy - ay) * ey) * segs[j, 4]))
+            dx, dy = cx - ax - t * ex, cy - ay - t * ey
+            if dx * dx + dy * dy < r2:
+                near[m] = j
+                m += 1
+        for i in range(outline.shape[0]):
+            if outline[i, 2] != body:
+                continue
+            lx, ly = outline[i, 0], outline[i, 1]
+            px, py = x + c * lx - s * ly, y + s * lx + c * ly
+            for q in range(m):
+                j = near[q]
+                ax, ay, ex, ey = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
+                t = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) * segs[j, 4]))
+                dx, dy = px - ax - t * ex, py - ay - t * ey
+                best = min(best, dx * dx + dy * dy)
     return math.sqrt(best)
 
 
@@ -166,8 +170,14 @@ class World:
         self._active: set[int] = set()
         self._streamed_at = (math.inf, math.inf)
         self._outline = _outline(self.vehicle_config)
-        # farthest outline point from the joint plus a margin: clearances beyond it read as inf
-        self._reach = float(np.hypot(self._outline[:, 0], self._outline[:, 1]).max()) + 3.0
+        v = self.vehicle_config
+        # per body: centre (body frame x) and search radius = half diagonal + CLEARANCE_RANGE
+        self._bodies = np.array(
+            [
+                [0.5 * v.front_overhang, 0.5 * math.hypot(v.front_overhang, v.width) + CLEARANCE_RANGE],
+                [-0.5 * v.rear_overhang, 0.5 * math.hypot(v.rear_overhang, v.width) + CLEARANCE_RANGE],
+            ]
+        )
         self._stream_walls(start[0], start[1])
 
     def _stream_walls(self, x: float, y: float) -> None:
@@ -192,7 +202,12 @@ class World:
         for i in self._active - want:
             self.space.remove(self._shapes[i])
         self._active = want
-        self._active_segs = self.segments[sorted(want)] if want else np.zeros((0, 4))
+        segs = self.segments[sorted(want)] if want else np.zeros((0, 4))
+        ex, ey = segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1]
+        # x1, y1, ex, ey, 1/|e|^2: the clearance loop then needs no division
+        self._active_segs = np.ascontiguousarray(
+            np.column_stack([segs[:, 0], segs[:, 1], ex, ey, 1.0 / (ex * ex + ey * ey)])
+        )
 
     def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         self.collided = True
@@ -255,10 +270,10 @@ class World:
     def clearance(self) -> float:
         """Smallest distance from the loader's outline (sampled every 1 m) to a wall, m.
 
-        Walls farther than about 3 m from the bodies are not searched: the result is then inf.
+        Walls farther than CLEARANCE_RANGE (2 m) from the bodies are not searched: then inf.
         """
         x, y, af, ar = self.vehicle.pose()
-        return _clearance(self._outline, self._active_segs, x, y, af, ar, self._reach)
+        return _clearance(self._outline, self._bodies, self._active_segs, x, y, af, ar)
 
     def snapshot(self, scan: np.ndarray | None = None, edge_lines: list[np.ndarray] | None = None) -> Snapshot:
         """Copy out what a renderer needs."""
