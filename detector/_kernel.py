@@ -199,7 +199,7 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     rmin, rmax, k, cthr = prm[0], prm[1], int(prm[2]), prm[3]
     gabs, grel, minreg = prm[4], prm[5], int(prm[6])
     thr, htol, dmin, wmin, wmax, wtol = prm[7], prm[13], prm[14], prm[15], prm[16], prm[17]
-    mdist, mang = prm[18], prm[19]
+    mdist, mang, base = prm[18], prm[19], prm[20]
     state = np.empty(1, dtype=np.uint64)
     state[0] = np.uint64(seed) | np.uint64(1)
     n = ranges.shape[0]
@@ -226,12 +226,20 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     # curvature as the turning angle over the window, within a span: angle > cthr without atan2
     tan_thr = math.tan(cthr) if cthr < 0.5 * math.pi else np.inf
     edge = np.zeros(nv, dtype=np.bool_)
+    base2 = base * base
+    kmax = 8 * k
     for i in range(nv):
+        # k points either side, extended until they are at least ``base`` away (dense or close
+        # returns would otherwise turn range noise into curvature)
         lo = i
-        while lo > i - k and lo > 0 and not brk[lo]:
+        while lo > 0 and not brk[lo] and i - lo < kmax:
+            if i - lo >= k and (px[lo] - px[i]) ** 2 + (py[lo] - py[i]) ** 2 >= base2:
+                break
             lo -= 1
         hi = i
-        while hi < i + k and hi < nv - 1 and not brk[hi + 1]:
+        while hi < nv - 1 and not brk[hi + 1] and hi - i < kmax:
+            if hi - i >= k and (px[hi] - px[i]) ** 2 + (py[hi] - py[i]) ** 2 >= base2:
+                break
             hi += 1
         if lo == i or hi == i:
             continue
@@ -286,14 +294,23 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
             start = -1
         if i < nv and not edge[i] and start < 0:
             start = i
-    # merge, per side, the inliers of the kept region lines that agree with the side's
-    # dominant line (most inliers): a parallel wall farther out (a bulge, a branch) is left out
+    # merge, per side, the inliers of the kept region lines that agree with the side's dominant
+    # line: the nearest of the well-supported ones (>= 30 % of the side's most inliers), since the
+    # roadway edge is the nearest wall; a parallel wall farther out (a bulge, a branch) is left out
     for s in range(2):
         status_s = LEFT if s == 0 else RIGHT
-        best, best_n = -1, -1.0
+        most = 0.0
         for r in range(nreg):
-            if regions[r, R_STATUS] == status_s and regions[r, 3 + L_NINL] > best_n:
-                best, best_n = r, regions[r, 3 + L_NINL]
+            if regions[r, R_STATUS] == status_s:
+                most = max(most, regions[r, 3 + L_NINL])
+        best, best_d = -1, np.inf
+        for r in range(nreg):
+            if (
+                regions[r, R_STATUS] == status_s
+                and regions[r, 3 + L_NINL] >= 0.3 * most
+                and regions[r, 3 + L_DIST] < best_d
+            ):
+                best, best_d = r, regions[r, 3 + L_DIST]
         if best < 0:
             continue
         d0, a0 = regions[best, 3 + L_DIST], regions[best, 3 + L_ANGLE]

@@ -21,6 +21,8 @@ class DetectorConfig:
     """Returns at or beyond this range are invalid (no return), m."""
     curvature_window: int = 5
     """k: curvature of a point from the points k either side of it."""
+    curvature_min_baseline: float = 0.3
+    """... extended until those neighbours are at least this far away (at most 8k points), m."""
     curvature_threshold_deg: float = 30.0
     """Turning angle above which a point breaks the scan into regions, deg (1-89)."""
     gap_absolute: float = 0.5
@@ -53,7 +55,7 @@ class DetectorConfig:
     """Both edges are kept only if their spacing is within the design widths +- this fraction."""
     merge_distance: float = 0.3
     """A kept region joins its side's merge only if its line lies within this of the side's
-    dominant line (the one with most inliers), m."""
+    dominant line (the nearest with at least 30 % of the side's most inliers), m."""
     merge_angle_deg: float = 5.0
     """... and within this angle of it, deg."""
 
@@ -71,6 +73,7 @@ class DetectorConfig:
             "merge_distance",
             "merge_angle_deg",
         )
+        positive(self, "curvature_min_baseline", allow_zero=True)
         positive(
             self,
             "gap_absolute",
@@ -117,6 +120,7 @@ class DetectorConfig:
                 self.width_tolerance,
                 self.merge_distance,
                 math.radians(self.merge_angle_deg),
+                self.curvature_min_baseline,
             ],
             dtype=np.float64,
         )

@@ -107,7 +107,7 @@ def _robotlaser1(tok: list[str], where: str) -> Scan:
     head = _floats(tok[1:9], where)
     if len(head) < 8:
         raise LogFormatError(f"{where}: truncated ROBOTLASER1 header")
-    start, fov, res, range_max = head[1], head[2], head[3], head[4]
+    start, res, range_max = head[1], head[3], head[4]  # head[2], the field of view, follows from them
     n = int(head[7])
     i = 9
     ranges = _floats(tok[i : i + n], where)
@@ -122,7 +122,6 @@ def _robotlaser1(tok: list[str], where: str) -> Scan:
     if len(tail) < 6:
         raise LogFormatError(f"{where}: truncated laser/robot pose")
     stamp = _floats(tok[i + 11 : i + 12], where) if len(tok) > i + 11 else [math.nan]
-    del fov
     r = np.array(ranges)
     return Scan(r, start + res * np.arange(n), stamp[0] if stamp else math.nan, (tail[0], tail[1], tail[2]), range_max)
 
@@ -144,7 +143,7 @@ def _flaser(tok: list[str], where: str) -> Scan:
 
 
 def _read_text(path: Path, fmt: LogFormat, strict: bool) -> LogData:
-    inner, lines = _open_text(path)
+    _, lines = _open_text(path)
     data = LogData(path, fmt)
     vertex_pose: tuple[float, float, float] | None = None
     for k, line in enumerate(lines, start=1):
@@ -171,7 +170,6 @@ def _read_text(path: Path, fmt: LogFormat, strict: bool) -> LogData:
                 raise LogFormatError(msg) from None
             data.skipped += 1
             data.problems.append(msg)
-    del inner
     return data
 
 

@@ -164,7 +164,6 @@ class MineNavEnv(gym.Env):
         start = (x - math.sin(h) * lat, y + math.cos(h) * lat, h + dh)
         self._world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
         self._time = 0.0
-        self._s = 0.0
         self._s, _, _ = self._world.route_state(start[0], start[1], start[2], 0.0)
         self._time_limit = task.time_limit or default_time_limit(
             self._world.route_length, self.config.vehicle.max_speed

@@ -112,11 +112,10 @@ def test_csv_round_trip_and_bad_rows(tmp_path: Path) -> None:
 
 
 def test_ros2_bag_of_laser_scans(tmp_path: Path) -> None:
-    rosbags = pytest.importorskip("rosbags")
+    pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 
-    del rosbags
     store = get_typestore(Stores.ROS2_HUMBLE)
     LaserScan = store.types["sensor_msgs/msg/LaserScan"]
     Header = store.types["std_msgs/msg/Header"]
@@ -145,6 +144,54 @@ def test_ros2_bag_of_laser_scans(tmp_path: Path) -> None:
     np.testing.assert_allclose(log.scans[1].ranges, (r + 0.01).astype(np.float32))
     out = replay_main([str(bag)])
     assert out["both_edges"] == 3 and out["world_consistency"] is None
+
+
+def test_ros1_bag_of_laser_scans(tmp_path: Path) -> None:
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    LaserScan = store.types["sensor_msgs/msg/LaserScan"]
+    Header = store.types["std_msgs/msg/Header"]
+    Time = store.types["builtin_interfaces/msg/Time"]
+    r, a = corridor_scan(2.0, 3.0, 0.0)
+    bag = tmp_path / "scans.bag"
+    with Writer(bag) as writer:
+        conn = writer.add_connection("/scan", LaserScan.__msgtype__, typestore=store)
+        for i in range(2):
+            msg = LaserScan(
+                header=Header(seq=i, stamp=Time(sec=5 + i, nanosec=500_000_000), frame_id="laser"),
+                angle_min=float(a[0]),
+                angle_max=float(a[-1]),
+                angle_increment=float(a[1] - a[0]),
+                time_increment=0.0,
+                scan_time=0.04,
+                range_min=0.05,
+                range_max=20.0,
+                ranges=r.astype(np.float32),
+                intensities=np.zeros(0, dtype=np.float32),
+            )
+            writer.write(conn, (5 + i) * 10**9, store.serialize_ros1(msg, LaserScan.__msgtype__))
+    log = read_log(bag)
+    assert log.format.value == "rosbag" and len(log.scans) == 2
+    assert log.scans[1].timestamp == pytest.approx(6.5)
+    np.testing.assert_allclose(log.scans[0].angles, a, atol=1e-6)
+
+
+def test_replay_video(tmp_path: Path) -> None:
+    r, a = corridor_scan(2.0, 3.0, 0.0)
+    scans = [Scan(r, a, float(i), (0.5 * i, 0.0, 0.0), 20.0) for i in range(6)]
+    p = write_csv(scans, tmp_path / "s.csv", float(a[0]), float(a[1] - a[0]), 20.0)
+    out = replay_main([str(p), "--video", str(tmp_path / "v.mp4")])
+    assert out["both_edges"] == 6
+    assert out["world_consistency"]["distance_median_m"] < 0.01, "a straight drift replayed at known poses"
+    video = tmp_path / "v.mp4"
+    assert video.stat().st_size > 1000
+    import imageio.v3 as iio
+
+    frames = iio.imread(video)
+    assert frames.shape[0] == 6 and frames.std() > 1.0
 
 
 def test_open_hall_gives_no_false_roadway(tmp_path: Path) -> None:
