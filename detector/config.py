@@ -21,7 +21,7 @@ class DetectorConfig:
     """Returns at or beyond this range are invalid (no return), m."""
     curvature_window: int = 5
     """k: curvature of a point from the points k either side of it."""
-    curvature_min_baseline: float = 0.3
+    curvature_min_baseline: float = 0.15
     """... extended until those neighbours are at least this far away (at most 8k points), m."""
     curvature_threshold_deg: float = 30.0
     """Turning angle above which a point breaks the scan into regions, deg (1-89)."""
