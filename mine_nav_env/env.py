@@ -299,11 +299,6 @@ class MineNavEnv(gym.Env):
         """The current scenario (None before the first reset)."""
         return self._world.scenario if self._world else None
 
-    @property
-    def last_scan(self) -> np.ndarray | None:
-        """The ranges (m) of the last observation's scan."""
-        return self._last_scan
-
     # ------------------------------------------------------------------ rendering
 
     def render(self) -> np.ndarray | None:
