@@ -3,7 +3,11 @@
 The follower reads only the ``edges`` observation of ``MineNav-v0`` (layout in the env's
 docstring): wall distances and angles per side, own speed and articulation, and the route
 command. A PID on a look-ahead lateral error sets the desired articulation angle; a
-proportional loop turns that into the articulation-rate action.
+proportional loop turns that into the articulation-rate action. At a junction whose command
+is left or right, the follower holds the wall on that side. When that wall opens into the
+mouth, it lays a virtual centre line turning 90 deg into the branch and pursues it, tracking its
+own front-axle pose by dead reckoning (speed and articulation through the articulated
+kinematics), until both walls of the branch are seen aligned ahead.
 """
 
 from __future__ import annotations
@@ -58,19 +62,20 @@ class PIDGains:
     """Heading error above which the follower slows down, rad."""
     slow_articulation: float = 0.15
     """Articulation above which the follower slows down (a curve), rad."""
-    junction_articulation: float = 0.7
-    """Articulation held to turn into a commanded branch whose mouth is in view, rad."""
     mouth_ahead: float = 1.0
     """The commanded side counts as open when its edge ends less than this far ahead, m."""
-    turn_delay: float = 6.0
-    """Distance driven after the commanded side opens before turning into the branch, m."""
+    turn_delay: float = 9.0
+    """The planned turn's corner lies this far ahead of the sensor when the commanded side opens, m."""
+    pursuit_distance: float = 5.0
+    """Look-ahead of the pure pursuit through a junction, m."""
 
     def __post_init__(self) -> None:
         positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
         positive(
             self, "max_articulation", "clearance", "cruise_speed", "slow_speed", "slow_heading", "slow_articulation"
         )
-        positive(self, "ki", "kd", "junction_articulation", "mouth_ahead", "turn_delay", allow_zero=True)
+        positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
+        positive(self, "pursuit_distance")
 
 
 class PIDFollower:
@@ -86,12 +91,16 @@ class PIDFollower:
         max_articulation: float = math.radians(42.0),
         dt: float = 0.1,
         default_width: float = 5.0,
+        axles: tuple[float, float] = (1.8, 1.9),
+        sensor_ahead: float = 4.0,
     ) -> None:
         self.gains = gains or PIDGains()
         self.mode = enum_value(FollowMode, mode, "mode")
         self.range_scale, self.max_speed, self.dt = range_scale, max_speed, dt
         self.max_articulation = max_articulation
+        self.l1, self.l2 = axles
         self.default_width = default_width
+        self.sensor_ahead = sensor_ahead
         self.reset()
 
     @classmethod
@@ -108,12 +117,16 @@ class PIDFollower:
             max_articulation=cfg.vehicle.max_articulation,
             dt=cfg.physics.dt,
             default_width=cfg.roadway.width,
+            axles=(cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint),
+            sensor_ahead=cfg.lidar.mount_x,
         )
 
     def reset(self) -> None:
         self.reset_loop()
         self.half_width = self.default_width / 2.0
-        self.open_for = 0.0  # m driven since the commanded side opened
+        self.plan: np.ndarray | None = None  # virtual centre line through a junction, plan frame
+        self.pose = np.zeros(3)  # front-axle pose (x, y, heading) in the plan frame
+        self.last_articulation: float | None = None
 
     def reset_loop(self) -> None:
         """Clear the PID's integral and derivative memory."""
@@ -153,6 +166,15 @@ class PIDFollower:
         if lv and rv:
             self.half_width = 0.5 * (dl + dr)
         heading = 0.5 * (al + ar) if lv and rv else al if lv else ar if rv else 0.0
+        speed = max(o[11], 0.0) * self.max_speed
+        self._advance(speed, articulation)
+        if self.plan is not None:
+            aligned = lv and rv and abs(heading) < 0.15 and min(ahead_l, ahead_r) > 2.0 * g.mouth_ahead
+            if aligned and self._past_corner():
+                self.plan = None
+                self.reset_loop()
+            else:
+                return self._pursue(articulation)
         mode = self.mode
         if mode is FollowMode.CENTRE and command != 1:
             # at a junction follow the wall on the commanded side through it
@@ -160,12 +182,12 @@ class PIDFollower:
             open_l = not lv or ahead_l < g.mouth_ahead
             open_r = not rv or ahead_r < g.mouth_ahead
             is_open = open_l if mode is FollowMode.LEFT else open_r
-            self.open_for = self.open_for + max(o[11], 0.0) * self.max_speed * self.dt if is_open else 0.0
-            if is_open and self.open_for >= g.turn_delay:
-                # the commanded side opened into the branch mouth and the front has reached it: turn
-                turn = g.junction_articulation * (1.0 if mode is FollowMode.LEFT else -1.0)
-                steer = max(-1.0, min(1.0, g.k_articulation * (turn - articulation)))
-                return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
+            if is_open and self.plan is None and (lv or rv):
+                # the commanded side opens: lay a virtual centre line that turns 90 deg into the
+                # branch turn_delay m ahead, and pursue it (dead reckoning) until the branch is seen
+                offset = 0.5 * (dl - dr) if lv and rv else (dl - self.half_width if lv else self.half_width - dr)
+                self._lay_plan(offset, heading, 1.0 if mode is FollowMode.LEFT else -1.0)
+                return self._pursue(articulation)
         clearance = self.half_width if self.mode is FollowMode.CENTRE else g.clearance
         if mode is FollowMode.CENTRE:
             if lv and rv:
@@ -183,6 +205,62 @@ class PIDFollower:
         error += g.look_ahead * math.sin(heading)
         steer, speed = self._pid(error, articulation, heading, lv and rv)
         return np.array([steer, speed], dtype=np.float32)
+
+    def _advance(self, speed: float, articulation: float) -> None:
+        """Dead-reckon the front axle in the plan frame from speed and articulation (kinematics)."""
+        g_dot = 0.0 if self.last_articulation is None else (articulation - self.last_articulation) / self.dt
+        self.last_articulation = articulation
+        x, y, th = self.pose
+        rate = (speed * math.sin(articulation) + self.l2 * g_dot) / (self.l1 * math.cos(articulation) + self.l2)
+        th_mid = th + 0.5 * rate * self.dt
+        self.pose = np.array(
+            [x + speed * self.dt * math.cos(th_mid), y + speed * self.dt * math.sin(th_mid), th + rate * self.dt]
+        )
+
+    def _lay_plan(self, offset: float, road_heading: float, side: float) -> None:
+        """Plan frame: the front axle at the origin facing +x; the roadway centre line ``offset`` m
+        to the left, at ``road_heading``; the branch turns off by 90 deg towards ``side``."""
+        g = self.gains
+        self.pose = np.zeros(3)
+        c, s = math.cos(road_heading), math.sin(road_heading)
+        n = np.array([-s, c])
+        d = np.array([c, s])
+        origin = offset * n  # the centre line's point abeam of the axle (approximately)
+        corner = origin + (self.sensor_ahead - self.l1 + g.turn_delay) * d
+        branch = side * n
+        self.plan = np.array([origin - 5.0 * d, corner, corner + 30.0 * branch])
+        self._corner = corner
+
+    def _past_corner(self) -> bool:
+        x, y, _ = self.pose
+        return bool(np.hypot(x - self._corner[0], y - self._corner[1]) > 4.0)
+
+    def _pursue(self, articulation: float) -> np.ndarray:
+        """Pure pursuit of the plan from the front axle (as the oracle does on the true route)."""
+        g = self.gains
+        x, y, th = self.pose
+        pts = self.plan
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        # progress: projection on the polyline
+        best, best_s = np.inf, 0.0
+        for i in range(len(pts) - 1):
+            a, e = pts[i], pts[i + 1] - pts[i]
+            t = min(1.0, max(0.0, float(((x - a[0]) * e[0] + (y - a[1]) * e[1]) / (seg[i] ** 2))))
+            q = a + t * e
+            dist = math.hypot(x - q[0], y - q[1])
+            if dist < best:
+                best, best_s = dist, cum[i] + t * seg[i]
+        s_t = min(best_s + g.pursuit_distance, cum[-1])
+        tx, ty = np.interp(s_t, cum, pts[:, 0]), np.interp(s_t, cum, pts[:, 1])
+        c, sn = math.cos(th), math.sin(th)
+        fx, fy = c * (tx - x) + sn * (ty - y), -sn * (tx - x) + c * (ty - y)
+        k = 2.0 * fy / max(fx * fx + fy * fy, 1e-6)
+        r = math.hypot(1.0, k * self.l1)
+        target = math.atan2(k * self.l1, 1.0) + math.asin(max(-1.0, min(1.0, k * self.l2 / r)))
+        target = max(-g.max_articulation, min(g.max_articulation, target))
+        steer = max(-1.0, min(1.0, g.k_articulation * (target - articulation)))
+        return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
 
 
 class OracleFollower:

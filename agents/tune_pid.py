@@ -28,10 +28,10 @@ from .pid import OracleFollower, PIDFollower, PIDGains
 FAMILIES = ("straight", "turn", "intersection")
 GRID = {
     "kp": [0.35, 0.5],
-    "look_ahead": [4.0, 6.0],
-    "slow_articulation": [0.15, 0.3],
-    "turn_delay": [5.0, 6.0, 7.0],
-    "junction_articulation": [0.6, 0.7],
+    "look_ahead": [6.0],
+    "slow_articulation": [0.15],
+    "turn_delay": [8.0, 9.0],
+    "pursuit_distance": [4.0, 5.0],
 }
 
 
