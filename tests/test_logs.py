@@ -111,6 +111,22 @@ def test_csv_round_trip_and_bad_rows(tmp_path: Path) -> None:
         read_log(p, strict=True)
 
 
+def _laser_scan(msg_type, header, ranges: np.ndarray, angles: np.ndarray):
+    """A sensor_msgs/LaserScan of a scan, for ROS 1 or 2 (the caller builds the header)."""
+    return msg_type(
+        header=header,
+        angle_min=float(angles[0]),
+        angle_max=float(angles[-1]),
+        angle_increment=float(angles[1] - angles[0]),
+        time_increment=0.0,
+        scan_time=0.04,
+        range_min=0.05,
+        range_max=20.0,
+        ranges=np.asarray(ranges, dtype=np.float32),
+        intensities=np.zeros(0, dtype=np.float32),
+    )
+
+
 def test_ros2_bag_of_laser_scans(tmp_path: Path) -> None:
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Writer
@@ -125,18 +141,7 @@ def test_ros2_bag_of_laser_scans(tmp_path: Path) -> None:
     with Writer(bag, version=8) as writer:
         conn = writer.add_connection("/scan", LaserScan.__msgtype__, typestore=store)
         for i in range(3):
-            msg = LaserScan(
-                header=Header(stamp=Time(sec=10 + i, nanosec=0), frame_id="laser"),
-                angle_min=float(a[0]),
-                angle_max=float(a[-1]),
-                angle_increment=float(a[1] - a[0]),
-                time_increment=0.0,
-                scan_time=0.04,
-                range_min=0.05,
-                range_max=20.0,
-                ranges=(r + i * 0.01).astype(np.float32),
-                intensities=np.zeros(len(r), dtype=np.float32),
-            )
+            msg = _laser_scan(LaserScan, Header(stamp=Time(sec=10 + i, nanosec=0), frame_id="laser"), r + i * 0.01, a)
             writer.write(conn, (10 + i) * 10**9, store.serialize_cdr(msg, LaserScan.__msgtype__))
     log = read_log(bag)
     assert log.format.value == "rosbag" and len(log.scans) == 3
@@ -160,18 +165,8 @@ def test_ros1_bag_of_laser_scans(tmp_path: Path) -> None:
     with Writer(bag) as writer:
         conn = writer.add_connection("/scan", LaserScan.__msgtype__, typestore=store)
         for i in range(2):
-            msg = LaserScan(
-                header=Header(seq=i, stamp=Time(sec=5 + i, nanosec=500_000_000), frame_id="laser"),
-                angle_min=float(a[0]),
-                angle_max=float(a[-1]),
-                angle_increment=float(a[1] - a[0]),
-                time_increment=0.0,
-                scan_time=0.04,
-                range_min=0.05,
-                range_max=20.0,
-                ranges=r.astype(np.float32),
-                intensities=np.zeros(0, dtype=np.float32),
-            )
+            header = Header(seq=i, stamp=Time(sec=5 + i, nanosec=500_000_000), frame_id="laser")
+            msg = _laser_scan(LaserScan, header, r, a)
             writer.write(conn, (5 + i) * 10**9, store.serialize_ros1(msg, LaserScan.__msgtype__))
     log = read_log(bag)
     assert log.format.value == "rosbag" and len(log.scans) == 2
