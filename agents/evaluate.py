@@ -51,8 +51,8 @@ class Controller:
     act: Callable[[np.ndarray, dict], np.ndarray]
 
 
-def make_controller(spec: str, env: gym.Env) -> Controller:
-    """``pid``, ``pid-left``, ``pid-right``, ``oracle`` or ``ppo:PATH`` for an env."""
+def make_controller(spec: str, env: gym.Env | None) -> Controller:
+    """``pid``, ``pid-left``, ``pid-right``, ``oracle`` (which need the env) or ``ppo:PATH``."""
     if spec in ("pid", "pid-centre", "pid-left", "pid-right"):
         mode = spec.split("-")[1] if "-" in spec else "centre"
         pid = PIDFollower.for_env(env, mode=mode)
@@ -137,15 +137,11 @@ def evaluate(
         paths: dict[str, list[np.ndarray]] = {}
         first_scenario = None
         for spec in controllers:
-            probe = gym.make("MineNav-v0", scenario=scenario)
-            ctrl = make_controller(spec, probe)
-            env = (
-                probe
-                if ctrl.observation == "edges"
-                else gym.make("MineNav-v0", scenario=scenario, observation=ctrl.observation)
-            )
-            if env is not probe:
-                ctrl = make_controller(spec, env)
+            # a PPO policy brings its own observation mode; the others drive the edges env
+            env = None if spec.startswith("ppo:") else gym.make("MineNav-v0", scenario=scenario)
+            ctrl = make_controller(spec, env)
+            if env is None:
+                env = gym.make("MineNav-v0", scenario=scenario, observation=ctrl.observation)
             eps = []
             for i in range(episodes):
                 eps.append(run_episode(env, ctrl, seed + i))

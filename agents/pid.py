@@ -78,6 +78,34 @@ class PIDGains:
         positive(self, "pursuit_distance")
 
 
+def articulation_for_curvature(curvature: float, l1: float, l2: float) -> float:
+    """The articulation angle whose steady front-axle circle has this curvature (1/m).
+
+    Solves curvature * (L1 cos g + L2) = sin g, i.e. sin(g - phi) = curvature * L2 / r with
+    tan phi = curvature * L1 and r = hypot(1, curvature * L1).
+    """
+    r = math.hypot(1.0, curvature * l1)
+    return math.atan2(curvature * l1, 1.0) + math.asin(max(-1.0, min(1.0, curvature * l2 / r)))
+
+
+def pursuit_steer(
+    axle: tuple[float, float, float],
+    target: tuple[float, float],
+    articulation: float,
+    l1: float,
+    l2: float,
+    gains: PIDGains,
+) -> float:
+    """Pure pursuit from the front axle (x, y, heading) to a target point: the articulation-rate action."""
+    x, y, th = axle
+    c, s = math.cos(th), math.sin(th)
+    dx, dy = target[0] - x, target[1] - y
+    fx, fy = c * dx + s * dy, -s * dx + c * dy
+    curvature = 2.0 * fy / max(fx * fx + fy * fy, 1e-6)
+    goal = max(-gains.max_articulation, min(gains.max_articulation, articulation_for_curvature(curvature, l1, l2)))
+    return max(-1.0, min(1.0, gains.k_articulation * (goal - articulation)))
+
+
 class PIDFollower:
     """Reactive wall/centre follower. Call :meth:`reset` per episode, :meth:`act` per step."""
 
@@ -253,13 +281,7 @@ class PIDFollower:
                 best, best_s = dist, cum[i] + t * seg[i]
         s_t = min(best_s + g.pursuit_distance, cum[-1])
         tx, ty = np.interp(s_t, cum, pts[:, 0]), np.interp(s_t, cum, pts[:, 1])
-        c, sn = math.cos(th), math.sin(th)
-        fx, fy = c * (tx - x) + sn * (ty - y), -sn * (tx - x) + c * (ty - y)
-        k = 2.0 * fy / max(fx * fx + fy * fy, 1e-6)
-        r = math.hypot(1.0, k * self.l1)
-        target = math.atan2(k * self.l1, 1.0) + math.asin(max(-1.0, min(1.0, k * self.l2 / r)))
-        target = max(-g.max_articulation, min(g.max_articulation, target))
-        steer = max(-1.0, min(1.0, g.k_articulation * (target - articulation)))
+        steer = pursuit_steer((x, y, th), (tx, ty), articulation, self.l1, self.l2, g)
         return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
 
 
@@ -287,12 +309,6 @@ class OracleFollower:
         self._route = route
         self._s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
 
-    def _articulation_for(self, curvature: float) -> float:
-        # solve k (L1 cos g + L2) = sin g for g: a sin g - b cos g = ... with a = 1, b = k L1
-        k = curvature
-        r = math.hypot(1.0, k * self.l1)
-        return math.atan2(k * self.l1, 1.0) + math.asin(max(-1.0, min(1.0, k * self.l2 / r)))
-
     def act_info(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         g = self.gains
         x, y, th = info["pose"]
@@ -300,12 +316,8 @@ class OracleFollower:
         ax, ay = x + self.l1 * c, y + self.l1 * sn
         s = min(float(info["progress"]) + self.l1 + self.look_ahead, self._s[-1])
         tx, ty = np.interp(s, self._s, self._route[:, 0]), np.interp(s, self._s, self._route[:, 1])
-        dx, dy = tx - ax, ty - ay
-        fx, fy = c * dx + sn * dy, -sn * dx + c * dy
-        curvature = 2.0 * fy / max(fx * fx + fy * fy, 1e-6)
-        target = max(-g.max_articulation, min(g.max_articulation, self._articulation_for(curvature)))
         articulation = float(info["articulation"])
-        steer = max(-1.0, min(1.0, g.k_articulation * (target - articulation)))
+        steer = pursuit_steer((ax, ay, th), (tx, ty), articulation, self.l1, self.l2, g)
         slow = abs(float(info["heading_error"])) > g.slow_heading or abs(articulation) > g.slow_articulation
         speed = g.slow_speed if slow else g.cruise_speed
         return np.array([steer, 2.0 * speed / self.max_speed - 1.0], dtype=np.float32)
