@@ -15,7 +15,7 @@ from enum import StrEnum
 import numba
 import numpy as np
 
-from detector._options import in_range, positive
+from detector._options import build, enum_value, in_range, positive
 from detector._random import uniform as _uniform
 
 
@@ -69,8 +69,6 @@ class LidarConfig:
     @classmethod
     def preset(cls, name: str | LidarPreset, **overrides: object) -> LidarConfig:
         """A datasheet preset, with optional field overrides."""
-        from detector._options import build, enum_value
-
         preset = enum_value(LidarPreset, name, "LidarConfig.preset")
         base = _PRESETS[preset]
         return build(cls, {**base, **overrides}, "LidarConfig")

@@ -20,7 +20,7 @@ import yaml
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
-from detector._options import build, in_range, positive
+from detector._options import build, enum_value, in_range, positive
 
 from .geometry import point_segment_distance, polylines_to_segments, resample, segments_intersect
 
@@ -489,8 +489,6 @@ def _chamber(b: _Builder, rng: np.random.Generator) -> None:
 
 def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConfig | Mapping | None = None) -> Scenario:
     """Generate a scenario of a built-in family, reproducibly from ``rng``."""
-    from detector._options import enum_value
-
     fam = enum_value(Family, family, "scenario family")
     cfg = build(RoadwayConfig, config, "RoadwayConfig")
     for _ in range(50):
