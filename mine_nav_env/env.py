@@ -126,7 +126,13 @@ class MineNavEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         n_beams = cfg.lidar.n_beams
         self._n_scan = cfg.scan_beams or n_beams
-        self._groups = np.linspace(0, n_beams, self._n_scan + 1).astype(np.int64)[:-1]
+        self._groups = (
+            None if self._n_scan == n_beams else np.linspace(0, n_beams, self._n_scan + 1).astype(np.int64)[:-1]
+        )
+        self._mode = cfg.observation
+        self._range_max = cfg.lidar.range_max
+        self._max_speed = cfg.vehicle.max_speed
+        self._max_articulation = cfg.vehicle.max_articulation
         edges = spaces.Box(-1.0, 1.0, (N_EDGE_OBS,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
         mode = cfg.observation
@@ -241,36 +247,33 @@ class MineNavEnv(gym.Env):
     def _observe(self) -> tuple[Any, dict[str, Any]]:
         world = self._world
         assert world is not None
-        front, _ = world.poses()
-        sensor = world.sensor_pose(front)
-        ranges = world.scan(self.np_random, sensor)
+        sensed = world.sense(self.np_random, self._s)
+        ranges = sensed.ranges
         self._last_scan = ranges
-        s, lateral, heading_error = world.route_state(front[0], front[1], front[2], self._s)
-        self._s = s
+        self._s = s = sensed.progress
         command = world.next_command(s)
         speed = world.vehicle.speed
-        articulation = world.vehicle.articulation
-        mode = self.config.observation
+        pose = world.pose
+        articulation = pose[2] - pose[3]
+        mode = self._mode
         obs: Any
-        parts = {}
         if mode is not ObservationMode.SCAN:
-            feats = self._detector.features(ranges, heading=self._detector_heading, rng=self.np_random)
             edges = np.empty(N_EDGE_OBS, dtype=np.float32)
-            edges[:N_FEATURES] = feats
-            edges[N_FEATURES] = speed / self.config.vehicle.max_speed
-            edges[N_FEATURES + 1] = articulation / self.config.vehicle.max_articulation
+            edges[:N_FEATURES] = self._detector.features(ranges, heading=self._detector_heading, rng=self.np_random)
+            edges[N_FEATURES] = speed / self._max_speed
+            edges[N_FEATURES + 1] = articulation / self._max_articulation
             edges[N_FEATURES + 2 :] = 0.0
             edges[N_FEATURES + 2 + int(command)] = 1.0
             np.clip(edges, -1.0, 1.0, out=edges)
-            parts["edges"] = edges
+            obs = edges
         if mode is not ObservationMode.EDGES:
-            scan = ranges if self._n_scan == ranges.shape[0] else np.minimum.reduceat(ranges, self._groups)
-            parts["scan"] = (scan / self.config.lidar.range_max).astype(np.float32)
-        obs = parts if mode is ObservationMode.BOTH else parts[mode.value]
-        left_d, left_a, right_d, right_a = world.true_walls(sensor)
+            scan = ranges if self._groups is None else np.minimum.reduceat(ranges, self._groups)
+            scan = (scan / self._range_max).astype(np.float32)
+            obs = scan if mode is ObservationMode.SCAN else {"edges": edges, "scan": scan}
+        left_d, left_a, right_d, right_a = sensed.true_walls
         info = {
-            "lateral_error": lateral,
-            "heading_error": heading_error,
+            "lateral_error": sensed.lateral_error,
+            "heading_error": sensed.heading_error,
             "progress": s,
             "distance_to_goal": max(0.0, world.route_length - s),
             "collision": world.collided,
@@ -286,7 +289,7 @@ class MineNavEnv(gym.Env):
             "clearance": world.clearance(),
             "speed": speed,
             "articulation": articulation,
-            "pose": front,
+            "pose": pose[:3],
             "scenario": world.scenario.name,
             "time": self._time,
         }

@@ -227,7 +227,7 @@ def _noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax):
         ranges[k] = min(rmax, max(rmin, r))
 
 
-def _noise_seed(rng: np.random.Generator | int) -> int:
+def noise_seed(rng: np.random.Generator | int) -> int:
     """One raw 64-bit draw from the generator (5x cheaper than Generator.integers), or the int."""
     return rng.bit_generator.random_raw() >> 1 if isinstance(rng, np.random.Generator) else int(rng)
 
@@ -238,7 +238,7 @@ def apply_noise(ranges: np.ndarray, config: LidarConfig, rng: np.random.Generato
     The noise stream is seeded by one draw from ``rng`` (or by ``rng`` itself when it is an int),
     so a scan is a deterministic function of the generator's state.
     """
-    seed = _noise_seed(rng)
+    seed = noise_seed(rng)
     _noise(ranges, seed, config.range_sigma, config.dust_prob, config.dropout_prob, config.range_min, config.range_max)
     return ranges
 
@@ -259,7 +259,7 @@ def scan(
     """
     if rng is None:
         return raycast(segments, pose[0], pose[1], pose[2], config)[0]
-    seed = _noise_seed(rng)
+    seed = noise_seed(rng)
     cos_tab, sin_tab = config.direction_table
     n = cos_tab.shape[0]
     out = np.empty(n)

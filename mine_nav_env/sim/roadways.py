@@ -22,7 +22,7 @@ from shapely.ops import unary_union
 
 from detector._options import build, enum_value, in_range, positive
 
-from .geometry import point_segment_distance, polylines_to_segments, resample, segments_intersect
+from .geometry import cumulative_length, point_segment_distance, polylines_to_segments, resample, segments_intersect
 
 
 class Command(IntEnum):
@@ -346,7 +346,9 @@ class _Builder:
     def _close_piece(self) -> None:
         piece = self.pts[self._piece_start :]
         if len(piece) >= 2:
-            self.areas.append(LineString(piece).buffer(self.width / 2.0, cap_style="flat", join_style="round"))
+            self.areas.append(
+                LineString(np.asarray(piece)).buffer(self.width / 2.0, cap_style="flat", join_style="round")
+            )
         self._piece_start = max(0, len(self.pts) - 2)  # overlap one segment: no sliver between pieces
 
     def junction(
@@ -376,7 +378,7 @@ class _Builder:
                 continue
             a = self.heading + angle
             tip = centre + self.branch_length * np.array([math.cos(a), math.sin(a)])
-            self.areas.append(LineString([centre, tip]).buffer(bw / 2.0, cap_style="flat"))
+            self.areas.append(LineString(np.stack([centre, tip])).buffer(bw / 2.0, cap_style="flat"))
         if taken is None:
             if not through:
                 raise ValueError("a junction with no through drift needs a branch to take")
@@ -388,10 +390,10 @@ class _Builder:
             arc_from = len(self.pts) - 1
             self.arc(radius, taken[0])
             # intersections are mined out along the turn so that a 10 m loader can make it
-            self.areas.append(LineString(self.pts[arc_from:]).buffer(0.5 * w + self.turn_widening))
+            self.areas.append(LineString(np.asarray(self.pts[arc_from:])).buffer(0.5 * w + self.turn_widening))
             if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
-                self.areas.append(LineString([centre - tangent * d, tip]).buffer(w / 2.0, cap_style="flat"))
+                self.areas.append(LineString(np.stack([centre - tangent * d, tip])).buffer(w / 2.0, cap_style="flat"))
             self._close_piece()
             self.width = taken[1]
             self.straight(w)
@@ -417,7 +419,7 @@ class _Builder:
             t = (k // 2 + 1) / (drawpoints // 2 + 2) * length
             base = start + d * t + side * nrm * (across / 2.0 - 0.5)
             tip = base + side * nrm * float(self.rng.uniform(6.0, 10.0))
-            self.areas.append(LineString([base, tip]).buffer(2.2, cap_style="flat"))
+            self.areas.append(LineString(np.stack([base, tip])).buffer(2.2, cap_style="flat"))
         self.straight(6.0)
 
     def finish(self, name: str, roughness: Roughness | None, tail: float = 15.0) -> Scenario:
@@ -427,17 +429,17 @@ class _Builder:
         if area.geom_type != "Polygon":
             raise _Retry
         rings = [area.exterior, *list(area.interiors)]
-        walls = tuple(np.asarray(shapely.simplify(r, 0.01).coords)[:, :2] for r in rings)
+        walls = tuple(shapely.get_coordinates(shapely.simplify(r, 0.01)) for r in rings)
         full = np.array(self.pts)
-        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(full, axis=0).T))])
+        s = cumulative_length(full)
         keep = (s >= _LEAD - 1e-9) & (s <= s[-1] - _LEAD + 1e-9)
         route = full[keep]
         # self-overlap: distant parts of the route must not come close to each other
-        rs = resample(route, 2.0)
-        rs_s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rs, axis=0).T))])
-        dist = np.hypot(rs[:, None, 0] - rs[None, :, 0], rs[:, None, 1] - rs[None, :, 1])
+        rs = resample(route, 4.0)  # coarse: the clearance asked for is over 20 m
+        rs_s = cumulative_length(rs)
+        d2 = (rs[:, None, 0] - rs[None, :, 0]) ** 2 + (rs[:, None, 1] - rs[None, :, 1]) ** 2
         far_along = np.abs(rs_s[:, None] - rs_s[None, :]) > 6.0 * self.width + 30.0
-        if (far_along & (dist < 2.0 * self.width + self.branch_length)).any():
+        if (far_along & (d2 < (2.0 * self.width + self.branch_length) ** 2)).any():
             raise _Retry
         h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
         junctions = tuple(Junction(js, c) for js, c in self.junctions)

@@ -12,14 +12,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
 from detector._options import positive
 
 GRAVITY = 9.81  # m/s^2
-VEHICLE_COLLISION_TYPE = 1
-WALL_COLLISION_TYPE = 2
 
 
 @dataclass(frozen=True)
@@ -110,15 +109,11 @@ class VehicleConfig:
 
 
 def _box_body(space: pymunk.Space, mass: float, x0: float, x1: float, width: float) -> pymunk.Body:
+    """A uniform rectangular body spanning x0..x1 (m) in its frame; wall contact is ``contact``'s job."""
     length = x1 - x0
     body = pymunk.Body(mass, mass * (length**2 + width**2) / 12.0)
     body.center_of_gravity = ((x0 + x1) / 2.0, 0.0)
-    h = width / 2.0
-    shape = pymunk.Poly(body, [(x0, -h), (x1, -h), (x1, h), (x0, h)])
-    shape.collision_type = VEHICLE_COLLISION_TYPE
-    shape.filter = pymunk.ShapeFilter(group=1)  # the two halves do not collide with each other
-    shape.friction = 0.3
-    space.add(body, shape)
+    space.add(body)
     return body
 
 
@@ -154,7 +149,9 @@ class ArticulatedVehicle:
             self._rails.append(rail)
         self.speed_command = 0.0
         self.articulation_rate_command = 0.0
-        self._drive = 0.0
+        self._drive = (0.0, 0.0)  # force on each axle along its body, N
+        self._max_rate = c.max_articulation_rate
+        self._front_axle, self._rear_axle = (self._l1, 0.0), (-self._l2, 0.0)
         # Hot path: pymunk's public accessors cost ~1.5 us each here (Vec2d, checks), so the
         # per-sub-step code calls the same chipmunk functions they wrap directly.
         self._bind()
@@ -163,10 +160,11 @@ class ArticulatedVehicle:
     def _bind(self) -> None:
         self._hf, self._hr = self.front._body, self.rear._body
         self._hrails = [rail._body for rail in self._rails]
+        self._hsteer = self.steer._constraint
 
     # pickling (pymunk pickles the bodies and constraints; the raw chipmunk handles are re-bound)
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k not in ("_hf", "_hr", "_hrails")}
+        return {k: v for k, v in self.__dict__.items() if k not in ("_hf", "_hr", "_hrails", "_hsteer")}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
@@ -174,36 +172,37 @@ class ArticulatedVehicle:
 
     def command(self, articulation_rate: float, speed: float) -> None:
         """Hold an articulation-rate (rad/s) and speed (m/s) command, clipped to the limits."""
-        c = self.config
-        self.articulation_rate_command = max(-c.max_articulation_rate, min(c.max_articulation_rate, articulation_rate))
-        self.speed_command = max(0.0, min(c.max_speed, speed))
-        self.steer.rate = self.articulation_rate_command
+        self.articulation_rate_command = max(-self._max_rate, min(self._max_rate, articulation_rate))
+        self.speed_command = max(0.0, min(self.config.max_speed, speed))
+        _cp.cpSimpleMotorSetRate(self._hsteer, self.articulation_rate_command)
 
-    def _lay_rails(self, dt: float = 0.0) -> None:
+    def _lay_rails(self, dt: float = 0.0, pose: tuple[float, float, float, float] | None = None) -> None:
         """Lay each rail under its axle, along the body's heading at the middle of the coming step.
 
         Using the mid-step heading (angle + omega dt / 2) makes the no-slip constraint second-order
         accurate in dt; the current heading alone lags the turn by half a step.
         """
-        p = _cp.cpBodyGetPosition(self._hf)
-        af, ar = _cp.cpBodyGetAngle(self._hf), _cp.cpBodyGetAngle(self._hr)
+        x, y, af, ar = pose or self.pose()
         rail_f, rail_r = self._hrails
-        _cp.cpBodySetPosition(rail_f, (p.x + self._l1 * math.cos(af), p.y + self._l1 * math.sin(af)))
+        _cp.cpBodySetPosition(rail_f, (x + self._l1 * math.cos(af), y + self._l1 * math.sin(af)))
         _cp.cpBodySetAngle(rail_f, af + 0.5 * dt * _cp.cpBodyGetAngularVelocity(self._hf))
-        _cp.cpBodySetPosition(rail_r, (p.x - self._l2 * math.cos(ar), p.y - self._l2 * math.sin(ar)))
+        _cp.cpBodySetPosition(rail_r, (x - self._l2 * math.cos(ar), y - self._l2 * math.sin(ar)))
         _cp.cpBodySetAngle(rail_r, ar + 0.5 * dt * _cp.cpBodyGetAngularVelocity(self._hr))
 
     def update_drive(self) -> None:
         """Set the drive/brake force from the speed error; held until the next call (one control step)."""
         c = self.config
         force = c.speed_gain * self._mass * (self.speed_command - self.speed)
-        self._drive = 0.5 * max(-c.max_brake_decel * self._mass, min(c.max_drive_accel * self._mass, force))
+        self._drive = (0.5 * max(-c.max_brake_decel * self._mass, min(c.max_drive_accel * self._mass, force)), 0.0)
 
-    def before_substep(self, dt: float) -> None:
-        """Re-lay the no-slip rails for a sub-step of ``dt`` s and apply the held drive force."""
-        self._lay_rails(dt)
-        _cp.cpBodyApplyForceAtLocalPoint(self._hf, (self._drive, 0.0), (self._l1, 0.0))
-        _cp.cpBodyApplyForceAtLocalPoint(self._hr, (self._drive, 0.0), (-self._l2, 0.0))
+    def before_substep(self, dt: float, pose: tuple[float, float, float, float] | None = None) -> None:
+        """Re-lay the no-slip rails for a sub-step of ``dt`` s and apply the held drive force.
+
+        ``pose`` is the current ``pose()`` if the caller has it at hand.
+        """
+        self._lay_rails(dt, pose)
+        _cp.cpBodyApplyForceAtLocalPoint(self._hf, self._drive, self._front_axle)
+        _cp.cpBodyApplyForceAtLocalPoint(self._hr, self._drive, self._rear_axle)
 
     @property
     def speed(self) -> float:
@@ -216,6 +215,11 @@ class ArticulatedVehicle:
     def articulation(self) -> float:
         """Articulation angle gamma = front heading - rear heading, rad."""
         return _cp.cpBodyGetAngle(self._hf) - _cp.cpBodyGetAngle(self._hr)
+
+    def boxes(self) -> np.ndarray:
+        """Per body (front, rear): its rectangle's x0, x1 and half width in its frame (origin at the joint), m."""
+        c = self.config
+        return np.array([[0.0, c.front_overhang, c.width / 2.0], [-c.rear_overhang, 0.0, c.width / 2.0]])
 
     def pose(self) -> tuple[float, float, float, float]:
         """(x, y) of the articulation joint, front heading, rear heading (m, m, rad, rad)."""

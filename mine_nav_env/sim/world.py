@@ -1,11 +1,11 @@
-"""The simulated world: a roadway's walls in a pymunk space, the articulated loader, its lidar."""
+"""The simulated world: a roadway's walls, the articulated loader in a pymunk space, its lidar."""
 
 from __future__ import annotations
 
 import bisect
-import itertools
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -14,9 +14,10 @@ import pymunk
 from detector._options import positive
 
 from . import lidar
+from .contact import ContactModel
 from .geometry import cumulative_length, project_on_route, wrap_angle
 from .roadways import Command, Scenario
-from .vehicle import VEHICLE_COLLISION_TYPE, WALL_COLLISION_TYPE, ArticulatedVehicle, VehicleConfig
+from .vehicle import ArticulatedVehicle, VehicleConfig
 
 
 @dataclass(frozen=True)
@@ -28,7 +29,7 @@ class PhysicsConfig:
     substeps: int = 2
     """Physics sub-steps per control step."""
     wall_thickness: float = 0.2
-    """Collision thickness of the wall segments, m (pymunk segment radius = half)."""
+    """Thickness of the wall segments for contact, m: contact is a body within half of it of a wall line."""
 
     def __post_init__(self) -> None:
         positive(self, "control_hz", "wall_thickness")
@@ -64,6 +65,38 @@ def _wall_truth(segs, sx, sy, sth, range_max):
     return out[0], out[1], out[2], out[3]
 
 
+@numba.njit(cache=True)
+def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab, sin_tab, seed, ranges, hit):
+    """The lidar scan and the ground truth at a joint pose, in one compiled call (see World.sense)."""
+    c, s = math.cos(af), math.sin(af)
+    sx, sy, sth = x + c * mount[0] - s * mount[1], y + s * mount[0] + c * mount[1], af + mount[2]
+    amin, ainc, rmin, rmax, sigma, dust_p, drop_p = lid[0], lid[1], lid[2], lid[3], lid[4], lid[5], lid[6]
+    lidar._raycast(segs, sx, sy, sth, amin, ainc, cos_tab, sin_tab, rmax, ranges, hit)
+    if seed >= 0:
+        lidar._noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax)
+    progress, lateral, tangent, _ = project_on_route(x, y, route, route_s, s_hint, 30.0)
+    herr = (af - tangent + math.pi) % (2.0 * math.pi) - math.pi
+    ld, la, rd, ra = _wall_truth(nominal, sx, sy, sth, rmax)
+    return sx, sy, sth, progress, lateral, herr, ld, la, rd, ra
+
+
+class Sensed(NamedTuple):
+    """What the loader senses at one instant, with the ground truth to judge it (SI units)."""
+
+    ranges: np.ndarray
+    """The lidar scan, m."""
+    sensor: tuple[float, float, float]
+    """World pose of the lidar: x, y (m), heading (rad)."""
+    progress: float
+    """Arc length of the joint's projection on the route, m."""
+    lateral_error: float
+    """Signed offset of the joint from the route, left positive, m."""
+    heading_error: float
+    """Front-body heading minus the route's tangent, rad in [-pi, pi)."""
+    true_walls: tuple[float, float, float, float]
+    """Nominal walls at +-90 deg in the sensor frame: left distance, angle, right distance, angle (m, rad; NaN: none)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Snapshot:
     """What rendering needs, copied out of the world (no pymunk objects)."""
@@ -80,57 +113,6 @@ class Snapshot:
 
 
 CLEARANCE_RANGE = 2.0  # m: walls farther than this from the bodies are not searched for clearance
-STREAM_RADIUS = 11.0  # m: wall segments this close to the joint are in the physics space (body: 6.6 m)
-STREAM_EVERY = 2.0  # m: re-select them after the loader has moved this far
-
-
-def _outline(v: VehicleConfig, spacing: float = 1.0) -> np.ndarray:
-    """Points on both bodies' outlines in body frames: (n, 3) of x, y, 0 front / 1 rear."""
-    pts = []
-    h = v.width / 2.0
-    for body, x0, x1 in ((0, 0.0, v.front_overhang), (1, -v.rear_overhang, 0.0)):
-        corners = [(x0, -h), (x1, -h), (x1, h), (x0, h), (x0, -h)]
-        for (ax, ay), (bx, by) in itertools.pairwise(corners):
-            n = max(1, math.ceil(math.hypot(bx - ax, by - ay) / spacing))
-            for k in range(n):
-                pts.append((ax + (bx - ax) * k / n, ay + (by - ay) * k / n, body))
-    return np.array(pts)
-
-
-@numba.njit(cache=True)
-def _clearance(outline, bodies, segs, x, y, af, ar):
-    """Smallest distance from the outline points to segments given as (x1, y1, ex, ey, 1/|e|^2).
-
-    ``bodies`` holds per body (front, rear) its centre x in the body frame and a search radius:
-    only segments within it of the body's centre are tried against that body's points.
-    """
-    best = np.inf
-    near = np.empty(segs.shape[0], dtype=np.int64)
-    for body in range(2):
-        th = af if body == 0 else ar
-        c, s = math.cos(th), math.sin(th)
-        cx, cy = x + c * bodies[body, 0], y + s * bodies[body, 0]
-        r2 = bodies[body, 1] ** 2
-        m = 0
-        for j in range(segs.shape[0]):
-            ax, ay, ex, ey = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
-            t = min(1.0, max(0.0, ((cx - ax) * ex + (cy - ay) * ey) * segs[j, 4]))
-            dx, dy = cx - ax - t * ex, cy - ay - t * ey
-            if dx * dx + dy * dy < r2:
-                near[m] = j
-                m += 1
-        for i in range(outline.shape[0]):
-            if outline[i, 2] != body:
-                continue
-            lx, ly = outline[i, 0], outline[i, 1]
-            px, py = x + c * lx - s * ly, y + s * lx + c * ly
-            for q in range(m):
-                j = near[q]
-                ax, ay, ex, ey = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
-                t = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) * segs[j, 4]))
-                dx, dy = px - ax - t * ex, py - ay - t * ey
-                best = min(best, dx * dx + dy * dy)
-    return math.sqrt(best)
 
 
 class World:
@@ -155,95 +137,82 @@ class World:
         self.route_length = float(self.route_s[-1])
         self._junction_s = [j.s for j in scenario.junctions]
         self._junction_cmd = [j.command for j in scenario.junctions]
+        c = sensor
+        self._mount = np.array([c.mount_x, c.mount_y, math.radians(c.mount_heading_deg)])
+        self._lidar_params = np.array(
+            [c.angle_min, c.angle_increment, c.range_min, c.range_max, c.range_sigma, c.dust_prob, c.dropout_prob]
+        )
+        self._cos, self._sin = c.direction_table
+        self._hit = np.empty(c.n_beams, dtype=np.int64)
         self._build(start or scenario.start)
 
     def _build(self, start: tuple[float, float, float]) -> None:
-        self.space = space = pymunk.Space()
-        self.collided = False
-        space.on_collision(VEHICLE_COLLISION_TYPE, WALL_COLLISION_TYPE, begin=self._on_contact)
-        self.vehicle = ArticulatedVehicle(space, self.vehicle_config, *start)
+        self.space = pymunk.Space()
+        self.vehicle = ArticulatedVehicle(self.space, self.vehicle_config, *start)
         self._sub_dt = self.physics.dt / self.physics.substeps
-        segs = self.segments
-        self._mid = 0.5 * (segs[:, 0:2] + segs[:, 2:4])
-        self._half = 0.5 * np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
-        self._shapes: dict[int, pymunk.Segment] = {}
-        self._active: set[int] = set()
-        self._streamed_at = (math.inf, math.inf)
-        self._outline = _outline(self.vehicle_config)
-        v = self.vehicle_config
-        # per body: centre (body frame x) and search radius = half diagonal + CLEARANCE_RANGE
-        self._bodies = np.array(
-            [
-                [0.5 * v.front_overhang, 0.5 * math.hypot(v.front_overhang, v.width) + CLEARANCE_RANGE],
-                [-0.5 * v.rear_overhang, 0.5 * math.hypot(v.rear_overhang, v.width) + CLEARANCE_RANGE],
-            ]
-        )
-        self._stream_walls(start[0], start[1])
+        self._contact = ContactModel(self.segments, self.vehicle.boxes(), CLEARANCE_RANGE)
+        self._contact_distance = 0.5 * self.physics.wall_thickness
+        self.collided = False
+        self._update_contact()
 
-    def _stream_walls(self, x: float, y: float) -> None:
-        """Keep the wall segments within STREAM_RADIUS of the loader in the pymunk space.
-
-        Creating a pymunk shape costs ~15 us in Python, so a roadway's thousand segments are added
-        lazily as the loader approaches them instead of all at reset; far ones are removed.
-        """
-        if math.hypot(x - self._streamed_at[0], y - self._streamed_at[1]) < STREAM_EVERY:
-            return
-        self._streamed_at = (x, y)
-        near = np.hypot(self._mid[:, 0] - x, self._mid[:, 1] - y) < STREAM_RADIUS + self._half
-        want = set(np.flatnonzero(near).tolist())
-        radius = self.physics.wall_thickness / 2.0
-        for i in want - self._active:
-            shape = self._shapes.get(i)
-            if shape is None:
-                x1, y1, x2, y2 = self.segments[i]
-                shape = self._shapes[i] = pymunk.Segment(self.space.static_body, (x1, y1), (x2, y2), radius)
-                shape.collision_type = WALL_COLLISION_TYPE
-            self.space.add(shape)
-        for i in self._active - want:
-            self.space.remove(self._shapes[i])
-        self._active = want
-        segs = self.segments[sorted(want)] if want else np.zeros((0, 4))
-        ex, ey = segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1]
-        # x1, y1, ex, ey, 1/|e|^2: the clearance loop then needs no division
-        self._active_segs = np.ascontiguousarray(
-            np.column_stack([segs[:, 0], segs[:, 1], ex, ey, 1.0 / (ex * ex + ey * ey)])
-        )
-
-    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        self.collided = True
+    def _update_contact(self) -> None:
+        self.pose = self.vehicle.pose()
+        x, y, af, ar = self.pose
+        self._clearance = self._contact.distance(x, y, af, ar)
+        # a wall segment is a slab of wall_thickness around its centre line
+        self.collided = self.collided or self._clearance < self._contact_distance
 
     def step(self, articulation_rate: float, speed: float) -> None:
-        """Advance one control period holding the commands (rad/s, m/s)."""
+        """Advance one control period holding the commands (rad/s, m/s).
+
+        Wall contact is tested exactly after every sub-step; the loader stops where it touched
+        (contact ends an episode, so no rebound is simulated) and later steps leave it there.
+        """
+        if self.collided:
+            return
         v = self.vehicle
         v.command(articulation_rate, speed)
         v.update_drive()
         for _ in range(self.physics.substeps):
-            v.before_substep(self._sub_dt)
+            v.before_substep(self._sub_dt, self.pose)
             self.space.step(self._sub_dt)
-        x, y, _, _ = v.pose()
-        self._stream_walls(x, y)
+            self._update_contact()
+            if self.collided:
+                break
 
     # ---------------------------------------------------------------- state read-outs
 
     def poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """(x, y, heading) of the articulation joint with the front heading, and with the rear heading."""
-        x, y, af, ar = self.vehicle.pose()
+        x, y, af, ar = self.pose
         return (x, y, af), (x, y, ar)
 
     def sensor_pose(self, front: tuple[float, float, float] | None = None) -> tuple[float, float, float]:
         """World pose of the lidar on the front body."""
         x, y, th = front or self.poses()[0]
         c, s = math.cos(th), math.sin(th)
-        cfg = self.lidar_config
-        return (
-            x + c * cfg.mount_x - s * cfg.mount_y,
-            y + s * cfg.mount_x + c * cfg.mount_y,
-            th + math.radians(cfg.mount_heading_deg),
-        )
+        m = self._mount
+        return x + c * m[0] - s * m[1], y + s * m[0] + c * m[1], th + m[2]
 
     def scan(self, rng: np.random.Generator | None, sensor: tuple[float, float, float] | None = None) -> np.ndarray:
         """A lidar scan (ranges, m) from the current pose; ``rng`` draws its noise (None: noise-free)."""
         return lidar.scan(self.segments, sensor or self.sensor_pose(), self.lidar_config, rng)
+
+    def sense(self, rng: np.random.Generator | None, s_hint: float) -> Sensed:
+        """The lidar scan from the current pose (noise drawn from ``rng``; None: noise-free) and the truth.
+
+        The route projection searches within 30 m of ``s_hint`` (the last progress, m), so a
+        route that passes near itself is not confused.
+        """
+        x, y, af, _ = self.pose
+        n = self._cos.shape[0]
+        ranges = np.empty(n)
+        seed = -1 if rng is None else lidar.noise_seed(rng)
+        sx, sy, sth, progress, lateral, herr, ld, la, rd, ra = _sense(
+            self.segments, self.nominal_segments, self.route, self.route_s, s_hint, x, y, af,
+            self._mount, self._lidar_params, self._cos, self._sin, seed, ranges, self._hit,
+        )  # fmt: skip
+        return Sensed(ranges, (sx, sy, sth), progress, lateral, herr, (ld, la, rd, ra))
 
     def route_state(self, x: float, y: float, heading: float, s_hint: float) -> tuple[float, float, float]:
         """(progress s along the route, lateral offset left +, heading error) of a pose, m, m, rad.
@@ -268,12 +237,12 @@ class World:
         return _wall_truth(self.nominal_segments, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
 
     def clearance(self) -> float:
-        """Smallest distance from the loader's outline (sampled every 1 m) to a wall, m.
+        """Smallest distance from the loader's two rectangles to a wall's centre line, m.
 
-        Walls farther than CLEARANCE_RANGE (2 m) from the bodies are not searched: then inf.
+        Walls farther than CLEARANCE_RANGE (2 m) are not searched: then inf. Contact is a
+        clearance under half the wall thickness.
         """
-        x, y, af, ar = self.vehicle.pose()
-        return _clearance(self._outline, self._bodies, self._active_segs, x, y, af, ar)
+        return self._clearance
 
     def snapshot(self, scan: np.ndarray | None = None, edge_lines: list[np.ndarray] | None = None) -> Snapshot:
         """Copy out what a renderer needs."""
