@@ -72,9 +72,11 @@ class MineNavEnv(gym.Env):
     -), ``collision`` (1 on wall contact, -), ``off_route`` (1 on leaving the roadway, -),
     ``goal`` (1 on reaching the goal, +).
 
-    **Termination**: wall contact (``info["collision"]``), goal reached (within
-    ``task.goal_tolerance`` m of the route's end, ``info["success"]``), or left the roadway (the
-    articulation joint over ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
+    **Termination**: wall contact (``info["collision"]``: either body's rectangle within half of
+    ``physics.wall_thickness`` of a wall line, tested after every sub-step; a crashed loader
+    stays put), goal reached (within ``task.goal_tolerance`` m of the route's end,
+    ``info["success"]``), or left the roadway (the articulation joint over
+    ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
     **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed), or
     stalled: less than 1 m of progress in ``task.stall_time`` s (15 s; ``info["stalled"]``).
 
@@ -83,8 +85,8 @@ class MineNavEnv(gym.Env):
     ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
     ``true_left_distance``/``true_left_angle``/``true_right_distance``/
     ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
-    out of range), ``clearance`` (smallest distance from the loader's outline to a wall, m; inf
-    when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
+    out of range), ``clearance`` (smallest distance from the loader's two rectangles to a wall line, m;
+    inf when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
     ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
     ``scenario`` (name), ``time`` (s).
 
@@ -228,8 +230,8 @@ class MineNavEnv(gym.Env):
         return obs, float(reward), terminated, truncated, info
 
     def _check_action(self, action: Any) -> tuple[float, float]:
-        if isinstance(action, np.ndarray) and action.shape == (2,):
-            a0, a1 = float(action[0]), float(action[1])
+        if isinstance(action, np.ndarray) and action.shape == (2,) and action.dtype.kind == "f":
+            a0, a1 = action.tolist()
             if math.isfinite(a0) and math.isfinite(a1):
                 return max(-1.0, min(1.0, a0)), max(-1.0, min(1.0, a1))
         try:

@@ -73,7 +73,8 @@ def _point_box(px, py, x0, x1, h):
 @numba.njit(cache=True, inline="always")
 def _point_segment(px, py, ax, ay, bx, by):
     ex, ey = bx - ax, by - ay
-    t = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)))
+    ll = ex * ex + ey * ey
+    t = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / ll)) if ll > 0.0 else 0.0
     dx, dy = px - ax - t * ex, py - ay - t * ey
     return math.sqrt(dx * dx + dy * dy)
 

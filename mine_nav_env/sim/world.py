@@ -116,7 +116,13 @@ CLEARANCE_RANGE = 2.0  # m: walls farther than this from the bodies are not sear
 
 
 class World:
-    """One roadway with one loader. Pure simulation: no gymnasium, no drawing."""
+    """One roadway with one loader. Pure simulation: no gymnasium, no drawing.
+
+    pymunk integrates the loader (two bodies, pivot, steering motor, no-slip axles). The walls
+    are plain segment arrays: the lidar casts against them and ``contact`` tests the bodies'
+    rectangles against them exactly after every sub-step. Contact ends an episode, so no
+    rebound is simulated; the loader stays where it touched.
+    """
 
     def __init__(
         self,
