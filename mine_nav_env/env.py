@@ -254,7 +254,7 @@ class MineNavEnv(gym.Env):
         self._last_scan = ranges
         self._s = s = sensed.progress
         command = world.next_command(s)
-        speed = world.vehicle.speed
+        speed = world.speed
         pose = world.pose
         articulation = pose[2] - pose[3]
         mode = self._mode

@@ -161,10 +161,11 @@ class ArticulatedVehicle:
         self._hf, self._hr = self.front._body, self.rear._body
         self._hrails = [rail._body for rail in self._rails]
         self._hsteer = self.steer._constraint
+        self._hspace = self.front.space._space
 
     # pickling (pymunk pickles the bodies and constraints; the raw chipmunk handles are re-bound)
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k not in ("_hf", "_hr", "_hrails", "_hsteer")}
+        return {k: v for k, v in self.__dict__.items() if k not in ("_hf", "_hr", "_hrails", "_hsteer", "_hspace")}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
@@ -189,10 +190,14 @@ class ArticulatedVehicle:
         _cp.cpBodySetPosition(rail_r, (x - self._l2 * math.cos(ar), y - self._l2 * math.sin(ar)))
         _cp.cpBodySetAngle(rail_r, ar + 0.5 * dt * _cp.cpBodyGetAngularVelocity(self._hr))
 
-    def update_drive(self) -> None:
-        """Set the drive/brake force from the speed error; held until the next call (one control step)."""
+    def update_drive(self, speed: float | None = None) -> None:
+        """Set the drive/brake force from the speed error; held until the next call (one control step).
+
+        ``speed`` is the current ``speed`` if the caller has it at hand.
+        """
         c = self.config
-        force = c.speed_gain * self._mass * (self.speed_command - self.speed)
+        v = self.speed if speed is None else speed
+        force = c.speed_gain * self._mass * (self.speed_command - v)
         self._drive = (0.5 * max(-c.max_brake_decel * self._mass, min(c.max_drive_accel * self._mass, force)), 0.0)
 
     def before_substep(self, dt: float, pose: tuple[float, float, float, float] | None = None) -> None:
@@ -203,6 +208,12 @@ class ArticulatedVehicle:
         self._lay_rails(dt, pose)
         _cp.cpBodyApplyForceAtLocalPoint(self._hf, self._drive, self._front_axle)
         _cp.cpBodyApplyForceAtLocalPoint(self._hr, self._drive, self._rear_axle)
+
+    def substep(self, dt: float, pose: tuple[float, float, float, float] | None = None) -> None:
+        """``before_substep`` then one step of the space (the space holds no shapes or callbacks,
+        so chipmunk is stepped directly, without pymunk's bookkeeping)."""
+        self.before_substep(dt, pose)
+        _cp.cpSpaceStep(self._hspace, dt)
 
     @property
     def speed(self) -> float:

@@ -160,9 +160,10 @@ class World:
         self._contact_distance = 0.5 * self.physics.wall_thickness
         self.collided = False
         self._update_contact()
+        self.speed = self.vehicle.speed  # front axle, m/s, as of the last step
 
     def _update_contact(self) -> None:
-        self.pose = self.vehicle.pose()
+        self.pose = self.vehicle.pose()  # joint x, y (m), front and rear heading (rad)
         x, y, af, ar = self.pose
         self._clearance = self._contact.distance(x, y, af, ar)
         # a wall segment is a slab of wall_thickness around its centre line
@@ -178,13 +179,13 @@ class World:
             return
         v = self.vehicle
         v.command(articulation_rate, speed)
-        v.update_drive()
+        v.update_drive(self.speed)
         for _ in range(self.physics.substeps):
-            v.before_substep(self._sub_dt, self.pose)
-            self.space.step(self._sub_dt)
+            v.substep(self._sub_dt, self.pose)
             self._update_contact()
             if self.collided:
                 break
+        self.speed = v.speed
 
     # ---------------------------------------------------------------- state read-outs
 
