@@ -22,6 +22,7 @@ FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersectio
 
 
 def _train(args: argparse.Namespace, observation: str, seed: int, out: Path) -> Path:
+    from agents.imitation import DaggerConfig
     from agents.ppo import train
 
     return train(
@@ -34,6 +35,7 @@ def _train(args: argparse.Namespace, observation: str, seed: int, out: Path) -> 
         resume=args.resume,
         eval_freq=args.eval_freq,
         progress_bar=not args.no_progress,
+        pretrain=DaggerConfig() if args.pretrain == "dagger" else None,
     )
 
 
@@ -126,6 +128,12 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--eval-freq", type=int, default=50_000, help="evaluate every this many steps")
     ap.add_argument("--eval-scenarios", default=FAMILIES6)
     ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument(
+        "--pretrain",
+        default="dagger",
+        choices=["dagger", "none"],
+        help="warm-start the actor by DAgger from the PID follower (default) or train PPO from scratch",
+    )
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     if args.timesteps < 1 or args.n_envs < 1:

@@ -19,6 +19,9 @@ import torch
 
 import mine_nav_env  # noqa: F401  (registers MineNav-v0)
 
+from . import imitation
+from .imitation import DaggerConfig
+
 
 @dataclass(frozen=True)
 class PPOConfig:
@@ -181,8 +184,12 @@ def train(
     config: PPOConfig | None = None,
     progress_bar: bool = True,
     subprocess: bool = True,
+    pretrain: DaggerConfig | None = None,
 ) -> Path:
     """Train (or resume) a PPO policy; returns the directory of the final policy.
+
+    ``pretrain``: first fit the actor to the PID follower by DAgger (``agents.imitation``; not
+    when resuming), then let only the critic learn for ``critic_warmup_steps``.
 
     Writes TensorBoard logs, periodic checkpoints, the best model by the evaluation callback,
     ``final/``, and ``eval_curve.json`` (success rate and return against steps). Ctrl-C saves
@@ -211,6 +218,11 @@ def train(
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma)
         model = make_model(venv, cfg, seed, tensorboard_log=str(out_dir / "tb"))
+    warmup = None
+    if pretrain is not None and resume is None:
+        history = imitation.pretrain(model, venv, scenario, observation, pretrain, seed, progress_bar, **cfg.env_kwargs)
+        (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
+        warmup = imitation.CriticWarmup(model.policy, pretrain.critic_warmup_steps)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         "observation": observation,
@@ -218,14 +230,17 @@ def train(
         "seed": seed,
         "n_envs": n_envs,
         "ppo": asdict(cfg),
+        "pretrain": asdict(pretrain) if pretrain is not None and resume is None else None,
     }
     curve: list[dict[str, float]] = []
 
     class SyncNormalisation(BaseCallback):
-        """Evaluate with the training env's current observation statistics."""
+        """Evaluate with the training env's current observation statistics; end the critic warm-up."""
 
         def _on_step(self) -> bool:
             eval_env.obs_rms = venv.obs_rms
+            if warmup is not None:
+                warmup.update(self.num_timesteps)
             return True
 
     class SaveStatsOnBest(BaseCallback):

@@ -6,12 +6,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from stable_baselines3.common.vec_env import VecNormalize
 
 import mine_nav_env  # noqa: F401
 from agents import PIDFollower, PIDGains
 from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
-from agents.ppo import PolicyFileError, PPOConfig, load_policy, train
+from agents.imitation import CriticWarmup, DaggerConfig, pretrain
+from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, make_vec_env, train
 
 
 def _drive(family: str, seed: int) -> tuple[dict, list[float]]:
@@ -171,3 +173,48 @@ def test_evaluate_rejects_unknown_family(capsys) -> None:
     with pytest.raises(SystemExit):
         evaluate_main(["--controller", "pid", "--scenarios", "moon"])
     assert "unknown scenario families" in capsys.readouterr().err
+
+
+def test_dagger_config_validates() -> None:
+    with pytest.raises(ValueError, match="beta_decay"):
+        DaggerConfig(beta_decay=1.5)
+    with pytest.raises(ValueError, match="iterations"):
+        DaggerConfig(iterations=0)
+
+
+def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> None:
+    (tmp_path / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
+    scenario = str(tmp_path / "drift.yaml")
+    venv = VecNormalize(make_vec_env(scenario, "edges", 1, 0, subprocess=False))
+    model = make_model(venv, PPOConfig(), seed=0)
+    history = pretrain(
+        model, venv, scenario, "edges", DaggerConfig(iterations=2, steps_per_iteration=1500, epochs=20), 0, False
+    )
+    assert [h["beta"] for h in history] == [1.0, 0.5]
+    assert history[-1]["loss"] < 0.01, "the actor fits the PID's actions"
+    assert model.policy.log_std.detach().mean().item() == pytest.approx(DaggerConfig().log_std)
+    env = gym.make("MineNav-v0", scenario=scenario, observation="both")
+    pid = PIDFollower.for_env(env)
+    obs, _ = env.reset(seed=5)
+    pid.reset()
+    gaps = []
+    for _ in range(60):  # the cloned actor and the PID agree along the cloned actor's own drive
+        x = np.clip((obs["edges"] - venv.obs_rms.mean) / np.sqrt(venv.obs_rms.var + venv.epsilon), -10, 10)
+        action, _ = model.predict(x.astype(np.float32), deterministic=True)
+        gaps.append(np.abs(action - pid.act(obs["edges"])).max())
+        obs, _, term, trunc, info = env.step(action)
+        if term or trunc:
+            break
+    assert not info["collision"]
+    assert np.median(gaps) < 0.1
+
+
+def test_critic_warmup_freezes_then_frees_the_actor() -> None:
+    venv = VecNormalize(make_vec_env("straight", "edges", 1, 0, subprocess=False))
+    policy = make_model(venv, PPOConfig(), seed=0).policy
+    warm = CriticWarmup(policy, 100)
+    assert not policy.action_net.weight.requires_grad and policy.value_net.weight.requires_grad
+    warm.update(99)
+    assert not policy.log_std.requires_grad
+    warm.update(100)
+    assert policy.action_net.weight.requires_grad and policy.log_std.requires_grad

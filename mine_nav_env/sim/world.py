@@ -66,10 +66,16 @@ def _wall_truth(segs, sx, sy, sth, range_max):
 
 
 @numba.njit(cache=True)
+def _sensor_pose(x, y, heading, mount):
+    """World pose of a sensor mounted at (mount x, y, heading) on a body at (x, y, heading)."""
+    c, s = math.cos(heading), math.sin(heading)
+    return x + c * mount[0] - s * mount[1], y + s * mount[0] + c * mount[1], heading + mount[2]
+
+
+@numba.njit(cache=True)
 def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab, sin_tab, seed, ranges, hit):
     """The lidar scan and the ground truth at a joint pose, in one compiled call (see World.sense)."""
-    c, s = math.cos(af), math.sin(af)
-    sx, sy, sth = x + c * mount[0] - s * mount[1], y + s * mount[0] + c * mount[1], af + mount[2]
+    sx, sy, sth = _sensor_pose(x, y, af, mount)
     amin, ainc, rmin, rmax, sigma, dust_p, drop_p = lid[0], lid[1], lid[2], lid[3], lid[4], lid[5], lid[6]
     lidar._raycast(segs, sx, sy, sth, amin, ainc, cos_tab, sin_tab, rmax, ranges, hit)
     if seed >= 0:
@@ -197,13 +203,7 @@ class World:
     def sensor_pose(self, front: tuple[float, float, float] | None = None) -> tuple[float, float, float]:
         """World pose of the lidar on the front body."""
         x, y, th = front or self.poses()[0]
-        c, s = math.cos(th), math.sin(th)
-        m = self._mount
-        return x + c * m[0] - s * m[1], y + s * m[0] + c * m[1], th + m[2]
-
-    def scan(self, rng: np.random.Generator | None, sensor: tuple[float, float, float] | None = None) -> np.ndarray:
-        """A lidar scan (ranges, m) from the current pose; ``rng`` draws its noise (None: noise-free)."""
-        return lidar.scan(self.segments, sensor or self.sensor_pose(), self.lidar_config, rng)
+        return _sensor_pose(x, y, th, self._mount)
 
     def sense(self, rng: np.random.Generator | None, s_hint: float) -> Sensed:
         """The lidar scan from the current pose (noise drawn from ``rng``; None: noise-free) and the truth.
@@ -234,14 +234,6 @@ class World:
         """The command at the next junction ahead (until its centre is passed); STRAIGHT when none."""
         i = bisect.bisect_right(self._junction_s, s)
         return self._junction_cmd[i] if i < len(self._junction_cmd) else Command.STRAIGHT
-
-    def true_walls(self, sensor: tuple[float, float, float]) -> tuple[float, float, float, float]:
-        """The nominal walls struck by the beams at +-90 deg from the sensor, in the sensor frame.
-
-        Returns (left distance, left angle, right distance, right angle): perpendicular distance
-        to the struck segment's line (m) and its direction (rad, in (-pi/2, pi/2]); NaN if none.
-        """
-        return _wall_truth(self.nominal_segments, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
 
     def clearance(self) -> float:
         """Smallest distance from the loader's two rectangles to a wall's centre line, m.

@@ -1,0 +1,177 @@
+"""DAgger from the PID follower: a warm start for a PPO policy (Ross, Gordon & Bagnell, 2011).
+
+The PID runs in shadow on every step: it sees the same observations as the learner (the
+``edges`` part), so its internal state (integral, last known half-width, junction plan) follows
+the trajectory actually driven, and it labels every visited state with its action. The action
+executed is the PID's with probability ``beta`` and the learner's otherwise; ``beta`` halves at
+every iteration, so later data come from the states the learner itself reaches. The actor of the
+SB3 policy is fitted to the labels by least squares on its mean action.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from detector._options import positive
+
+from .pid import PIDFollower
+
+
+@dataclass(frozen=True)
+class DaggerConfig:
+    """DAgger iterations and the behaviour-cloning fit."""
+
+    iterations: int = 4
+    """Data-collection rounds (the first drives the PID alone)."""
+    steps_per_iteration: int = 30_000
+    """Environment steps collected per round."""
+    beta_decay: float = 0.5
+    """The PID drives with probability beta_decay ** round."""
+    epochs: int = 10
+    """Passes over all data collected so far, per round."""
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    """Adam step size of the fit."""
+    log_std: float = -1.2
+    """Log standard deviation of the policy's action noise after pretraining (PPO explores from here)."""
+    critic_warmup_steps: int = 40_000
+    """PPO steps at the start of fine-tuning during which only the critic learns."""
+
+    def __post_init__(self) -> None:
+        positive(self, "iterations", "steps_per_iteration", "epochs", "batch_size", "learning_rate")
+        positive(self, "critic_warmup_steps", allow_zero=True)
+        if not 0.0 <= self.beta_decay <= 1.0:
+            raise ValueError(f"DaggerConfig.beta_decay must be in [0, 1], got {self.beta_decay}")
+
+
+def _normalise(obs: np.ndarray, vecnorm: Any) -> np.ndarray:
+    return np.clip(
+        (obs - vecnorm.obs_rms.mean) / np.sqrt(vecnorm.obs_rms.var + vecnorm.epsilon),
+        -vecnorm.clip_obs,
+        vecnorm.clip_obs,
+    ).astype(np.float32)
+
+
+def collect(
+    env: gym.Env,
+    observation: str,
+    steps: int,
+    beta: float,
+    learner: Any | None,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+    """Drive ``steps`` steps in ``env`` (observation "both"): (learner observations, PID actions, stats).
+
+    ``learner`` maps one learner observation to an action; the PID drives with probability ``beta``.
+    """
+    pid = PIDFollower.for_env(env)
+    xs, ys = [], []
+    episodes = successes = 0
+    obs, _ = env.reset(seed=int(rng.integers(2**31)))
+    pid.reset()
+    for _ in range(steps):
+        expert = pid.act(obs["edges"])
+        xs.append(obs[observation])
+        ys.append(expert)
+        action = expert if learner is None or rng.random() < beta else learner(obs[observation])
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            episodes += 1
+            successes += bool(info["success"])
+            obs, _ = env.reset(seed=int(rng.integers(2**31)))
+            pid.reset()
+    stats = {"episodes": episodes, "success_rate": successes / max(episodes, 1)}
+    return np.asarray(xs, dtype=np.float32), np.asarray(ys, dtype=np.float32), stats
+
+
+def _fit(policy: Any, x: np.ndarray, y: np.ndarray, config: DaggerConfig, rng: np.random.Generator) -> float:
+    """Least squares of the actor's mean action on the labels; returns the last epoch's mean loss."""
+    params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+    opt = torch.optim.Adam(params, lr=config.learning_rate)
+    xt, yt = torch.as_tensor(x), torch.as_tensor(y)
+    loss_sum = 0.0
+    for _ in range(config.epochs):
+        order = torch.as_tensor(rng.permutation(len(x)))
+        loss_sum, batches = 0.0, 0
+        for i in range(0, len(x), config.batch_size):
+            idx = order[i : i + config.batch_size]
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(xt[idx])))
+            loss = torch.nn.functional.mse_loss(mean, yt[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            loss_sum, batches = loss_sum + loss.item(), batches + 1
+        loss_sum /= batches
+    return loss_sum
+
+
+def pretrain(
+    model: Any,
+    vecnorm: Any,
+    scenario: Any,
+    observation: str,
+    config: DaggerConfig,
+    seed: int,
+    progress: bool = True,
+    **env_kwargs: Any,
+) -> list[dict[str, float]]:
+    """DAgger into ``model``'s actor; sets ``vecnorm``'s observation statistics from the data.
+
+    Returns one record per round: steps so far, beta, episodes and success rate of the rounds'
+    driving, and the fit's loss.
+    """
+    from tqdm.auto import tqdm
+
+    rng = np.random.default_rng(seed)
+    env = gym.make("MineNav-v0", scenario=scenario, observation="both", **env_kwargs)
+    policy = model.policy
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    history = []
+
+    def learner(o: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            x = torch.as_tensor(_normalise(o[None], vecnorm))
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
+        return np.clip(mean.numpy()[0], -1.0, 1.0)
+
+    bar = tqdm(range(config.iterations), desc="DAgger from the PID", disable=not progress)
+    for k in bar:
+        beta = config.beta_decay**k
+        x, y, stats = collect(env, observation, config.steps_per_iteration, beta, learner if k else None, rng)
+        xs.append(x)
+        ys.append(y)
+        if k == 0:  # the normalisation PPO will go on updating starts from the PID's states
+            vecnorm.obs_rms.mean = x.mean(0).astype(np.float64)
+            vecnorm.obs_rms.var = x.var(0).astype(np.float64)
+            vecnorm.obs_rms.count = float(len(x))
+        data_x = _normalise(np.concatenate(xs), vecnorm)
+        loss = _fit(policy, data_x, np.concatenate(ys), config, rng)
+        history.append({"steps": sum(len(a) for a in xs), "beta": beta, **stats, "loss": loss})
+        bar.set_postfix(loss=f"{loss:.4f}", drove=f"{stats['success_rate']:.0%}")
+    env.close()
+    with torch.no_grad():
+        policy.log_std.fill_(config.log_std)
+    return history
+
+
+class CriticWarmup:
+    """Freeze the actor (and its noise) for the first steps of PPO, so the critic catches up first."""
+
+    def __init__(self, policy: Any, steps: int) -> None:
+        self.params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+        self.steps = steps
+        self.frozen = steps > 0
+        for p in self.params:
+            p.requires_grad_(not self.frozen)
+
+    def update(self, num_timesteps: int) -> None:
+        if self.frozen and num_timesteps >= self.steps:
+            self.frozen = False
+            for p in self.params:
+                p.requires_grad_(True)
