@@ -41,10 +41,13 @@ class DaggerConfig:
     """Log standard deviation of the policy's action noise after pretraining (PPO explores from here)."""
     critic_warmup_steps: int = 40_000
     """PPO steps at the start of fine-tuning during which only the critic learns."""
+    bc_steps_per_update: int = 8
+    """During PPO, minibatches of the imitation loss on the DAgger data after every PPO update
+    (keeps the actor near the PID where the PPO gradient has nothing better to say; 0: none)."""
 
     def __post_init__(self) -> None:
         positive(self, "iterations", "steps_per_iteration", "epochs", "batch_size", "learning_rate")
-        positive(self, "critic_warmup_steps", allow_zero=True)
+        positive(self, "critic_warmup_steps", "bc_steps_per_update", allow_zero=True)
         if not 0.0 <= self.beta_decay <= 1.0:
             raise ValueError(f"DaggerConfig.beta_decay must be in [0, 1], got {self.beta_decay}")
 
@@ -89,24 +92,32 @@ def collect(
     return np.asarray(xs, dtype=np.float32), np.asarray(ys, dtype=np.float32), stats
 
 
+def _actor_params(policy: Any) -> list[torch.nn.Parameter]:
+    return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+
+
+def _bc_step(policy: Any, opt: torch.optim.Optimizer, x: torch.Tensor, y: torch.Tensor) -> float:
+    """One least-squares step of the actor's mean action towards the labels."""
+    mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
+    loss = torch.nn.functional.mse_loss(mean, y)
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+    return loss.item()
+
+
 def _fit(policy: Any, x: np.ndarray, y: np.ndarray, config: DaggerConfig, rng: np.random.Generator) -> float:
-    """Least squares of the actor's mean action on the labels; returns the last epoch's mean loss."""
-    params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
-    opt = torch.optim.Adam(params, lr=config.learning_rate)
+    """Fit the actor's mean action to the labels; returns the last epoch's mean loss."""
+    opt = torch.optim.Adam(_actor_params(policy), lr=config.learning_rate)
     xt, yt = torch.as_tensor(x), torch.as_tensor(y)
     loss_sum = 0.0
     for _ in range(config.epochs):
         order = torch.as_tensor(rng.permutation(len(x)))
-        loss_sum, batches = 0.0, 0
-        for i in range(0, len(x), config.batch_size):
-            idx = order[i : i + config.batch_size]
-            mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(xt[idx])))
-            loss = torch.nn.functional.mse_loss(mean, yt[idx])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            loss_sum, batches = loss_sum + loss.item(), batches + 1
-        loss_sum /= batches
+        losses = [
+            _bc_step(policy, opt, xt[idx], yt[idx])
+            for idx in (order[i : i + config.batch_size] for i in range(0, len(x), config.batch_size))
+        ]
+        loss_sum = float(np.mean(losses))
     return loss_sum
 
 
@@ -119,11 +130,11 @@ def pretrain(
     seed: int,
     progress: bool = True,
     **env_kwargs: Any,
-) -> list[dict[str, float]]:
+) -> tuple[list[dict[str, float]], tuple[np.ndarray, np.ndarray]]:
     """DAgger into ``model``'s actor; sets ``vecnorm``'s observation statistics from the data.
 
-    Returns one record per round: steps so far, beta, episodes and success rate of the rounds'
-    driving, and the fit's loss.
+    Returns one record per round (steps so far, beta, episodes and success rate of the round's
+    driving, the fit's loss) and the data: raw learner observations and the PID's actions.
     """
     from tqdm.auto import tqdm
 
@@ -157,7 +168,30 @@ def pretrain(
     env.close()
     with torch.no_grad():
         policy.log_std.fill_(config.log_std)
-    return history
+    return history, (np.concatenate(xs), np.concatenate(ys))
+
+
+class ImitationRegulariser:
+    """During PPO: critic warm-up first, then a few imitation minibatches after every PPO update."""
+
+    def __init__(self, model: Any, vecnorm: Any, data: tuple[np.ndarray, np.ndarray], config: DaggerConfig) -> None:
+        self.policy, self.vecnorm, self.config = model.policy, vecnorm, config
+        self.x, self.y = data
+        self.warmup = CriticWarmup(self.policy, config.critic_warmup_steps)
+        self.opt = torch.optim.Adam(_actor_params(self.policy), lr=model.learning_rate)
+        self.rng = np.random.default_rng(0)
+
+    def on_step(self, num_timesteps: int) -> None:
+        self.warmup.update(num_timesteps)
+
+    def after_update(self) -> None:
+        """Call between PPO updates (SB3's rollout start)."""
+        if self.warmup.frozen:
+            return
+        for _ in range(self.config.bc_steps_per_update):
+            idx = self.rng.integers(len(self.x), size=self.config.batch_size)
+            x = torch.as_tensor(_normalise(self.x[idx], self.vecnorm))
+            _bc_step(self.policy, self.opt, x, torch.as_tensor(self.y[idx]))
 
 
 class CriticWarmup:

@@ -218,11 +218,13 @@ def train(
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma)
         model = make_model(venv, cfg, seed, tensorboard_log=str(out_dir / "tb"))
-    warmup = None
+    regulariser = None
     if pretrain is not None and resume is None:
-        history = imitation.pretrain(model, venv, scenario, observation, pretrain, seed, progress_bar, **cfg.env_kwargs)
+        history, data = imitation.pretrain(
+            model, venv, scenario, observation, pretrain, seed, progress_bar, **cfg.env_kwargs
+        )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
-        warmup = imitation.CriticWarmup(model.policy, pretrain.critic_warmup_steps)
+        regulariser = imitation.ImitationRegulariser(model, venv, data, pretrain)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         "observation": observation,
@@ -235,13 +237,17 @@ def train(
     curve: list[dict[str, float]] = []
 
     class SyncNormalisation(BaseCallback):
-        """Evaluate with the training env's current observation statistics; end the critic warm-up."""
+        """Evaluate with the training env's current observation statistics; drive the regulariser."""
 
         def _on_step(self) -> bool:
             eval_env.obs_rms = venv.obs_rms
-            if warmup is not None:
-                warmup.update(self.num_timesteps)
+            if regulariser is not None:
+                regulariser.on_step(self.num_timesteps)
             return True
+
+        def _on_rollout_start(self) -> None:
+            if regulariser is not None:
+                regulariser.after_update()
 
     class SaveStatsOnBest(BaseCallback):
         """Keep the normalisation statistics that go with the best model."""

@@ -5,6 +5,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 import yaml
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -12,7 +13,7 @@ import mine_nav_env  # noqa: F401
 from agents import PIDFollower, PIDGains
 from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
-from agents.imitation import CriticWarmup, DaggerConfig, pretrain
+from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
 from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, make_vec_env, train
 
 
@@ -187,7 +188,7 @@ def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> No
     scenario = str(tmp_path / "drift.yaml")
     venv = VecNormalize(make_vec_env(scenario, "edges", 1, 0, subprocess=False))
     model = make_model(venv, PPOConfig(), seed=0)
-    history = pretrain(
+    history, _ = pretrain(
         model, venv, scenario, "edges", DaggerConfig(iterations=2, steps_per_iteration=1500, epochs=20), 0, False
     )
     assert [h["beta"] for h in history] == [1.0, 0.5]
@@ -218,3 +219,20 @@ def test_critic_warmup_freezes_then_frees_the_actor() -> None:
     assert not policy.log_std.requires_grad
     warm.update(100)
     assert policy.action_net.weight.requires_grad and policy.log_std.requires_grad
+
+
+def test_imitation_regulariser_pulls_the_actor_to_the_labels_after_the_warm_up() -> None:
+    venv = VecNormalize(make_vec_env("straight", "edges", 1, 0, subprocess=False))
+    model = make_model(venv, PPOConfig(learning_rate=1e-3), seed=0)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1, 1, (512, 16)).astype(np.float32)
+    y = np.tile(np.array([0.3, -0.2], dtype=np.float32), (512, 1))
+    reg = ImitationRegulariser(model, venv, (x, y), DaggerConfig(critic_warmup_steps=10, bc_steps_per_update=20))
+    before = model.policy.action_net.weight.detach().clone()
+    reg.after_update()
+    assert torch.equal(before, model.policy.action_net.weight), "nothing during the critic warm-up"
+    reg.on_step(10)
+    for _ in range(10):
+        reg.after_update()
+    action, _ = model.predict(x[:50], deterministic=True)
+    assert np.abs(action - y[:50]).max() < 0.1
