@@ -52,14 +52,6 @@ class DaggerConfig:
             raise ValueError(f"DaggerConfig.beta_decay must be in [0, 1], got {self.beta_decay}")
 
 
-def _normalise(obs: np.ndarray, vecnorm: Any) -> np.ndarray:
-    return np.clip(
-        (obs - vecnorm.obs_rms.mean) / np.sqrt(vecnorm.obs_rms.var + vecnorm.epsilon),
-        -vecnorm.clip_obs,
-        vecnorm.clip_obs,
-    ).astype(np.float32)
-
-
 def collect(
     env: gym.Env,
     observation: str,
@@ -147,7 +139,7 @@ def pretrain(
 
     def learner(o: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            x = torch.as_tensor(_normalise(o[None], vecnorm))
+            x = torch.as_tensor(vecnorm.normalize_obs(o[None]).astype(np.float32))
             mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
         return np.clip(mean.numpy()[0], -1.0, 1.0)
 
@@ -161,7 +153,7 @@ def pretrain(
             vecnorm.obs_rms.mean = x.mean(0).astype(np.float64)
             vecnorm.obs_rms.var = x.var(0).astype(np.float64)
             vecnorm.obs_rms.count = float(len(x))
-        data_x = _normalise(np.concatenate(xs), vecnorm)
+        data_x = vecnorm.normalize_obs(np.concatenate(xs)).astype(np.float32)
         loss = _fit(policy, data_x, np.concatenate(ys), config, rng)
         history.append({"steps": sum(len(a) for a in xs), "beta": beta, **stats, "loss": loss})
         bar.set_postfix(loss=f"{loss:.4f}", drove=f"{stats['success_rate']:.0%}")
@@ -190,7 +182,7 @@ class ImitationRegulariser:
             return
         for _ in range(self.config.bc_steps_per_update):
             idx = self.rng.integers(len(self.x), size=self.config.batch_size)
-            x = torch.as_tensor(_normalise(self.x[idx], self.vecnorm))
+            x = torch.as_tensor(self.vecnorm.normalize_obs(self.x[idx]).astype(np.float32))
             _bc_step(self.policy, self.opt, x, torch.as_tensor(self.y[idx]))
 
 
