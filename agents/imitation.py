@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 
@@ -53,35 +52,40 @@ class DaggerConfig:
 
 
 def collect(
-    env: gym.Env,
+    venv: Any,
+    pids: list[PIDFollower],
     observation: str,
     steps: int,
     beta: float,
     learner: Any | None,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-    """Drive ``steps`` steps in ``env`` (observation "both"): (learner observations, PID actions, stats).
+    """Drive ``steps`` transitions in a vector env of observation "both", one shadow PID per env.
 
-    ``learner`` maps one learner observation to an action; the PID drives with probability ``beta``.
+    Returns the learner observations, the PID's actions and driving stats. ``learner`` maps a
+    batch of learner observations to actions; each env's action is its PID's with probability
+    ``beta``.
     """
-    pid = PIDFollower.for_env(env)
     xs, ys = [], []
     episodes = successes = 0
-    obs, _ = env.reset(seed=int(rng.integers(2**31)))
-    pid.reset()
-    for _ in range(steps):
-        expert = pid.act(obs["edges"])
+    obs = venv.reset()
+    for pid in pids:
+        pid.reset()
+    for _ in range(-(-steps // venv.num_envs)):
+        expert = np.stack([pid.act(o) for pid, o in zip(pids, obs["edges"], strict=True)]).astype(np.float32)
         xs.append(obs[observation])
         ys.append(expert)
-        action = expert if learner is None or rng.random() < beta else learner(obs[observation])
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
+        action = expert
+        if learner is not None:
+            mine = rng.random(venv.num_envs) >= beta
+            action = np.where(mine[:, None], learner(obs[observation]), expert)
+        obs, _, dones, infos = venv.step(action)
+        for i in np.flatnonzero(dones):  # SB3 vector envs reset a finished env at once
             episodes += 1
-            successes += bool(info["success"])
-            obs, _ = env.reset(seed=int(rng.integers(2**31)))
-            pid.reset()
+            successes += bool(infos[i]["success"])
+            pids[i].reset()
     stats = {"episodes": episodes, "success_rate": successes / max(episodes, 1)}
-    return np.asarray(xs, dtype=np.float32), np.asarray(ys, dtype=np.float32), stats
+    return np.concatenate(xs), np.concatenate(ys), stats
 
 
 def _actor_params(policy: Any) -> list[torch.nn.Parameter]:
@@ -130,8 +134,14 @@ def pretrain(
     """
     from tqdm.auto import tqdm
 
+    from mine_nav_env.config import EnvConfig
+
+    from .ppo import make_vec_env
+
     rng = np.random.default_rng(seed)
-    env = gym.make("MineNav-v0", scenario=scenario, observation="both", **env_kwargs)
+    n_envs = 4
+    venv = make_vec_env(scenario, "both", n_envs, seed + 20_000, True, **env_kwargs)
+    pids = [PIDFollower.for_config(EnvConfig.from_options(env_kwargs)) for _ in range(n_envs)]
     policy = model.policy
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
@@ -139,14 +149,14 @@ def pretrain(
 
     def learner(o: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            x = torch.as_tensor(vecnorm.normalize_obs(o[None]).astype(np.float32))
+            x = torch.as_tensor(vecnorm.normalize_obs(o).astype(np.float32))
             mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
-        return np.clip(mean.numpy()[0], -1.0, 1.0)
+        return np.clip(mean.numpy(), -1.0, 1.0)
 
     bar = tqdm(range(config.iterations), desc="DAgger from the PID", disable=not progress)
     for k in bar:
         beta = config.beta_decay**k
-        x, y, stats = collect(env, observation, config.steps_per_iteration, beta, learner if k else None, rng)
+        x, y, stats = collect(venv, pids, observation, config.steps_per_iteration, beta, learner if k else None, rng)
         xs.append(x)
         ys.append(y)
         if k == 0:  # the normalisation PPO will go on updating starts from the PID's states
@@ -157,7 +167,7 @@ def pretrain(
         loss = _fit(policy, data_x, np.concatenate(ys), config, rng)
         history.append({"steps": sum(len(a) for a in xs), "beta": beta, **stats, "loss": loss})
         bar.set_postfix(loss=f"{loss:.4f}", drove=f"{stats['success_rate']:.0%}")
-    env.close()
+    venv.close()
     with torch.no_grad():
         policy.log_std.fill_(config.log_std)
     return history, (np.concatenate(xs), np.concatenate(ys))

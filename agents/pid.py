@@ -136,7 +136,13 @@ class PIDFollower:
         cls, env: Any, gains: PIDGains | None = None, mode: FollowMode | str = FollowMode.CENTRE
     ) -> PIDFollower:
         """A follower scaled to an env's public config (range_max, top speed, control period)."""
-        cfg = env.unwrapped.config
+        return cls.for_config(env.unwrapped.config, gains, mode)
+
+    @classmethod
+    def for_config(
+        cls, cfg: Any, gains: PIDGains | None = None, mode: FollowMode | str = FollowMode.CENTRE
+    ) -> PIDFollower:
+        """A follower scaled to a ``mine_nav_env.EnvConfig``."""
         return cls(
             gains,
             mode,
