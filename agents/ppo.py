@@ -27,12 +27,14 @@ from .imitation import DaggerConfig
 class PPOConfig:
     """All PPO hyperparameters in one place (SB3 names)."""
 
-    learning_rate: float = 3e-4
+    learning_rate: float = 1e-4
+    """Small: PPO fine-tunes an actor already fitted to the PID (``agents.imitation``)."""
     n_steps: int = 512
     """Steps per env per update."""
     batch_size: int = 256
     n_epochs: int = 5
-    gamma: float = 0.99
+    gamma: float = 0.995
+    """A horizon of about 20 s: a turn taken too fast ends in a collision seconds later."""
     gae_lambda: float = 0.95
     clip_range: float = 0.2
     ent_coef: float = 0.0

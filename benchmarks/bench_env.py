@@ -4,7 +4,7 @@ Reference measured in the same run: Gymnasium's Pendulum-v1 (both through ``gymn
 Targets (issue 2): observation "scan" >= 10,000 steps/s, "edges" >= 6,000 steps/s.
 
 The policy is a fixed gentle action; resets are counted in the time, and the time of the
-steps alone is printed too.
+steps alone is printed too, then where a step's time goes (the pieces timed on their own).
 
     python benchmarks/bench_env.py [--steps 20000]
 """
@@ -37,6 +37,33 @@ def steps_per_second(env: gym.Env, steps: int, action: np.ndarray) -> tuple[floa
     return steps / total, steps / (total - in_reset), resets
 
 
+def breakdown(steps: int) -> None:
+    """Median time of each stage of a step, on the states of a short drive (us)."""
+    env = gym.make("MineNav-v0", scenario="multi_intersection", observation="edges").unwrapped
+    rng = np.random.default_rng(0)
+    parts: dict[str, list[float]] = {"physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector": []}
+    resets = []
+    env.reset(seed=0)
+    for _ in range(steps):
+        world = env._world
+        t0 = time.perf_counter()
+        world.step(0.0, 2.4)
+        t1 = time.perf_counter()
+        sensed = world.sense(rng, env._s)
+        t2 = time.perf_counter()
+        env._detector.features(sensed.ranges, rng=rng)
+        t3 = time.perf_counter()
+        for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+            parts[key].append(dt)
+        if world.collided or sensed.progress > world.route_length - 5.0:
+            r = time.perf_counter()
+            env.reset()
+            resets.append(time.perf_counter() - r)
+    for key, times in parts.items():
+        print(f"  {key:34s} {np.median(times) * 1e6:7.1f} us")
+    print(f"  {'reset (new roadway)':34s} {np.median(resets) * 1e3:7.2f} ms")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=20000)
@@ -54,6 +81,8 @@ def main() -> None:
             f"MineNav-v0 {obs:6s} multi_intersection {sps:9.0f} steps/s with {resets} resets, {step_only:7.0f} steps alone"
             f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
         )
+    print("where a step's time goes (medians):")
+    breakdown(min(args.steps, 5000))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import stats
 
 from mine_nav_env.sim.geometry import polylines_to_segments
 from mine_nav_env.sim.lidar import LidarConfig, LidarPreset, apply_noise, raycast, scan
@@ -78,6 +79,18 @@ def test_noise_statistics_and_determinism() -> None:
     err = (a - clean)[hit]
     assert abs(err.mean()) < 0.01 and 0.04 < err.std() < 0.06
     assert np.all(a[~hit] == cfg.range_max)  # no return stays no return
+
+
+def test_range_noise_is_gaussian_into_the_tails() -> None:
+    """The table-based normal draws: moments, a KS test, and the tail mass beyond 2, 3 and 4 sigma."""
+    clean = np.full(2_000_000, 5.0)
+    err = (apply_noise(clean.copy(), LidarConfig(range_sigma=1.0, range_max=100.0), 3) - 5.0) / 1.0
+    assert abs(err.mean()) < 0.003 and abs(err.std() - 1.0) < 0.003
+    assert abs(stats.skew(err)) < 0.01 and abs(stats.kurtosis(err)) < 0.02
+    assert stats.kstest(err[:200_000], "norm").pvalue > 0.01
+    for z in (2.0, 3.0, 4.0):
+        expected = 2 * stats.norm.sf(z)
+        assert np.mean(np.abs(err) > z) == pytest.approx(expected, rel=5 * math.sqrt(1 / (expected * len(err))))
 
 
 def test_dropouts_and_dust() -> None:

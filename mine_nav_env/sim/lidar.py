@@ -16,6 +16,7 @@ import numba
 import numpy as np
 
 from detector._options import build, enum_value, in_range, positive
+from detector._random import normal as _normal
 from detector._random import uniform as _uniform
 
 
@@ -203,23 +204,10 @@ def raycast(
 def _noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax):
     state = np.empty(1, dtype=np.uint64)
     state[0] = np.uint64(seed) | np.uint64(1)
-    spare, have_spare = 0.0, False
     for k in range(ranges.shape[0]):
         r = ranges[k]
         if sigma > 0.0 and r < rmax:
-            if have_spare:
-                g, have_spare = spare, False
-            else:  # Marsaglia's polar method, two normals per accepted pair (measured 4x faster
-                # here than a ziggurat compiled by numba)
-                while True:
-                    u = 2.0 * _uniform(state) - 1.0
-                    v = 2.0 * _uniform(state) - 1.0
-                    q = u * u + v * v
-                    if 0.0 < q < 1.0:
-                        break
-                f = math.sqrt(-2.0 * math.log(q) / q)
-                g, spare, have_spare = u * f, v * f, True
-            r += sigma * g
+            r += sigma * _normal(state)
         if dust_p > 0.0 and _uniform(state) < dust_p:
             r = rmin + _uniform(state) * (min(r, rmax) - rmin)
         if drop_p > 0.0 and _uniform(state) < drop_p:
