@@ -3,9 +3,10 @@
 The PID runs in shadow on every step: it sees the same observations as the learner (the
 ``edges`` part), so its internal state (integral, last known half-width, junction plan) follows
 the trajectory actually driven, and it labels every visited state with its action. The action
-executed is the PID's with probability ``beta`` and the learner's otherwise; ``beta`` halves at
-every iteration, so later data come from the states the learner itself reaches. The actor of the
-SB3 policy is fitted to the labels by least squares on its mean action.
+executed is the PID's with probability ``beta`` and the learner's otherwise; ``beta`` shrinks by
+a factor ``beta_decay`` every round, so later data come from the states the learner itself
+reaches. The actor of the SB3 policy is fitted to all labels so far by least squares on its
+mean action.
 """
 
 from __future__ import annotations
@@ -25,11 +26,11 @@ from .pid import PIDFollower
 class DaggerConfig:
     """DAgger iterations and the behaviour-cloning fit."""
 
-    iterations: int = 4
+    iterations: int = 8
     """Data-collection rounds (the first drives the PID alone)."""
-    steps_per_iteration: int = 30_000
-    """Environment steps collected per round."""
-    beta_decay: float = 0.5
+    steps_per_iteration: int = 40_000
+    """Environment steps collected per round (over 4 envs)."""
+    beta_decay: float = 0.7
     """The PID drives with probability beta_decay ** round."""
     epochs: int = 10
     """Passes over all data collected so far, per round."""

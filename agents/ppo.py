@@ -171,6 +171,22 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     return LoadedPolicy(model, obs_rms, clip, eps, meta)
 
 
+def _evaluate(model: Any, eval_env: Any, episodes: int) -> dict[str, float]:
+    """Mean return and success rate of the deterministic policy over ``episodes`` episodes."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    successes: list[bool] = []
+
+    def record(local: dict[str, Any], _: dict[str, Any]) -> None:
+        if local["done"]:
+            successes.append(bool(local["info"].get("is_success", False)))
+
+    returns, _ = evaluate_policy(
+        model, eval_env, episodes, deterministic=True, return_episode_rewards=True, callback=record
+    )
+    return {"mean_return": float(np.mean(returns)), "success_rate": float(np.mean(successes))}
+
+
 def train(
     *,
     observation: str = "edges",
@@ -237,6 +253,9 @@ def train(
         "pretrain": asdict(pretrain) if pretrain is not None and resume is None else None,
     }
     curve: list[dict[str, float]] = []
+    if regulariser is not None:  # the curve's first point: the DAgger actor before any PPO update
+        eval_env.obs_rms = venv.obs_rms
+        curve.append({"steps": 0, **_evaluate(model, eval_env, eval_episodes)})
 
     class SyncNormalisation(BaseCallback):
         """Evaluate with the training env's current observation statistics; drive the regulariser."""
