@@ -56,6 +56,7 @@ def resample(polyline: np.ndarray, spacing: float) -> np.ndarray:
     return np.column_stack([np.interp(t, s, polyline[:, 0]), np.interp(t, s, polyline[:, 1])])
 
 
+@numba.njit(cache=True)
 def wrap_angle(a: float) -> float:
     """Wrap an angle to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -81,9 +81,8 @@ def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab,
     if seed >= 0:
         lidar._noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax)
     progress, lateral, tangent, _ = project_on_route(x, y, route, route_s, s_hint, 30.0)
-    herr = (af - tangent + math.pi) % (2.0 * math.pi) - math.pi
     ld, la, rd, ra = _wall_truth(nominal, sx, sy, sth, rmax)
-    return sx, sy, sth, progress, lateral, herr, ld, la, rd, ra
+    return sx, sy, sth, progress, lateral, wrap_angle(af - tangent), ld, la, rd, ra
 
 
 class Sensed(NamedTuple):
