@@ -2,11 +2,14 @@
 
     python train.py                      # the main job: edges policy on mixed roadways, then the report
     python train.py --observation scan --timesteps 200000 --seed 1
+    python train.py --pretrain none      # PPO from scratch, without the DAgger warm start
     python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
     python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
 
-Outputs go to ``runs/<name>/``: TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``,
-``eval_curve.json``, and ``report.md`` with the comparison table and trajectory plots.
+Training first fits the actor to the PID follower by DAgger (``agents.imitation``), then
+fine-tunes it with PPO. Outputs go to ``runs/<name>/``: TensorBoard logs (``tb/``), checkpoints,
+``best/``, ``final/``, ``dagger.json``, ``eval_curve.json``, and ``report.md`` with the
+comparison table and trajectory plots.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-DEFAULT_TIMESTEPS = 500_000  # about 8 minutes of training on 2 cores, 11 with the evaluation
+DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger: about 10 minutes on 2 cores with the evaluation
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
