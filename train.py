@@ -78,38 +78,46 @@ def main_job(args: argparse.Namespace) -> None:
     print(f"\nreport: {out / 'report.md'}")
 
 
-def compare(args: argparse.Namespace) -> None:
-    """Edges vs scan over several seeds: learning curves (mean and spread) and the final table."""
+def plot_curves(runs: dict[str, list[Path]], path: Path) -> None:
+    """Learning curves (success rate and return against PPO steps), mean and min-max over seeds.
+
+    ``runs`` maps an observation to its runs' directories (each with ``eval_curve.json``).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for (observation, dirs), colour in zip(runs.items(), ("tab:blue", "tab:orange"), strict=False):
+        curves = [json.loads((d / "eval_curve.json").read_text()) for d in dirs]
+        n = min(len(c) for c in curves)
+        steps = np.array([c["steps"] for c in curves[0][:n]])
+        for ax, key in zip(axs, ("success_rate", "mean_return"), strict=True):
+            y = np.array([[c[key] for c in curve[:n]] for curve in curves])
+            ax.plot(steps, y.mean(0), color=colour, label=f"{observation} (mean of {len(dirs)} seeds)")
+            ax.fill_between(steps, y.min(0), y.max(0), color=colour, alpha=0.2)
+    axs[0].set_ylabel("evaluation success rate")
+    axs[1].set_ylabel("evaluation return")
+    for ax in axs:
+        ax.set_xlabel("PPO steps after DAgger (0: the DAgger actor)")
+        ax.legend()
+    fig.suptitle("PPO on MineNav-v0 (mixed roadways): edge features vs raw scan")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def compare(args: argparse.Namespace) -> None:
+    """Edges vs scan over several seeds: learning curves (mean and spread) and the final table."""
     out = Path(args.out) / (args.name or "compare")
     seeds = [int(s) for s in args.seeds.split(",")]
     finals: dict[str, list[Path]] = {"edges": [], "scan": []}
     for observation in ("edges", "scan"):
         for seed in seeds:
             finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}"))
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-    for observation, colour in (("edges", "tab:blue"), ("scan", "tab:orange")):
-        curves = [json.loads((p.parent / "eval_curve.json").read_text()) for p in finals[observation]]
-        n = min(len(c) for c in curves)
-        steps = np.array([c["steps"] for c in curves[0][:n]])
-        for ax, key in zip(axs, ("success_rate", "mean_return"), strict=True):
-            y = np.array([[c[key] for c in curve[:n]] for curve in curves])
-            ax.plot(steps, y.mean(0), color=colour, label=f"{observation} (mean of {len(seeds)} seeds)")
-            ax.fill_between(steps, y.min(0), y.max(0), color=colour, alpha=0.2)
-    axs[0].set_ylabel("evaluation success rate")
-    axs[1].set_ylabel("evaluation return")
-    for ax in axs:
-        ax.set_xlabel("environment steps")
-        ax.legend()
-    fig.suptitle("PPO on MineNav-v0 (mixed roadways): edge features vs raw scan")
-    fig.tight_layout()
-    out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out / "learning_curves.png", dpi=110)
+    plot_curves({o: [p.parent for p in paths] for o, paths in finals.items()}, out / "learning_curves.png")
     controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
     table = _report(out, controllers, args, "![learning curves](learning_curves.png)\n")
     print(table)
