@@ -262,11 +262,11 @@ class MineNavEnv(gym.Env):
         if mode is not ObservationMode.SCAN:
             edges = np.empty(N_EDGE_OBS, dtype=np.float32)
             edges[:N_FEATURES] = self._detector.features(ranges, heading=self._detector_heading, rng=self.np_random)
-            edges[N_FEATURES] = speed / self._max_speed
-            edges[N_FEATURES + 1] = articulation / self._max_articulation
+            # the detector's features lie in [-1, 1] already; np.clip would cost 5 us here
+            edges[N_FEATURES] = max(-1.0, min(1.0, speed / self._max_speed))
+            edges[N_FEATURES + 1] = max(-1.0, min(1.0, articulation / self._max_articulation))
             edges[N_FEATURES + 2 :] = 0.0
             edges[N_FEATURES + 2 + int(command)] = 1.0
-            np.clip(edges, -1.0, 1.0, out=edges)
             obs = edges
         if mode is not ObservationMode.EDGES:
             scan = ranges if self._groups is None else np.minimum.reduceat(ranges, self._groups)
