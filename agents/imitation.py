@@ -177,12 +177,14 @@ def pretrain(
 class ImitationRegulariser:
     """During PPO: critic warm-up first, then a few imitation minibatches after every PPO update."""
 
-    def __init__(self, model: Any, vecnorm: Any, data: tuple[np.ndarray, np.ndarray], config: DaggerConfig) -> None:
+    def __init__(
+        self, model: Any, vecnorm: Any, data: tuple[np.ndarray, np.ndarray], config: DaggerConfig, seed: int = 0
+    ) -> None:
         self.policy, self.vecnorm, self.config = model.policy, vecnorm, config
         self.x, self.y = data
         self.warmup = CriticWarmup(self.policy, config.critic_warmup_steps)
         self.opt = torch.optim.Adam(_actor_params(self.policy), lr=model.learning_rate)
-        self.rng = np.random.default_rng(0)
+        self.rng = np.random.default_rng(seed)
 
     def on_step(self, num_timesteps: int) -> None:
         self.warmup.update(num_timesteps)

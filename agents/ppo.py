@@ -242,7 +242,7 @@ def train(
             model, venv, scenario, observation, pretrain, seed, progress_bar, **cfg.env_kwargs
         )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
-        regulariser = imitation.ImitationRegulariser(model, venv, data, pretrain)
+        regulariser = imitation.ImitationRegulariser(model, venv, data, pretrain, seed)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         "observation": observation,
