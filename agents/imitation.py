@@ -89,14 +89,18 @@ def collect(
     return np.concatenate(xs), np.concatenate(ys), stats
 
 
+def _actor_mean(policy: Any, x: torch.Tensor) -> torch.Tensor:
+    """The SB3 actor's mean action for a batch of normalised observations."""
+    return policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
+
+
 def _actor_params(policy: Any) -> list[torch.nn.Parameter]:
     return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
 
 
 def _bc_step(policy: Any, opt: torch.optim.Optimizer, x: torch.Tensor, y: torch.Tensor) -> float:
     """One least-squares step of the actor's mean action towards the labels."""
-    mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
-    loss = torch.nn.functional.mse_loss(mean, y)
+    loss = torch.nn.functional.mse_loss(_actor_mean(policy, x), y)
     opt.zero_grad()
     loss.backward()
     opt.step()
@@ -144,15 +148,15 @@ def pretrain(
     venv = make_vec_env(scenario, "both", n_envs, seed + 20_000, True, **env_kwargs)
     pids = [PIDFollower.for_config(EnvConfig.from_options(env_kwargs)) for _ in range(n_envs)]
     policy = model.policy
-    xs: list[np.ndarray] = []
+    xs: list[np.ndarray] = []  # raw, for the regulariser (whose statistics move on during PPO)
+    normalised: list[np.ndarray] = []  # the same, normalised once: the statistics stay fixed here
     ys: list[np.ndarray] = []
     history = []
 
     def learner(o: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             x = torch.as_tensor(vecnorm.normalize_obs(o).astype(np.float32))
-            mean = policy.action_net(policy.mlp_extractor.forward_actor(policy.extract_features(x)))
-        return np.clip(mean.numpy(), -1.0, 1.0)
+            return np.clip(_actor_mean(policy, x).numpy(), -1.0, 1.0)
 
     bar = tqdm(range(config.iterations), desc="DAgger from the PID", disable=not progress)
     for k in bar:
@@ -164,8 +168,8 @@ def pretrain(
             vecnorm.obs_rms.mean = x.mean(0).astype(np.float64)
             vecnorm.obs_rms.var = x.var(0).astype(np.float64)
             vecnorm.obs_rms.count = float(len(x))
-        data_x = vecnorm.normalize_obs(np.concatenate(xs)).astype(np.float32)
-        loss = _fit(policy, data_x, np.concatenate(ys), config, rng)
+        normalised.append(vecnorm.normalize_obs(x).astype(np.float32))
+        loss = _fit(policy, np.concatenate(normalised), np.concatenate(ys), config, rng)
         history.append({"steps": sum(len(a) for a in xs), "beta": beta, **stats, "loss": loss})
         bar.set_postfix(loss=f"{loss:.4f}", drove=f"{stats['success_rate']:.0%}")
     venv.close()
@@ -203,7 +207,7 @@ class CriticWarmup:
     """Freeze the actor (and its noise) for the first steps of PPO, so the critic catches up first."""
 
     def __init__(self, policy: Any, steps: int) -> None:
-        self.params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+        self.params = [*_actor_params(policy), policy.log_std]
         self.steps = steps
         self.frozen = steps > 0
         for p in self.params:
