@@ -42,7 +42,7 @@ def _build_grid(segs, cell):
             for iy in range(lo[j, 1], hi[j, 1] + 1):
                 items[fill[ix * ny + iy]] = j
                 fill[ix * ny + iy] += 1
-    return np.array([x0, y0, cell]), np.array([nx, ny]), start, items
+    return np.array([x0, y0, cell, nx, ny]), np.concatenate((start, items))
 
 
 class WallGrid:
@@ -58,9 +58,7 @@ class WallGrid:
             self.params = np.array([0.0, 0.0, CELL, 1.0, 1.0])
             self.index = np.zeros(2, dtype=np.int64)
         else:
-            origin, shape, start, items = _build_grid(self.segments, CELL)
-            self.params = np.concatenate([origin, shape.astype(np.float64)])
-            self.index = np.concatenate([start, items])
+            self.params, self.index = _build_grid(self.segments, CELL)
 
 
 @numba.njit(cache=True, inline="always")
