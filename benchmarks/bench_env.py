@@ -3,8 +3,11 @@
 Reference measured in the same run: Gymnasium's Pendulum-v1 (both through ``gymnasium.make``).
 Targets (issue 2): observation "scan" >= 10,000 steps/s, "edges" >= 6,000 steps/s.
 
-The policy is a fixed gentle action; resets are counted in the time, and the time of the
-steps alone is printed too, then where a step's time goes (the pieces timed on their own).
+Only ``env.step`` and ``env.reset`` are timed, resets included. The headline drives whole
+episodes: ``agents.OracleFollower`` (pure pursuit of the true route, computed outside the
+timed calls) takes the loader to the goal, about 630 steps an episode. A stress line holds a
+fixed action instead, which crashes about every 150 steps, so resets weigh four times more.
+Last, where a step's time goes (the pieces timed on their own).
 
     python benchmarks/bench_env.py [--steps 20000]
 """
@@ -13,28 +16,43 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
 from _timing import pin_one_core
 
 import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+from agents.pid import OracleFollower
+
+Act = Callable[[object, dict], np.ndarray]
 
 
-def steps_per_second(env: gym.Env, steps: int, action: np.ndarray) -> tuple[float, float, int]:
-    """(steps/s including resets, steps/s of the steps alone, number of resets)."""
-    env.reset(seed=0)
-    resets, in_reset = 0, 0.0
-    t = time.perf_counter()
+def fixed(action: np.ndarray) -> Act:
+    return lambda obs, info: action
+
+
+def steps_per_second(env: gym.Env, steps: int, act: Act, on_reset: Callable[[], None] = lambda: None):
+    """(steps/s including resets, steps/s of the steps alone, number of resets); only env calls are timed.
+
+    ``act(obs, info)`` chooses each action; ``on_reset()`` runs after every reset, untimed.
+    """
+    obs, info = env.reset(seed=0)
+    on_reset()
+    resets, in_step, in_reset = 0, 0.0, 0.0
+    clock = time.perf_counter
     for _ in range(steps):
-        _, _, term, trunc, _ = env.step(action)
+        action = act(obs, info)
+        t = clock()
+        obs, _, term, trunc, info = env.step(action)
+        in_step += clock() - t
         if term or trunc:
-            r = time.perf_counter()
-            env.reset()
-            in_reset += time.perf_counter() - r
+            t = clock()
+            obs, info = env.reset()
+            in_reset += clock() - t
+            on_reset()
             resets += 1
-    total = time.perf_counter() - t
-    return steps / total, steps / (total - in_reset), resets
+    return steps / (in_step + in_reset), steps / in_step, resets
 
 
 def breakdown(steps: int) -> None:
@@ -69,18 +87,26 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=20000)
     args = ap.parse_args()
     pin_one_core()
-    pend = gym.make("Pendulum-v1")
-    pend_sps, _, _ = steps_per_second(pend, args.steps, np.array([0.1], dtype=np.float32))
-    print(f"Pendulum-v1                       {pend_sps:9.0f} steps/s")
-    action = np.array([0.0, 0.2], dtype=np.float32)
+    pend_sps, _, _ = steps_per_second(gym.make("Pendulum-v1"), args.steps, fixed(np.array([0.1], dtype=np.float32)))
+    print(f"Pendulum-v1 {pend_sps:37.0f} steps/s")
     targets = {"scan": 10_000, "edges": 6_000}
-    for obs in ("scan", "edges"):
-        env = gym.make("MineNav-v0", scenario="multi_intersection", observation=obs)
-        sps, step_only, resets = steps_per_second(env, args.steps, action)
+    for oracle in (True, False):
         print(
-            f"MineNav-v0 {obs:6s} multi_intersection {sps:9.0f} steps/s with {resets} resets, {step_only:7.0f} steps alone"
-            f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
+            "episodes driven to the goal by the oracle follower:"
+            if oracle
+            else "stress: a fixed action, crashing about every 150 steps:"
         )
+        for obs in ("scan", "edges"):
+            env = gym.make("MineNav-v0", scenario="multi_intersection", observation=obs)
+            if oracle:
+                follower = OracleFollower(env)  # reads each new route after a reset
+                sps, step_only, resets = steps_per_second(env, args.steps, follower.act_info, follower.reset)
+            else:
+                sps, step_only, resets = steps_per_second(env, args.steps, fixed(np.array([0.0, 0.2], np.float32)))
+            print(
+                f"  MineNav-v0 {obs:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
+                f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
+            )
     print("where a step's time goes (medians):")
     breakdown(min(args.steps, 5000))
 

@@ -11,14 +11,19 @@ _INV_2_53 = 1.0 / 9007199254740992.0
 
 
 @numba.njit(cache=True, inline="always")
-def next_u64(state: np.ndarray) -> np.uint64:
-    """Advance a one-element uint64 state; return 64 random bits."""
-    x = state[0]
+def xorshift(x: np.uint64) -> tuple[np.uint64, np.uint64]:
+    """One xorshift64* step on a state held in a register: (new state, 64 random bits)."""
     x ^= x >> np.uint64(12)
     x ^= x << np.uint64(25)
     x ^= x >> np.uint64(27)
-    state[0] = x
-    return x * np.uint64(0x2545F4914F6CDD1D)
+    return x, x * np.uint64(0x2545F4914F6CDD1D)
+
+
+@numba.njit(cache=True, inline="always")
+def next_u64(state: np.ndarray) -> np.uint64:
+    """Advance a one-element uint64 state; return 64 random bits."""
+    state[0], out = xorshift(state[0])
+    return out
 
 
 @numba.njit(cache=True, inline="always")
@@ -48,6 +53,20 @@ def _normal_tail(state: np.ndarray) -> float:
 
 
 @numba.njit(cache=True, inline="always")
+def normal_from_bits(u: np.uint64) -> tuple[float, float]:
+    """The inverse-CDF part of ``normal`` for 64 random bits: (z, 0.0), or (nan, +-1.0) when
+    the bits fall in a tail, which must then be drawn by ``_normal_tail`` with that sign."""
+    x = float(u >> np.uint64(52)) + float((u >> np.uint64(12)) & np.uint64(0xFFFFFFFFFF)) * _INV_2_40 - 0.5
+    if x < _K:
+        return np.nan, -1.0
+    if x >= _N_KNOTS - 1 - _K:
+        return np.nan, 1.0
+    j = int(x)
+    t = x - j
+    return _QUANTILES[j] + t * (_QUANTILES[j + 1] - _QUANTILES[j]), 0.0
+
+
+@numba.njit(cache=True, inline="always")
 def normal(state: np.ndarray) -> float:
     """A standard normal draw: the inverse CDF, linear between 4096 quantiles, exact tails.
 
@@ -55,12 +74,5 @@ def normal(state: np.ndarray) -> float:
     outer 0.8 % on each side draws the exact tail beyond 2.41 instead. The quantile error of the
     interpolated part is below 1e-4.
     """
-    u = next_u64(state)
-    x = float(u >> np.uint64(52)) + float((u >> np.uint64(12)) & np.uint64(0xFFFFFFFFFF)) * _INV_2_40 - 0.5
-    if x < _K:
-        return -_normal_tail(state)
-    if x >= _N_KNOTS - 1 - _K:
-        return _normal_tail(state)
-    j = int(x)
-    t = x - j
-    return _QUANTILES[j] + t * (_QUANTILES[j + 1] - _QUANTILES[j])
+    z, tail = normal_from_bits(next_u64(state))
+    return z if tail == 0.0 else tail * _normal_tail(state)

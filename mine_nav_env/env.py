@@ -15,6 +15,7 @@ from gymnasium import spaces
 from detector import EdgeDetector
 
 from .config import EnvConfig, ObservationMode, default_time_limit
+from .sim.geometry import clamp
 from .sim.roadways import FAMILIES, Command, Scenario, generate, load_scenario
 from .sim.world import World
 
@@ -134,6 +135,14 @@ class MineNavEnv(gym.Env):
         self._mode = cfg.observation
         self._range_max = cfg.lidar.range_max
         self._max_speed = cfg.vehicle.max_speed
+        self._max_rate = cfg.vehicle.max_articulation_rate
+        self._dt = cfg.physics.dt
+        w = cfg.reward
+        # (term, signed weight): the reward is their weighted sum
+        self._reward_weights = (
+            ("progress", w.progress), ("lateral", -w.lateral), ("heading", -w.heading), ("effort", -w.effort),
+            ("collision", -w.collision), ("off_route", -w.off_route), ("goal", w.goal),
+        )  # fmt: skip
         self._max_articulation = cfg.vehicle.max_articulation
         edges = spaces.Box(-1.0, 1.0, (N_EDGE_OBS,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
@@ -189,51 +198,42 @@ class MineNavEnv(gym.Env):
         world = self._world
         if world is None:
             raise RuntimeError("MineNav-v0: call reset() before step()")
-        a = self._check_action(action)
-        vcfg = self.config.vehicle
+        steer, speed = self._check_action(action)
+        cfg = self.config
         s_before = self._s
-        world.step(a[0] * vcfg.max_articulation_rate, (a[1] + 1.0) * 0.5 * vcfg.max_speed)
-        self._time += self.config.physics.dt
+        world.step(steer * self._max_rate, (speed + 1.0) * 0.5 * self._max_speed)
+        self._time += self._dt
         obs, info = self._observe()
-        success = info["distance_to_goal"] <= self.config.task.goal_tolerance
-        off_route = abs(info["lateral_error"]) > self.config.task.max_route_deviation
+        task = cfg.task
         collision = world.collided
+        success = info["distance_to_goal"] <= task.goal_tolerance and not collision
+        off_route = abs(info["lateral_error"]) > task.max_route_deviation
         terms = {
             "progress": self._s - s_before,
             "lateral": abs(info["lateral_error"]),
             "heading": abs(info["heading_error"]),
-            "effort": a[0] ** 2,
+            "effort": steer * steer,
             "collision": float(collision),
             "off_route": float(off_route and not collision),
-            "goal": float(success and not collision),
+            "goal": float(success),
         }
-        w = self.config.reward
-        reward = (
-            w.progress * terms["progress"]
-            - w.lateral * terms["lateral"]
-            - w.heading * terms["heading"]
-            - w.effort * terms["effort"]
-            - w.collision * terms["collision"]
-            - w.off_route * terms["off_route"]
-            + w.goal * terms["goal"]
-        )
-        terminated = bool(collision or success or off_route)
+        reward = sum(w * terms[name] for name, w in self._reward_weights)
+        terminated = collision or success or off_route
         if self._s >= self._stall_mark[0] + 1.0:
             self._stall_mark = (self._s, self._time)
-        stall = self.config.task.stall_time
-        stalled = stall is not None and self._time - self._stall_mark[1] >= stall
-        truncated = bool(not terminated and (self._time >= self._time_limit - 1e-9 or stalled))
-        ok = bool(success and not collision)
-        info.update(success=ok, is_success=ok, off_route=bool(off_route), stalled=bool(stalled), reward_terms=terms)
+        stalled = task.stall_time is not None and self._time - self._stall_mark[1] >= task.stall_time
+        truncated = not terminated and (self._time >= self._time_limit - 1e-9 or stalled)
+        info["success"] = info["is_success"] = success
+        info["off_route"], info["stalled"], info["reward_terms"] = off_route, stalled, terms
         if self.render_mode == "human":
             self.render()
-        return obs, float(reward), terminated, truncated, info
+        return obs, reward, terminated, truncated, info
 
     def _check_action(self, action: Any) -> tuple[float, float]:
-        if isinstance(action, np.ndarray) and action.shape == (2,) and action.dtype.kind == "f":
+        if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":
             a0, a1 = action.tolist()
             if math.isfinite(a0) and math.isfinite(a1):
-                return max(-1.0, min(1.0, a0)), max(-1.0, min(1.0, a1))
+                return clamp(a0, -1.0, 1.0), clamp(a1, -1.0, 1.0)
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
@@ -250,27 +250,27 @@ class MineNavEnv(gym.Env):
         world = self._world
         assert world is not None
         sensed = world.sense(self.np_random, self._s)
-        ranges = sensed.ranges
-        self._last_scan = ranges
+        self._last_scan = sensed.ranges
         self._s = s = sensed.progress
         command = world.next_command(s)
         speed = world.speed
-        pose = world.pose
-        articulation = pose[2] - pose[3]
+        x, y, heading, rear_heading = world.pose
+        articulation = heading - rear_heading
         mode = self._mode
         obs: Any
         if mode is not ObservationMode.SCAN:
             edges = np.empty(N_EDGE_OBS, dtype=np.float32)
-            edges[:N_FEATURES] = self._detector.features(ranges, heading=self._detector_heading, rng=self.np_random)
+            edges[:N_FEATURES] = self._detector.features(
+                sensed.ranges, heading=self._detector_heading, rng=self.np_random
+            )
             # the detector's features lie in [-1, 1] already; np.clip would cost 5 us here
-            edges[N_FEATURES] = max(-1.0, min(1.0, speed / self._max_speed))
-            edges[N_FEATURES + 1] = max(-1.0, min(1.0, articulation / self._max_articulation))
+            edges[N_FEATURES] = clamp(speed / self._max_speed, -1.0, 1.0)
+            edges[N_FEATURES + 1] = clamp(articulation / self._max_articulation, -1.0, 1.0)
             edges[N_FEATURES + 2 :] = 0.0
-            edges[N_FEATURES + 2 + int(command)] = 1.0
+            edges[N_FEATURES + 2 + command] = 1.0
             obs = edges
         if mode is not ObservationMode.EDGES:
-            scan = ranges if self._groups is None else np.minimum.reduceat(ranges, self._groups)
-            scan = (scan / self._range_max).astype(np.float32)
+            scan = sensed.scaled if self._groups is None else np.minimum.reduceat(sensed.scaled, self._groups)
             obs = scan if mode is ObservationMode.SCAN else {"edges": edges, "scan": scan}
         left_d, left_a, right_d, right_a = sensed.true_walls
         info = {
@@ -291,7 +291,7 @@ class MineNavEnv(gym.Env):
             "clearance": world.clearance(),
             "speed": speed,
             "articulation": articulation,
-            "pose": pose[:3],
+            "pose": (x, y, heading),
             "scenario": world.scenario.name,
             "time": self._time,
         }

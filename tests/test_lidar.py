@@ -35,6 +35,49 @@ def test_range_to_wall_matches_analytic_within_1mm(distance: float, yaw: float, 
     assert ((hit >= 0) == (expected < cfg.range_max)).all()
 
 
+def _brute_force(
+    segs: np.ndarray, x: float, y: float, heading: float, cfg: LidarConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every beam against every segment, in numpy: the nearest hit per beam or range_max, and
+    which beams pass within rounding of a segment's end (where either answer is right)."""
+    a = cfg.angles + heading
+    d = np.stack([np.cos(a), np.sin(a)], axis=1)[:, None, :]
+    p = segs[None, :, :2] - [x, y]
+    e = segs[None, :, 2:] - segs[None, :, :2]
+    den = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (p[..., 0] * e[..., 1] - p[..., 1] * e[..., 0]) / den
+        u = (p[..., 0] * d[..., 1] - p[..., 1] * d[..., 0]) / den
+    ok = (den != 0) & (u >= 0) & (u <= 1) & (t > 0) & (t < cfg.range_max)
+    grazing = ((np.abs(u) < 1e-6) | (np.abs(u - 1) < 1e-6) | (np.abs(t - cfg.range_max) < 1e-6)).any(axis=1)
+    return np.where(ok, t, cfg.range_max).min(axis=1), grazing
+
+
+@given(
+    seed=st.integers(0, 2**31),
+    fov=st.sampled_from([270.0, 360.0, 190.0]),
+    resolution=st.sampled_from([0.5, 0.25, 0.37, 1.3]),
+    heading=st.floats(-4.0, 4.0),
+    chained=st.booleans(),
+)
+@settings(max_examples=80, deadline=None)
+def test_raycast_matches_brute_force(seed: int, fov: float, resolution: float, heading: float, chained: bool) -> None:
+    """Random walls (loose segments or polylines sharing vertices) around a random pose."""
+    rng = np.random.default_rng(seed)
+    if chained:
+        segs = polylines_to_segments([np.cumsum(rng.uniform(-3, 3, (30, 2)), axis=0) for _ in range(4)])
+    else:
+        a = rng.uniform(-25, 25, (80, 2))
+        segs = np.hstack([a, a + rng.uniform(-6, 6, (80, 2))])
+    cfg = LidarConfig(fov_deg=fov, resolution_deg=resolution, range_sigma=0.0)
+    x, y = rng.uniform(-5, 5, 2)
+    ranges, hit = raycast(segs, x, y, heading, cfg)
+    expected, grazing = _brute_force(segs, x, y, heading, cfg)
+    close = np.isclose(ranges, expected, rtol=0, atol=1e-9)
+    assert (close | grazing).all(), np.flatnonzero(~close)
+    assert ((hit >= 0) == (ranges < cfg.range_max)).all()
+
+
 def test_out_of_range_wall_gives_range_max_and_no_hit() -> None:
     cfg = LidarConfig()
     ranges, hit = raycast(_single_wall(25.0), 0.0, 0.0, 0.0, cfg)

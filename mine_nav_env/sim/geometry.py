@@ -8,6 +8,11 @@ import numba
 import numpy as np
 
 
+def clamp(x: float, lo: float, hi: float) -> float:
+    """x limited to [lo, hi] (for Python floats in hot paths: 10x faster than max(lo, min(hi, x)))."""
+    return lo if x < lo else hi if x > hi else x
+
+
 def polylines_to_segments(polylines: list[np.ndarray] | tuple[np.ndarray, ...]) -> np.ndarray:
     """Stack polylines ((n, 2) arrays) into an (m, 4) float64 array of segments x1, y1, x2, y2."""
     parts = [np.hstack([p[:-1], p[1:]]) for p in polylines if len(p) >= 2]

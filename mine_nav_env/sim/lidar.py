@@ -16,8 +16,11 @@ import numba
 import numpy as np
 
 from detector._options import build, enum_value, in_range, positive
+from detector._random import _normal_tail
 from detector._random import normal as _normal
+from detector._random import normal_from_bits as _normal_from_bits
 from detector._random import uniform as _uniform
+from detector._random import xorshift as _xorshift
 
 
 class LidarPreset(StrEnum):
@@ -128,22 +131,25 @@ def _fast_atan2(y: float, x: float) -> float:
     return -r if y < 0.0 else r
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_max, out, hit):
     """Fill ``out`` with the exact nearest hit per beam (range_max if none) and ``hit`` with the segment."""
-    two_pi = 2.0 * math.pi
+    pi, two_pi = math.pi, 2.0 * math.pi
     n_beams = out.shape[0]
+    inv_inc = 1.0 / angle_inc
     for k in range(n_beams):
         out[k] = range_max
         hit[k] = -1
     c, s = math.cos(sth), math.sin(sth)
+    last = -2  # the last segment whose end bearing b_ang was computed
+    b_ang = 0.0
     for j in range(segs.shape[0]):
         # segment end points in the sensor frame
         dx1, dy1 = segs[j, 0] - sx, segs[j, 1] - sy
         dx2, dy2 = segs[j, 2] - sx, segs[j, 3] - sy
         ax, ay = c * dx1 + s * dy1, -s * dx1 + c * dy1
         bx, by = c * dx2 + s * dy2, -s * dx2 + c * dy2
-        # cull segments wholly beyond range: first by bounding box, then by exact distance
+        # cull segments whose bounding box lies beyond range; hits past range_max fail below anyway
         if (
             min(ax, bx) >= range_max
             or max(ax, bx) <= -range_max
@@ -151,38 +157,43 @@ def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_ma
             or max(ay, by) <= -range_max
         ):
             continue
-        ex, ey = bx - ax, by - ay
-        ll = ex * ex + ey * ey
-        t = -(ax * ex + ay * ey) / ll
-        t = min(1.0, max(0.0, t))
-        px, py = ax + t * ex, ay + t * ey
-        if px * px + py * py >= range_max * range_max:
-            continue
-        a0 = _fast_atan2(ay, ax)
-        span = _fast_atan2(ax * by - ay * bx, ax * bx + ay * by)  # signed bearing sweep a -> b
-        lo = a0 if span >= 0 else a0 + span
+        # consecutive segments of a polyline share a vertex: reuse its bearing
+        if last == j - 1 and segs[j, 0] == segs[last, 2] and segs[j, 1] == segs[last, 3]:
+            a_ang = b_ang
+        else:
+            a_ang = _fast_atan2(ay, ax)
+        b_ang = _fast_atan2(by, bx)
+        last = j
+        span = b_ang - a_ang  # signed bearing sweep a -> b, in (-pi, pi]
+        if span > pi:
+            span -= two_pi
+        elif span < -pi:
+            span += two_pi
+        rel = (a_ang if span >= 0.0 else b_ang) - angle_min
+        if rel < 0.0:
+            rel += two_pi
         width = abs(span)
-        rel = (lo - angle_min) % two_pi
+        ex, ey = bx - ax, by - ay
+        cross = ax * ey - ay * ex
         for wrap in range(2):
             r0 = rel - wrap * two_pi
             # the slack covers the approximate bearings; the u test below is exact
-            i0 = math.ceil((r0 - 1e-4) / angle_inc)
-            i1 = math.floor((r0 + width + 1e-4) / angle_inc)
+            i0 = math.ceil((r0 - 1e-4) * inv_inc)
+            i1 = math.floor((r0 + width + 1e-4) * inv_inc)
             if i1 < 0 or i0 >= n_beams:
                 continue
-            i0 = max(i0, 0)
-            i1 = min(i1, n_beams - 1)
-            for k in range(i0, i1 + 1):
+            for k in range(max(i0, 0), min(i1, n_beams - 1) + 1):
                 dxr, dyr = cos_tab[k], sin_tab[k]
                 den = dxr * ey - dyr * ex
                 if den == 0.0:
                     continue
-                u = (dyr * ax - dxr * ay) / den  # position along the segment, 0..1
+                inv = 1.0 / den
+                u = (dyr * ax - dxr * ay) * inv  # position along the segment, 0..1
                 if u < -1e-9 or u > 1.0 + 1e-9:  # tolerance: a beam through a joint of two segments must hit
                     continue
-                rng_ = (ax * ey - ay * ex) / den
-                if 0.0 < rng_ < out[k]:
-                    out[k] = rng_
+                r = cross * inv
+                if 0.0 < r < out[k]:
+                    out[k] = r
                     hit[k] = j
     return out
 
@@ -204,6 +215,21 @@ def raycast(
 def _noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax):
     state = np.empty(1, dtype=np.uint64)
     state[0] = np.uint64(seed) | np.uint64(1)
+    if sigma > 0.0 and dust_p == 0.0 and drop_p == 0.0:
+        # the default model, Gaussian noise only: the state stays in a register (2x faster)
+        x = state[0]
+        for k in range(ranges.shape[0]):
+            r = ranges[k]
+            if r < rmax:
+                x, bits = _xorshift(x)
+                z, tail = _normal_from_bits(bits)
+                if tail != 0.0:
+                    state[0] = x
+                    z = tail * _normal_tail(state)
+                    x = state[0]
+                r += sigma * z
+            ranges[k] = min(rmax, max(rmin, r))
+        return
     for k in range(ranges.shape[0]):
         r = ranges[k]
         if sigma > 0.0 and r < rmax:

@@ -14,6 +14,7 @@ from enum import IntEnum, StrEnum
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import shapely
 import yaml
@@ -325,11 +326,10 @@ class _Builder:
         return float(np.hypot(*np.diff(p, axis=0).T).sum())
 
     def straight(self, length: float) -> None:
-        d = np.array([math.cos(self.heading), math.sin(self.heading)])
+        c, s = math.cos(self.heading), math.sin(self.heading)
         n = max(1, math.ceil(length / 2.0))
         x, y = self.pts[-1]
-        for k in range(1, n + 1):
-            self.pts.append((x + float(d[0]) * length * k / n, y + float(d[1]) * length * k / n))
+        self.pts.extend((x + c * length * k / n, y + s * length * k / n) for k in range(1, n + 1))
 
     def arc(self, radius: float, angle: float) -> None:
         """Turn by ``angle`` (rad, left positive) on a circle of ``radius`` (m)."""
@@ -435,11 +435,9 @@ class _Builder:
         keep = (s >= _LEAD - 1e-9) & (s <= s[-1] - _LEAD + 1e-9)
         route = full[keep]
         # self-overlap: distant parts of the route must not come close to each other
-        rs = resample(route, 4.0)  # coarse: the clearance asked for is over 20 m
-        rs_s = cumulative_length(rs)
-        d2 = (rs[:, None, 0] - rs[None, :, 0]) ** 2 + (rs[:, None, 1] - rs[None, :, 1]) ** 2
-        far_along = np.abs(rs_s[:, None] - rs_s[None, :]) > 6.0 * self.width + 30.0
-        if (far_along & (d2 < (2.0 * self.width + self.branch_length) ** 2)).any():
+        rs = resample(route, 4.0)
+        apart, near = 6.0 * self.width + 30.0, 2.0 * self.width + self.branch_length
+        if _comes_near_itself(rs, cumulative_length(rs), apart, near):
             raise _Retry
         h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
         junctions = tuple(Junction(js, c) for js, c in self.junctions)
@@ -449,6 +447,17 @@ class _Builder:
 
     branch_length: float = 15.0
     turn_widening: float = 2.0
+
+
+@numba.njit(cache=True)
+def _comes_near_itself(pts: np.ndarray, s: np.ndarray, apart: float, near: float) -> bool:
+    """Do two points more than ``apart`` m apart along the polyline lie within ``near`` m of each other?"""
+    near2 = near * near
+    for i in range(pts.shape[0]):
+        for j in range(i + 1, pts.shape[0]):
+            if s[j] - s[i] > apart and (pts[i, 0] - pts[j, 0]) ** 2 + (pts[i, 1] - pts[j, 1]) ** 2 < near2:
+                return True
+    return False
 
 
 class _Retry(Exception):

@@ -18,6 +18,8 @@ from pymunk._chipmunk_cffi import lib as _cp
 
 from detector._options import positive
 
+from .geometry import clamp
+
 GRAVITY = 9.81  # m/s^2
 
 
@@ -173,8 +175,8 @@ class ArticulatedVehicle:
 
     def command(self, articulation_rate: float, speed: float) -> None:
         """Hold an articulation-rate (rad/s) and speed (m/s) command, clipped to the limits."""
-        self.articulation_rate_command = max(-self._max_rate, min(self._max_rate, articulation_rate))
-        self.speed_command = max(0.0, min(self.config.max_speed, speed))
+        self.articulation_rate_command = clamp(articulation_rate, -self._max_rate, self._max_rate)
+        self.speed_command = clamp(speed, 0.0, self.config.max_speed)
         _cp.cpSimpleMotorSetRate(self._hsteer, self.articulation_rate_command)
 
     def _lay_rails(self, dt: float = 0.0, pose: tuple[float, float, float, float] | None = None) -> None:
@@ -198,7 +200,7 @@ class ArticulatedVehicle:
         c = self.config
         v = self.speed if speed is None else speed
         force = c.speed_gain * self._mass * (self.speed_command - v)
-        self._drive = (0.5 * max(-c.max_brake_decel * self._mass, min(c.max_drive_accel * self._mass, force)), 0.0)
+        self._drive = (0.5 * clamp(force, -c.max_brake_decel * self._mass, c.max_drive_accel * self._mass), 0.0)
 
     def before_substep(self, dt: float, pose: tuple[float, float, float, float] | None = None) -> None:
         """Re-lay the no-slip rails for a sub-step of ``dt`` s and apply the held drive force.

@@ -42,17 +42,32 @@ class PhysicsConfig:
         return 1.0 / self.control_hz
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _wall_truth(segs, sx, sy, sth, range_max):
-    # two beams, at -90 deg (right) and +90 deg (left)
-    cos_t = np.zeros(2)
-    sin_t = np.array([-1.0, 1.0])
-    ranges = np.empty(2)
-    hit = np.empty(2, dtype=np.int64)
+    """Distance and angle of the walls hit by the beams at +90 deg (left) and -90 deg (right)
+    in the sensor frame: (left d, left angle, right d, right angle), m and rad, NaN for none."""
+    c, s = math.cos(sth), math.sin(sth)
+    best = np.array([range_max, range_max])  # left, right
+    which = np.array([-1, -1])
+    for j in range(segs.shape[0]):
+        # the end points' x in the sensor frame: the segment must cross the sensor's y axis
+        ax = c * (segs[j, 0] - sx) + s * (segs[j, 1] - sy)
+        bx = c * (segs[j, 2] - sx) + s * (segs[j, 3] - sy)
+        if ax * bx > 0.0:
+            continue
+        ex = bx - ax
+        if ex == 0.0:
+            continue
+        ay = -s * (segs[j, 0] - sx) + c * (segs[j, 1] - sy)
+        by = -s * (segs[j, 2] - sx) + c * (segs[j, 3] - sy)
+        yc = ay - ax / ex * (by - ay)  # where it crosses the y axis
+        side = 0 if yc > 0.0 else 1
+        if 0.0 < abs(yc) < best[side]:
+            best[side] = abs(yc)
+            which[side] = j
     out = np.full(4, np.nan)
-    lidar._raycast(segs, sx, sy, sth, -0.5 * math.pi, math.pi, cos_t, sin_t, range_max, ranges, hit)
-    for side in range(2):  # left first
-        j = hit[1 - side]
+    for side in range(2):
+        j = which[side]
         if j < 0:
             continue
         x1, y1, x2, y2 = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
@@ -73,13 +88,15 @@ def _sensor_pose(x, y, heading, mount):
 
 
 @numba.njit(cache=True)
-def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab, sin_tab, seed, ranges, hit):
+def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab, sin_tab, seed, ranges, scaled, hit):
     """The lidar scan and the ground truth at a joint pose, in one compiled call (see World.sense)."""
     sx, sy, sth = _sensor_pose(x, y, af, mount)
     amin, ainc, rmin, rmax, sigma, dust_p, drop_p = lid[0], lid[1], lid[2], lid[3], lid[4], lid[5], lid[6]
     lidar._raycast(segs, sx, sy, sth, amin, ainc, cos_tab, sin_tab, rmax, ranges, hit)
     if seed >= 0:
         lidar._noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax)
+    for k in range(ranges.shape[0]):
+        scaled[k] = ranges[k] / rmax
     progress, lateral, tangent, _ = project_on_route(x, y, route, route_s, s_hint, 30.0)
     ld, la, rd, ra = _wall_truth(nominal, sx, sy, sth, rmax)
     return sx, sy, sth, progress, lateral, wrap_angle(af - tangent), ld, la, rd, ra
@@ -90,6 +107,8 @@ class Sensed(NamedTuple):
 
     ranges: np.ndarray
     """The lidar scan, m."""
+    scaled: np.ndarray
+    """The same scan over range_max, float32 (the scan observation)."""
     sensor: tuple[float, float, float]
     """World pose of the lidar: x, y (m), heading (rad)."""
     progress: float
@@ -212,13 +231,13 @@ class World:
         """
         x, y, af, _ = self.pose
         n = self._cos.shape[0]
-        ranges = np.empty(n)
+        ranges, scaled = np.empty(n), np.empty(n, dtype=np.float32)
         seed = -1 if rng is None else lidar.noise_seed(rng)
         sx, sy, sth, progress, lateral, herr, ld, la, rd, ra = _sense(
             self.segments, self.nominal_segments, self.route, self.route_s, s_hint, x, y, af,
-            self._mount, self._lidar_params, self._cos, self._sin, seed, ranges, self._hit,
+            self._mount, self._lidar_params, self._cos, self._sin, seed, ranges, scaled, self._hit,
         )  # fmt: skip
-        return Sensed(ranges, (sx, sy, sth), progress, lateral, herr, (ld, la, rd, ra))
+        return Sensed(ranges, scaled, (sx, sy, sth), progress, lateral, herr, (ld, la, rd, ra))
 
     def route_state(self, x: float, y: float, heading: float, s_hint: float) -> tuple[float, float, float]:
         """(progress s along the route, lateral offset left +, heading error) of a pose, m, m, rad.
