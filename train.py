@@ -2,14 +2,17 @@
 
     python train.py                      # the main job: edges policy on mixed roadways, then the report
     python train.py --observation scan --timesteps 200000 --seed 1
-    python train.py --pretrain none      # PPO from scratch, without the DAgger warm start
+    python train.py --policy residual    # PPO learning a correction to the PID's action instead
+    python train.py --policy scratch     # plain PPO from a random start
     python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
     python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
 
-Training first fits the actor to the PID follower by DAgger (``agents.imitation``), then
-fine-tunes it with PPO. Outputs go to ``runs/<name>/``: TensorBoard logs (``tb/``), checkpoints,
-``best/``, ``final/``, ``dagger.json``, ``eval_curve.json``, and ``report.md`` with the
-comparison table and trajectory plots.
+By default the actor is first fitted to the PID follower by DAgger (``agents.imitation``), then
+fine-tuned with PPO; ``compare`` does that for both observations. ``--policy residual`` instead
+learns a correction that is added to the PID's action, starting from exactly zero
+(``agents.residual``; edges only, since the PID reads the edge features). Outputs go to ``runs/<name>/``:
+TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``, ``eval_curve.json``
+(``dagger.json`` with DAgger), and ``report.md`` with the comparison table and trajectory plots.
 """
 
 from __future__ import annotations
@@ -24,9 +27,12 @@ DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger: 8.4 minutes on 2 cores wi
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
-def _train(args: argparse.Namespace, observation: str, seed: int, out: Path) -> Path:
+def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str | None = None) -> Path:
     from agents.imitation import DaggerConfig
     from agents.ppo import train
+    from agents.residual import ResidualConfig
+
+    policy = policy or args.policy
 
     return train(
         observation=observation,
@@ -38,7 +44,8 @@ def _train(args: argparse.Namespace, observation: str, seed: int, out: Path) -> 
         resume=args.resume,
         eval_freq=args.eval_freq,
         progress_bar=not args.no_progress,
-        pretrain=DaggerConfig() if args.pretrain == "dagger" else None,
+        pretrain=DaggerConfig() if policy == "dagger" else None,
+        residual=ResidualConfig() if policy == "residual" else None,
     )
 
 
@@ -116,7 +123,7 @@ def compare(args: argparse.Namespace) -> None:
     finals: dict[str, list[Path]] = {"edges": [], "scan": []}
     for observation in ("edges", "scan"):
         for seed in seeds:
-            finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}"))
+            finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}", "dagger"))
     plot_curves({o: [p.parent for p in paths] for o, paths in finals.items()}, out / "learning_curves.png")
     controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
     table = _report(out, controllers, args, "![learning curves](learning_curves.png)\n")
@@ -140,15 +147,18 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--eval-scenarios", default=FAMILIES6)
     ap.add_argument("--eval-episodes", type=int, default=10)
     ap.add_argument(
-        "--pretrain",
+        "--policy",
         default="dagger",
-        choices=["dagger", "none"],
-        help="warm-start the actor by DAgger from the PID follower (default) or train PPO from scratch",
+        choices=["dagger", "residual", "scratch"],
+        help="dagger: PPO fine-tunes a DAgger clone of the PID follower (default); residual: PPO learns a "
+        "correction to the PID's action (edges only); scratch: plain PPO (compare mode always uses dagger)",
     )
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     if args.timesteps < 1 or args.n_envs < 1:
         ap.error("--timesteps and --n-envs must be >= 1")
+    if args.mode == "train" and args.policy == "residual" and args.observation != "edges":
+        ap.error("--policy residual needs --observation edges (the PID follower reads the edge features)")
     return args
 
 

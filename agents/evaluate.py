@@ -69,7 +69,8 @@ def make_controller(spec: str, env: gym.Env | None) -> Controller:
             if spec[4:].rstrip("/").split("/")[-1] in ("final", "best")
             else f"ppo:{Path(spec[4:]).name}"
         )
-        return Controller(name, policy.observation, lambda: None, lambda obs, info: policy.act(obs))
+        driver = policy.driver()
+        return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs))
     raise ValueError(f"unknown controller {spec!r}; valid: pid, pid-left, pid-right, oracle, ppo:PATH")
 
 
@@ -148,8 +149,9 @@ def evaluate(
                 if i == 0:
                     first_scenario = env.unwrapped.scenario
                 bar.update()
-            results[label][ctrl.name] = summarise(eps)
-            paths[ctrl.name] = [eps[0]["path"]]
+            name = ctrl.name if ctrl.name not in results[label] else f"{ctrl.name} ({spec})"  # two ppo-edges
+            results[label][name] = summarise(eps)
+            paths[name] = [eps[0]["path"]]
             env.close()
         if plots is not None and first_scenario is not None:
             plot_trajectories(first_scenario, paths, plots / f"trajectories_{label}.png", label)

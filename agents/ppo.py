@@ -20,7 +20,8 @@ import torch
 import mine_nav_env  # noqa: F401  (registers MineNav-v0)
 
 from . import imitation
-from .imitation import DaggerConfig
+from .imitation import CriticWarmup, DaggerConfig
+from .residual import PIDResidual, ResidualAgent, ResidualConfig
 
 
 @dataclass(frozen=True)
@@ -54,13 +55,17 @@ class PolicyFileError(ValueError):
     """A saved policy is missing or unreadable."""
 
 
-def make_env_fn(scenario: Any, observation: str, seed: int, rank: int, **kwargs: Any):
-    """A picklable env factory for SB3's vector envs."""
+def make_env_fn(
+    scenario: Any, observation: str, seed: int, rank: int, residual: ResidualConfig | None = None, **kwargs: Any
+):
+    """A picklable env factory for SB3's vector envs (``residual``: wrapped in ``PIDResidual``)."""
 
     def _init() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
 
         env = gym.make("MineNav-v0", scenario=scenario, observation=observation, **kwargs)
+        if residual is not None:
+            env = PIDResidual(env, residual)
         env = Monitor(env, info_keywords=("success", "collision"))
         env.reset(seed=seed + rank)
         return env
@@ -94,10 +99,18 @@ def make_model(venv: Any, config: PPOConfig, seed: int, tensorboard_log: str | N
     )
 
 
-def make_vec_env(scenario: Any, observation: str, n_envs: int, seed: int, subprocess: bool = True, **kwargs: Any):
+def make_vec_env(
+    scenario: Any,
+    observation: str,
+    n_envs: int,
+    seed: int,
+    subprocess: bool = True,
+    residual: ResidualConfig | None = None,
+    **kwargs: Any,
+):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [make_env_fn(scenario, observation, seed, i, **kwargs) for i in range(n_envs)]
+    fns = [make_env_fn(scenario, observation, seed, i, residual, **kwargs) for i in range(n_envs)]
     if subprocess and n_envs > 1:
         return SubprocVecEnv(fns, start_method="fork" if os.name == "posix" else "spawn")
     return DummyVecEnv(fns)
@@ -135,9 +148,44 @@ class LoadedPolicy:
             (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs
         )
 
+    @property
+    def residual(self) -> ResidualConfig | None:
+        """Set when the network is a residual on the PID follower (``agents.residual``)."""
+        r = self.meta.get("residual")
+        return ResidualConfig(**r) if r else None
+
     def act(self, obs: np.ndarray) -> np.ndarray:
+        """The network's deterministic output for its own observation (for a residual policy,
+        the edges observation followed by the PID's action; ``driver`` handles that)."""
         action, _ = self.model.predict(self.normalize(np.asarray(obs, dtype=np.float32)), deterministic=True)
         return np.asarray(action, dtype=np.float32)
+
+    def driver(self) -> PolicyDriver:
+        """A controller on raw env observations: ``reset()`` per episode, ``act(obs)`` per step."""
+        return PolicyDriver(self)
+
+
+class PolicyDriver:
+    """Drives ``MineNav-v0`` with a loaded policy, adding the PID follower when it is a residual."""
+
+    def __init__(self, policy: LoadedPolicy) -> None:
+        from mine_nav_env import EnvConfig
+
+        from .pid import PIDFollower
+
+        self.policy = policy
+        residual = policy.residual
+        env_cfg = EnvConfig.from_options(dict(policy.meta.get("ppo", {}).get("env_kwargs", {})))
+        self.agent = None if residual is None else ResidualAgent(PIDFollower.for_config(env_cfg), residual)
+
+    def reset(self) -> None:
+        if self.agent is not None:
+            self.agent.reset()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.agent is None:
+            return self.policy.act(obs)
+        return self.agent.action(self.policy.act(self.agent.observe(obs)))
 
 
 def load_policy(path: str | Path) -> LoadedPolicy:
@@ -203,11 +251,15 @@ def train(
     progress_bar: bool = True,
     subprocess: bool = True,
     pretrain: DaggerConfig | None = None,
+    residual: ResidualConfig | None = None,
 ) -> Path:
     """Train (or resume) a PPO policy; returns the directory of the final policy.
 
     ``pretrain``: first fit the actor to the PID follower by DAgger (``agents.imitation``; not
     when resuming), then let only the critic learn for ``critic_warmup_steps``.
+    ``residual``: learn a correction to the PID follower instead (``agents.residual``; edges
+    only). The correction starts at exactly zero and only the critic learns for the first
+    ``residual.critic_warmup_steps``.
 
     Writes TensorBoard logs, periodic checkpoints, the best model by the evaluation callback,
     ``final/``, and ``eval_curve.json`` (success rate and return against steps). Ctrl-C saves
@@ -218,11 +270,13 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     cfg = config or PPOConfig()
+    if residual is not None and pretrain is not None:
+        raise ValueError("train: give pretrain (DAgger) or residual, not both")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
-    venv = make_vec_env(scenario, observation, n_envs, seed, subprocess, **cfg.env_kwargs)
-    eval_env = make_vec_env(scenario, observation, 1, seed + 10_000, False, **cfg.env_kwargs)
+    venv = make_vec_env(scenario, observation, n_envs, seed, subprocess, residual, **cfg.env_kwargs)
+    eval_env = make_vec_env(scenario, observation, 1, seed + 10_000, False, residual, **cfg.env_kwargs)
     if resume is not None:
         loaded_dir = Path(resume).parent if Path(resume).suffix == ".zip" else Path(resume)
         if not (loaded_dir / "model.zip").is_file():
@@ -243,6 +297,13 @@ def train(
         )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
         regulariser = imitation.ImitationRegulariser(model, venv, data, pretrain, seed)
+    warmup = None
+    if residual is not None and resume is None:  # start exactly at the PID
+        with torch.no_grad():
+            model.policy.action_net.weight.zero_()
+            model.policy.action_net.bias.zero_()
+            model.policy.log_std.fill_(residual.log_std)
+        warmup = CriticWarmup(model.policy, residual.critic_warmup_steps)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         "observation": observation,
@@ -251,9 +312,10 @@ def train(
         "n_envs": n_envs,
         "ppo": asdict(cfg),
         "pretrain": asdict(pretrain) if pretrain is not None and resume is None else None,
+        "residual": asdict(residual) if residual is not None else None,
     }
     curve: list[dict[str, float]] = []
-    if regulariser is not None:  # the curve's first point: the DAgger actor before any PPO update
+    if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update
         eval_env.obs_rms = venv.obs_rms
         curve.append({"steps": 0, **_evaluate(model, eval_env, eval_episodes)})
 
@@ -264,6 +326,8 @@ def train(
             eval_env.obs_rms = venv.obs_rms
             if regulariser is not None:
                 regulariser.on_step(self.num_timesteps)
+            if warmup is not None:
+                warmup.update(self.num_timesteps)
             return True
 
         def _on_rollout_start(self) -> None:

@@ -15,6 +15,7 @@ from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
 from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
 from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, make_vec_env, train
+from agents.residual import PIDResidual, ResidualAgent, ResidualConfig
 
 
 def _drive(family: str, seed: int) -> tuple[dict, list[float]]:
@@ -239,3 +240,78 @@ def test_imitation_regulariser_pulls_the_actor_to_the_labels_after_the_warm_up()
         reg.after_update()
     action, _ = model.predict(x[:50], deterministic=True)
     assert np.abs(action - y[:50]).max() < 0.1
+
+
+def test_zero_residual_drives_exactly_like_the_pid() -> None:
+    plain = gym.make("MineNav-v0", scenario="intersection")
+    wrapped = PIDResidual(gym.make("MineNav-v0", scenario="intersection"))
+    pid = PIDFollower.for_env(plain)
+    obs, _ = plain.reset(seed=3)
+    pid.reset()
+    wobs, _ = wrapped.reset(seed=3)
+    zero = np.zeros(2, dtype=np.float32)
+    for _ in range(200):
+        action = pid.act(obs)
+        np.testing.assert_array_equal(wobs, np.concatenate([obs, action]))
+        obs, r, term, trunc, info = plain.step(action)
+        wobs, wr, wterm, wtrunc, winfo = wrapped.step(zero)
+        assert (r, term, trunc) == (wr, wterm, wtrunc) and info["pose"] == winfo["pose"]
+        if term or trunc:
+            break
+
+
+def test_residual_moves_the_pid_action_by_scale_and_clips() -> None:
+    agent = ResidualAgent(PIDFollower(), ResidualConfig(scale=0.5))
+    obs = np.zeros(16, dtype=np.float32)
+    obs[[0, 3, 14]] = 1.0
+    obs[[1, 4]] = 2.5 / 20  # centred between both walls: the PID steers straight
+    pid_action = agent.observe(obs)[16:]
+    np.testing.assert_allclose(agent.action(np.array([0.4, -0.2])), np.clip(pid_action + np.array([0.2, -0.1]), -1, 1))
+    assert np.all(agent.action(np.array([1.0, 1.0]) * 10) <= 1.0)
+
+
+def test_residual_wrapper_rejects_bad_input() -> None:
+    with pytest.raises(ValueError, match="observation='edges'"):
+        PIDResidual(gym.make("MineNav-v0", observation="scan"))
+    with pytest.raises(ValueError, match="scale"):
+        ResidualConfig(scale=0.0)
+    with pytest.raises(ValueError, match="log_std"):
+        ResidualConfig(log_std=3.0)
+    env = PIDResidual(gym.make("MineNav-v0", scenario="straight"))
+    env.reset(seed=0)
+    pose = env.unwrapped._world.pose
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan, 0.0]))
+    assert env.unwrapped._world.pose == pose
+
+
+def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
+    """Within the critic warm-up the residual stays zero: the saved policy drives as the PID does."""
+    (tmp_path / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
+    final = train(
+        observation="edges",
+        scenario=str(tmp_path / "drift.yaml"),
+        total_timesteps=512,
+        n_envs=2,
+        seed=0,
+        out_dir=tmp_path / "run",
+        eval_freq=10_000,
+        config=PPOConfig(n_steps=128, batch_size=64),
+        progress_bar=False,
+        subprocess=False,
+        residual=ResidualConfig(critic_warmup_steps=10_000),
+    )
+    driver = load_policy(final).driver()
+    env = gym.make("MineNav-v0", scenario=str(tmp_path / "drift.yaml"))
+    pid = PIDFollower.for_env(env)
+    obs, _ = env.reset(seed=1)
+    driver.reset()
+    pid.reset()
+    for _ in range(50):
+        action = driver.act(obs)
+        np.testing.assert_array_equal(action, pid.act(obs))
+        obs, *_ = env.step(action)
+    with pytest.raises(ValueError, match="not both"):
+        train(observation="edges", out_dir=tmp_path / "x", pretrain=DaggerConfig(), residual=ResidualConfig())
