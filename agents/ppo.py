@@ -315,8 +315,10 @@ def train(
         "residual": asdict(residual) if residual is not None else None,
     }
     curve: list[dict[str, float]] = []
+    eval_seed = seed + 10_000
     if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update
         eval_env.obs_rms = venv.obs_rms
+        eval_env.seed(eval_seed)
         curve.append({"steps": 0, **_evaluate(model, eval_env, eval_episodes)})
 
     class SyncNormalisation(BaseCallback):
@@ -355,7 +357,16 @@ def train(
             (out_dir / "eval_curve.json").write_text(json.dumps(curve, indent=1))
             return True
 
-    evaluator = EvalCallback(
+    class SeededEvalCallback(EvalCallback):
+        """Every evaluation replays the same episodes (the eval env is re-seeded first), so the
+        points of the learning curve and the choice of the best model compare like with like."""
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(eval_seed)
+            return super()._on_step()
+
+    evaluator = SeededEvalCallback(
         eval_env,
         n_eval_episodes=eval_episodes,
         eval_freq=max(eval_freq // n_envs, 1),

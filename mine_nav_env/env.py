@@ -137,12 +137,7 @@ class MineNavEnv(gym.Env):
         self._max_speed = cfg.vehicle.max_speed
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
-        w = cfg.reward
-        # (term, signed weight): the reward is their weighted sum
-        self._reward_weights = (
-            ("progress", w.progress), ("lateral", -w.lateral), ("heading", -w.heading), ("effort", -w.effort),
-            ("collision", -w.collision), ("off_route", -w.off_route), ("goal", w.goal),
-        )  # fmt: skip
+        self._reward_weights = cfg.reward
         self._max_articulation = cfg.vehicle.max_articulation
         edges = spaces.Box(-1.0, 1.0, (N_EDGE_OBS,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
@@ -208,16 +203,17 @@ class MineNavEnv(gym.Env):
         collision = world.collided
         success = info["distance_to_goal"] <= task.goal_tolerance and not collision
         off_route = abs(info["lateral_error"]) > task.max_route_deviation
+        progress, lateral, heading = self._s - s_before, abs(info["lateral_error"]), abs(info["heading_error"])
+        effort, hit, left, goal = steer * steer, float(collision), float(off_route and not collision), float(success)
+        w = self._reward_weights
+        reward = (
+            w.progress * progress - w.lateral * lateral - w.heading * heading - w.effort * effort
+            - w.collision * hit - w.off_route * left + w.goal * goal
+        )  # fmt: skip
         terms = {
-            "progress": self._s - s_before,
-            "lateral": abs(info["lateral_error"]),
-            "heading": abs(info["heading_error"]),
-            "effort": steer * steer,
-            "collision": float(collision),
-            "off_route": float(off_route and not collision),
-            "goal": float(success),
-        }
-        reward = sum(w * terms[name] for name, w in self._reward_weights)
+            "progress": progress, "lateral": lateral, "heading": heading, "effort": effort,
+            "collision": hit, "off_route": left, "goal": goal,
+        }  # fmt: skip
         terminated = collision or success or off_route
         if self._s >= self._stall_mark[0] + 1.0:
             self._stall_mark = (self._s, self._time)

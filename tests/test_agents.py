@@ -288,7 +288,8 @@ def test_residual_wrapper_rejects_bad_input() -> None:
 
 
 def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
-    """Within the critic warm-up the residual stays zero: the saved policy drives as the PID does."""
+    """Within the critic warm-up the residual stays zero: the saved policy drives as the PID does,
+    and every evaluation, replaying the same episodes, scores the same."""
     (tmp_path / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
     final = train(
         observation="edges",
@@ -297,12 +298,15 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
         n_envs=2,
         seed=0,
         out_dir=tmp_path / "run",
-        eval_freq=10_000,
+        eval_freq=256,
+        eval_episodes=2,
         config=PPOConfig(n_steps=128, batch_size=64),
         progress_bar=False,
         subprocess=False,
         residual=ResidualConfig(critic_warmup_steps=10_000),
     )
+    curve = json.loads((tmp_path / "run" / "eval_curve.json").read_text())
+    assert len(curve) == 3 and len({c["mean_return"] for c in curve}) == 1
     driver = load_policy(final).driver()
     env = gym.make("MineNav-v0", scenario=str(tmp_path / "drift.yaml"))
     pid = PIDFollower.for_env(env)

@@ -176,6 +176,8 @@ def _raycast(segs, sx, sy, sth, angle_min, angle_inc, cos_tab, sin_tab, range_ma
         ex, ey = bx - ax, by - ay
         cross = ax * ey - ay * ex
         for wrap in range(2):
+            if wrap == 1 and rel + width + 1e-4 < two_pi:
+                break  # the span does not wrap past 2 pi onto the first beams
             r0 = rel - wrap * two_pi
             # the slack covers the approximate bearings; the u test below is exact
             i0 = math.ceil((r0 - 1e-4) * inv_inc)

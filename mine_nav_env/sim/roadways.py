@@ -117,14 +117,15 @@ def roughen(walls: tuple[np.ndarray, ...], roughness: Roughness) -> tuple[np.nda
     """Offset each wall along its normal by correlated Gaussian noise drawn from ``roughness.seed``."""
     rng = np.random.default_rng(roughness.seed)
     spacing = min(0.5, roughness.correlation_length / 2.0)
+    half = max(1, round(2.0 * roughness.correlation_length / spacing))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * spacing / roughness.correlation_length) ** 2)
+    kernel_norm = math.sqrt((kernel**2).sum())
     out = []
     for wall in walls:
         pts = resample(wall, spacing)
         n = len(pts)
-        half = max(1, round(2.0 * roughness.correlation_length / spacing))
-        kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * spacing / roughness.correlation_length) ** 2)
         white = rng.standard_normal(n + 2 * half)
-        noise = np.convolve(white, kernel, mode="valid")[:n] / math.sqrt((kernel**2).sum())
+        noise = np.convolve(white, kernel, mode="valid")[:n] / kernel_norm
         tangent = np.gradient(pts, axis=0)
         tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
         normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
