@@ -137,7 +137,6 @@ class MineNavEnv(gym.Env):
         self._max_speed = cfg.vehicle.max_speed
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
-        self._reward_weights = cfg.reward
         self._max_articulation = cfg.vehicle.max_articulation
         edges = spaces.Box(-1.0, 1.0, (N_EDGE_OBS,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
@@ -205,7 +204,7 @@ class MineNavEnv(gym.Env):
         off_route = abs(info["lateral_error"]) > task.max_route_deviation
         progress, lateral, heading = self._s - s_before, abs(info["lateral_error"]), abs(info["heading_error"])
         effort, hit, left, goal = steer * steer, float(collision), float(off_route and not collision), float(success)
-        w = self._reward_weights
+        w = cfg.reward
         reward = (
             w.progress * progress - w.lateral * lateral - w.heading * heading - w.effort * effort
             - w.collision * hit - w.off_route * left + w.goal * goal
