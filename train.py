@@ -23,7 +23,7 @@ import sys
 import time
 from pathlib import Path
 
-DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger: 8.4 minutes on 2 cores with the evaluation
+DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger: about 8 min 15 s on 2 cores with the evaluation
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
