@@ -17,10 +17,11 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+from mine_nav_env import EnvConfig  # importing mine_nav_env registers MineNav-v0
 
 from . import imitation
 from .imitation import CriticWarmup, DaggerConfig
+from .pid import PIDFollower
 from .residual import PIDResidual, ResidualAgent, ResidualConfig
 
 
@@ -169,10 +170,6 @@ class PolicyDriver:
     """Drives ``MineNav-v0`` with a loaded policy, adding the PID follower when it is a residual."""
 
     def __init__(self, policy: LoadedPolicy) -> None:
-        from mine_nav_env import EnvConfig
-
-        from .pid import PIDFollower
-
         self.policy = policy
         residual = policy.residual
         env_cfg = EnvConfig.from_options(dict(policy.meta.get("ppo", {}).get("env_kwargs", {})))
@@ -275,8 +272,9 @@ def train(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
+    eval_seed = seed + 10_000  # every evaluation replays the episodes of this seed
     venv = make_vec_env(scenario, observation, n_envs, seed, subprocess, residual, **cfg.env_kwargs)
-    eval_env = make_vec_env(scenario, observation, 1, seed + 10_000, False, residual, **cfg.env_kwargs)
+    eval_env = make_vec_env(scenario, observation, 1, eval_seed, False, residual, **cfg.env_kwargs)
     if resume is not None:
         loaded_dir = Path(resume).parent if Path(resume).suffix == ".zip" else Path(resume)
         if not (loaded_dir / "model.zip").is_file():
@@ -315,7 +313,6 @@ def train(
         "residual": asdict(residual) if residual is not None else None,
     }
     curve: list[dict[str, float]] = []
-    eval_seed = seed + 10_000
     if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update
         eval_env.obs_rms = venv.obs_rms
         eval_env.seed(eval_seed)
