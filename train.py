@@ -2,15 +2,16 @@
 
     python train.py                      # the main job: edges policy on mixed roadways, then the report
     python train.py --observation scan --timesteps 200000 --seed 1
-    python train.py --policy residual    # PPO learning a correction to the PID's action instead
+    python train.py --policy dagger      # PPO fine-tunes a DAgger clone of the PID instead
     python train.py --policy scratch     # plain PPO from a random start
     python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
     python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
 
-By default the actor is first fitted to the PID follower by DAgger (``agents.imitation``), then
-fine-tuned with PPO; ``compare`` does that for both observations. ``--policy residual`` instead
-learns a correction that is added to the PID's action, starting from exactly zero
-(``agents.residual``; edges only, since the PID reads the edge features). Outputs go to ``runs/<name>/``:
+An ``edges`` policy is by default a correction added to the PID follower's action
+(``--policy residual``, ``agents.residual``): DAgger first fits it to the ground-truth oracle's
+corrections where the PID follows the roadway, then PPO fine-tunes it. A ``scan`` policy (the
+PID cannot read scans) is by default a DAgger clone of the PID fine-tuned by PPO
+(``--policy dagger``); ``compare`` trains both observations that way. Outputs go to ``runs/<name>/``:
 TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``, ``eval_curve.json``
 (``dagger.json`` with DAgger), and ``report.md`` with the comparison table and trajectory plots.
 """
@@ -23,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger: about 8 min 15 s on 2 cores with the evaluation
+DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger; the main job takes about 10 min on 2 cores
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
@@ -44,7 +45,7 @@ def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, pol
         resume=args.resume,
         eval_freq=args.eval_freq,
         progress_bar=not args.no_progress,
-        pretrain=DaggerConfig() if policy == "dagger" else None,
+        pretrain=DaggerConfig() if policy in ("dagger", "residual") else None,
         residual=ResidualConfig() if policy == "residual" else None,
     )
 
@@ -148,15 +149,17 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--eval-episodes", type=int, default=10)
     ap.add_argument(
         "--policy",
-        default="dagger",
-        choices=["dagger", "residual", "scratch"],
-        help="dagger: PPO fine-tunes a DAgger clone of the PID follower (default); residual: PPO learns a "
-        "correction to the PID's action (edges only); scratch: plain PPO (compare mode always uses dagger)",
+        choices=["residual", "dagger", "scratch"],
+        help="residual (default for edges): PPO fine-tunes a correction to the PID's action, first fitted by "
+        "DAgger to the oracle's; dagger (default for scan): PPO fine-tunes a DAgger clone of the PID follower; "
+        "scratch: plain PPO (compare mode always uses dagger)",
     )
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     if args.timesteps < 1 or args.n_envs < 1:
         ap.error("--timesteps and --n-envs must be >= 1")
+    if args.policy is None:
+        args.policy = "residual" if args.observation == "edges" else "dagger"
     if args.mode == "train" and args.policy == "residual" and args.observation != "edges":
         ap.error("--policy residual needs --observation edges (the PID follower reads the edge features)")
     return args

@@ -1,12 +1,14 @@
-"""DAgger from the PID follower: a warm start for a PPO policy (Ross, Gordon & Bagnell, 2011).
+"""DAgger: a warm start for a PPO policy (Ross, Gordon & Bagnell, 2011).
 
-The PID runs in shadow on every step: it sees the same observations as the learner (the
-``edges`` part), so its internal state (integral, last known half-width, junction plan) follows
-the trajectory actually driven, and it labels every visited state with its action. The action
-executed is the PID's with probability ``beta`` and the learner's otherwise; ``beta`` shrinks by
-a factor ``beta_decay`` every round, so later data come from the states the learner itself
-reaches. The actor of the SB3 policy is fitted to all labels so far by least squares on its
-mean action.
+For a policy that drives alone the expert is the PID follower. It runs in shadow on every step
+and sees the same observations as the learner (the ``edges`` part), so its internal state
+(integral, last known half-width, junction plan) follows the trajectory actually driven, and
+it labels every visited state with its action. For a residual policy (``agents.residual``) the
+expert is the ground-truth oracle: the labels are its corrections to the PID (a privileged
+teacher, used in training only). The action executed is the expert's with probability ``beta``
+and the learner's otherwise; ``beta`` shrinks by a factor ``beta_decay`` every round, so later
+data come from the states the learner itself reaches. The actor of the SB3 policy is fitted to
+all labels so far by least squares on its mean action.
 """
 
 from __future__ import annotations
@@ -14,12 +16,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 
 from detector._options import positive
+from mine_nav_env import EnvConfig
 
-from .pid import PIDFollower
+from .pid import OracleFollower, PIDFollower
+from .residual import ResidualConfig
+
+# MineNav-v0's edges observation (see its docstring): 16 values, the "straight" command flag at 14;
+# PIDResidual's observation appends the PID's action (2) and its memory, whose first value flags a plan
+N_EDGE_OBS, _STRAIGHT = 16, 14
+_PLAN_FLAG = N_EDGE_OBS + 2
 
 
 @dataclass(frozen=True)
@@ -44,47 +54,121 @@ class DaggerConfig:
     bc_steps_per_update: int = 8
     """During PPO, minibatches of the imitation loss on the DAgger data after every PPO update
     (keeps the actor near the PID where the PPO gradient has nothing better to say; 0: none)."""
+    oracle_look_ahead: float = 3.0
+    """Pure-pursuit look-ahead of the oracle whose corrections label a residual policy, m. Shorter
+    than the reference oracle's 5 m: it holds the route more tightly (lateral RMS on seeds
+    1000-1019: 0.16 against 0.25 m on multi-intersections), the same successes."""
 
     def __post_init__(self) -> None:
-        positive(self, "iterations", "steps_per_iteration", "epochs", "batch_size", "learning_rate")
+        positive(
+            self, "iterations", "steps_per_iteration", "epochs", "batch_size", "learning_rate", "oracle_look_ahead"
+        )
         positive(self, "critic_warmup_steps", "bc_steps_per_update", allow_zero=True)
         if not 0.0 <= self.beta_decay <= 1.0:
             raise ValueError(f"DaggerConfig.beta_decay must be in [0, 1], got {self.beta_decay}")
 
 
+class OracleLabels(gym.Wrapper):
+    """Adds ``info["oracle_action"]``: the ground-truth oracle's action for the state just observed
+    (a training-time label only; nothing that drives reads it). ``look_ahead``: its pursuit's, m."""
+
+    def __init__(self, env: gym.Env, look_ahead: float = 5.0) -> None:
+        super().__init__(env)
+        self.oracle = OracleFollower(env, look_ahead=look_ahead)
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self.oracle.reset()
+        info["oracle_action"] = self.oracle.act_info(obs, info)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["oracle_action"] = self.oracle.act_info(obs, info)
+        return obs, reward, terminated, truncated, info
+
+
+class _PIDTeacher:
+    """Labels: the PID follower's action, from shadow PIDs on the ``edges`` part of "both"."""
+
+    def __init__(self, n_envs: int, observation: str, env_kwargs: dict[str, Any]) -> None:
+        cfg = EnvConfig.from_options(env_kwargs)
+        self.pids = [PIDFollower.for_config(cfg) for _ in range(n_envs)]
+        self.observation = observation
+
+    def start(self, obs: Any, venv: Any) -> None:
+        for pid in self.pids:
+            pid.reset()
+
+    def label(self, obs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(learner observations, labels, the expert's action in the env's action space)."""
+        expert = np.stack([pid.act(o) for pid, o in zip(self.pids, obs["edges"], strict=True)]).astype(np.float32)
+        return obs[self.observation], expert, expert
+
+    def after_step(self, dones: np.ndarray, infos: Any, venv: Any) -> None:
+        for i in np.flatnonzero(dones):
+            self.pids[i].reset()
+
+
+class _OracleResidualTeacher:
+    """Labels for a residual policy (``PIDResidual`` over ``OracleLabels``): the oracle's steering
+    correction to the PID, ``(oracle - pid) / scale``, where the PID is following the roadway (no
+    junction plan, command straight), and zero elsewhere; the speed correction is zero.
+
+    Through junctions the oracle, which knows the route, takes another line than the PID's plan;
+    corrections towards it that the PID's plan does not expect end in the wall, so there the
+    residual learns to leave the PID alone.
+    """
+
+    def __init__(self, scale: float) -> None:
+        self.scale = scale
+
+    def start(self, obs: np.ndarray, venv: Any) -> None:
+        self.oracle = np.stack([i["oracle_action"] for i in venv.reset_infos]).astype(np.float32)
+
+    def label(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pid = obs[:, N_EDGE_OBS : N_EDGE_OBS + 2]
+        exact = (self.oracle - pid) / self.scale  # drives exactly the oracle's action
+        label = np.zeros_like(exact)
+        following = (obs[:, _PLAN_FLAG] < 0.5) & (obs[:, _STRAIGHT] > 0.5)
+        label[following, 0] = np.clip(exact[following, 0], -1.0, 1.0)
+        return obs, label, exact
+
+    def after_step(self, dones: np.ndarray, infos: Any, venv: Any) -> None:
+        fresh = [venv.reset_infos[i] if done else info for i, (done, info) in enumerate(zip(dones, infos, strict=True))]
+        self.oracle = np.stack([i["oracle_action"] for i in fresh]).astype(np.float32)
+
+
 def collect(
     venv: Any,
-    pids: list[PIDFollower],
-    observation: str,
+    teacher: Any,
     steps: int,
     beta: float,
     learner: Any | None,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-    """Drive ``steps`` transitions in a vector env of observation "both", one shadow PID per env.
+    """Drive ``steps`` transitions, labelling every visited state by ``teacher``.
 
-    Returns the learner observations, the PID's actions and driving stats. ``learner`` maps a
-    batch of learner observations to actions; each env's action is its PID's with probability
-    ``beta``.
+    Returns the learner observations, the labels and driving stats. ``learner`` maps a batch of
+    learner observations to actions; each env's action is the expert's with probability ``beta``.
     """
     xs, ys = [], []
     episodes = successes = 0
     obs = venv.reset()
-    for pid in pids:
-        pid.reset()
+    teacher.start(obs, venv)
     for _ in range(-(-steps // venv.num_envs)):
-        expert = np.stack([pid.act(o) for pid, o in zip(pids, obs["edges"], strict=True)]).astype(np.float32)
-        xs.append(obs[observation])
-        ys.append(expert)
+        x, y, expert = teacher.label(obs)
+        xs.append(x)
+        ys.append(y)
         action = expert
         if learner is not None:
             mine = rng.random(venv.num_envs) >= beta
-            action = np.where(mine[:, None], learner(obs[observation]), expert)
+            action = np.where(mine[:, None], learner(x), expert)
         obs, _, dones, infos = venv.step(action)
         for i in np.flatnonzero(dones):  # SB3 vector envs reset a finished env at once
             episodes += 1
             successes += bool(infos[i]["success"])
-            pids[i].reset()
+        teacher.after_step(dones, infos, venv)
     stats = {"episodes": episodes, "success_rate": successes / max(episodes, 1)}
     return np.concatenate(xs), np.concatenate(ys), stats
 
@@ -130,23 +214,30 @@ def pretrain(
     config: DaggerConfig,
     seed: int,
     progress: bool = True,
+    residual: ResidualConfig | None = None,
     **env_kwargs: Any,
 ) -> tuple[list[dict[str, float]], tuple[np.ndarray, np.ndarray]]:
     """DAgger into ``model``'s actor; sets ``vecnorm``'s observation statistics from the data.
 
-    Returns one record per round (steps so far, beta, episodes and success rate of the round's
-    driving, the fit's loss) and the data: raw learner observations and the PID's actions.
+    The expert is the PID follower, or for a ``residual`` policy the oracle's corrections to
+    the PID (``_OracleResidualTeacher``). Returns one record per round (steps so far, beta,
+    episodes and success rate of the round's driving, the fit's loss) and the data: raw learner
+    observations and their labels.
     """
     from tqdm.auto import tqdm
-
-    from mine_nav_env.config import EnvConfig
 
     from .ppo import make_vec_env
 
     rng = np.random.default_rng(seed)
     n_envs = 4
-    venv = make_vec_env(scenario, "both", n_envs, seed + 20_000, True, **env_kwargs)
-    pids = [PIDFollower.for_config(EnvConfig.from_options(env_kwargs)) for _ in range(n_envs)]
+    if residual is None:
+        venv = make_vec_env(scenario, "both", n_envs, seed + 20_000, True, **env_kwargs)
+        teacher: Any = _PIDTeacher(n_envs, observation, env_kwargs)
+    else:
+        venv = make_vec_env(
+            scenario, "edges", n_envs, seed + 20_000, True, residual, config.oracle_look_ahead, **env_kwargs
+        )
+        teacher = _OracleResidualTeacher(residual.scale)
     policy = model.policy
     xs: list[np.ndarray] = []  # raw, for the regulariser (whose statistics move on during PPO)
     normalised: list[np.ndarray] = []  # the same, normalised once: the statistics stay fixed here
@@ -158,13 +249,14 @@ def pretrain(
             x = torch.as_tensor(vecnorm.normalize_obs(o).astype(np.float32))
             return np.clip(_actor_mean(policy, x).numpy(), -1.0, 1.0)
 
-    bar = tqdm(range(config.iterations), desc="DAgger from the PID", disable=not progress)
+    expert = "the PID" if residual is None else "the oracle's corrections"
+    bar = tqdm(range(config.iterations), desc=f"DAgger from {expert}", disable=not progress)
     for k in bar:
         beta = config.beta_decay**k
-        x, y, stats = collect(venv, pids, observation, config.steps_per_iteration, beta, learner if k else None, rng)
+        x, y, stats = collect(venv, teacher, config.steps_per_iteration, beta, learner if k else None, rng)
         xs.append(x)
         ys.append(y)
-        if k == 0:  # the normalisation PPO will go on updating starts from the PID's states
+        if k == 0:  # the normalisation PPO will go on updating starts from the expert's states
             vecnorm.obs_rms.mean = x.mean(0).astype(np.float64)
             vecnorm.obs_rms.var = x.var(0).astype(np.float64)
             vecnorm.obs_rms.count = float(len(x))
@@ -174,7 +266,7 @@ def pretrain(
         bar.set_postfix(loss=f"{loss:.4f}", drove=f"{stats['success_rate']:.0%}")
     venv.close()
     with torch.no_grad():
-        policy.log_std.fill_(config.log_std)
+        policy.log_std.fill_(config.log_std if residual is None else residual.log_std)
     return history, (np.concatenate(xs), np.concatenate(ys))
 
 

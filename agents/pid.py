@@ -22,6 +22,7 @@ import numpy as np
 from detector._options import enum_value, positive
 
 HALF_PI = 0.5 * math.pi
+N_MEMORY = 5  # PIDFollower.memory()
 
 
 class FollowMode(StrEnum):
@@ -161,6 +162,21 @@ class PIDFollower:
         self.plan: np.ndarray | None = None  # virtual centre line through a junction, plan frame
         self.pose = np.zeros(3)  # front-axle pose (x, y, heading) in the plan frame
         self.last_articulation: float | None = None
+
+    def memory(self) -> np.ndarray:
+        """The follower's memory as ``N_MEMORY`` numbers (float32), after :meth:`act`.
+
+        A junction manoeuvre's flag (1 while pursuing a planned turn), then, during one, the
+        front axle's dead-reckoned position relative to the planned corner (/10 m) and heading
+        in the plan frame (rad); last the half-width estimate (/5 m). A residual policy reads
+        these, since what the PID will do next depends on them, not only on the observation.
+        """
+        hw = self.half_width / 5.0
+        if self.plan is None:
+            return np.array([0.0, 0.0, 0.0, 0.0, hw], dtype=np.float32)
+        x, y, th = self.pose
+        cx, cy = self._corner
+        return np.array([1.0, (x - cx) / 10.0, (y - cy) / 10.0, th, hw], dtype=np.float32)
 
     def reset_loop(self) -> None:
         """Clear the PID's integral and derivative memory."""

@@ -57,14 +57,23 @@ class PolicyFileError(ValueError):
 
 
 def make_env_fn(
-    scenario: Any, observation: str, seed: int, rank: int, residual: ResidualConfig | None = None, **kwargs: Any
+    scenario: Any,
+    observation: str,
+    seed: int,
+    rank: int,
+    residual: ResidualConfig | None = None,
+    oracle_look_ahead: float | None = None,
+    **kwargs: Any,
 ):
-    """A picklable env factory for SB3's vector envs (``residual``: wrapped in ``PIDResidual``)."""
+    """A picklable env factory for SB3's vector envs (``residual``: wrapped in ``PIDResidual``;
+    ``oracle_look_ahead``: the oracle's action in every info, ``imitation.OracleLabels``)."""
 
     def _init() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
 
         env = gym.make("MineNav-v0", scenario=scenario, observation=observation, **kwargs)
+        if oracle_look_ahead is not None:
+            env = imitation.OracleLabels(env, oracle_look_ahead)
         if residual is not None:
             env = PIDResidual(env, residual)
         env = Monitor(env, info_keywords=("success", "collision"))
@@ -107,11 +116,12 @@ def make_vec_env(
     seed: int,
     subprocess: bool = True,
     residual: ResidualConfig | None = None,
+    oracle_look_ahead: float | None = None,
     **kwargs: Any,
 ):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [make_env_fn(scenario, observation, seed, i, residual, **kwargs) for i in range(n_envs)]
+    fns = [make_env_fn(scenario, observation, seed, i, residual, oracle_look_ahead, **kwargs) for i in range(n_envs)]
     if subprocess and n_envs > 1:
         return SubprocVecEnv(fns, start_method="fork" if os.name == "posix" else "spawn")
     return DummyVecEnv(fns)
@@ -252,11 +262,11 @@ def train(
 ) -> Path:
     """Train (or resume) a PPO policy; returns the directory of the final policy.
 
-    ``pretrain``: first fit the actor to the PID follower by DAgger (``agents.imitation``; not
-    when resuming), then let only the critic learn for ``critic_warmup_steps``.
-    ``residual``: learn a correction to the PID follower instead (``agents.residual``; edges
-    only). The correction starts at exactly zero and only the critic learns for the first
-    ``residual.critic_warmup_steps``.
+    ``pretrain``: first fit the actor by DAgger (``agents.imitation``; not when resuming), then
+    let only the critic learn for ``pretrain.critic_warmup_steps``.
+    ``residual``: learn a correction to the PID follower (``agents.residual``; edges only). With
+    ``pretrain`` it is first fitted to the oracle's corrections; without, it starts at exactly
+    zero and only the critic learns for the first ``residual.critic_warmup_steps``.
 
     Writes TensorBoard logs, periodic checkpoints, the best model by the evaluation callback,
     ``final/``, and ``eval_curve.json`` (success rate and return against steps). Ctrl-C saves
@@ -267,8 +277,6 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     cfg = config or PPOConfig()
-    if residual is not None and pretrain is not None:
-        raise ValueError("train: give pretrain (DAgger) or residual, not both")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
@@ -291,12 +299,12 @@ def train(
     regulariser = None
     if pretrain is not None and resume is None:
         history, data = imitation.pretrain(
-            model, venv, scenario, observation, pretrain, seed, progress_bar, **cfg.env_kwargs
+            model, venv, scenario, observation, pretrain, seed, progress_bar, residual, **cfg.env_kwargs
         )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
         regulariser = imitation.ImitationRegulariser(model, venv, data, pretrain, seed)
     warmup = None
-    if residual is not None and resume is None:  # start exactly at the PID
+    if residual is not None and pretrain is None and resume is None:  # start exactly at the PID
         with torch.no_grad():
             model.policy.action_net.weight.zero_()
             model.policy.action_net.bias.zero_()

@@ -2,9 +2,10 @@
 
 The learned policy outputs a correction that is added to the PID's action,
 ``action = clip(pid(obs) + scale * residual, -1, 1)``, and it observes the ``edges``
-observation followed by the PID's action. A zero residual is the PID itself, so PPO starts
-from the PID's behaviour and only learns where to depart from it. The PID runs on the
-observation alone, as everywhere else in ``agents``.
+observation followed by the PID's action and its memory (``PIDFollower.memory``). A zero
+residual is the PID itself. ``agents.imitation`` fits the residual to the oracle's corrections
+by DAgger before PPO fine-tunes it; without that, PPO starts from exactly the PID. The PID runs
+on the observation alone, as everywhere else in ``agents``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from gymnasium import spaces
 
 from detector._options import in_range, positive
 
-from .pid import PIDFollower
+from .pid import N_MEMORY, PIDFollower
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,9 @@ class ResidualAgent:
         self.pid.reset()
 
     def observe(self, obs: np.ndarray) -> np.ndarray:
-        """The policy's observation: the edges observation and the PID's action for it."""
+        """The policy's observation: the edges observation, the PID's action for it, the PID's memory."""
         self._pid_action = self.pid.act(obs)
-        return np.concatenate([obs, self._pid_action]).astype(np.float32)
+        return np.concatenate([obs, self._pid_action, self.pid.memory()]).astype(np.float32)
 
     def action(self, residual: np.ndarray) -> np.ndarray:
         """The env action for a residual, given the last observation."""
@@ -61,7 +62,8 @@ class ResidualAgent:
 class PIDResidual(gym.Wrapper):
     """``MineNav-v0`` (``edges``) seen through the PID follower.
 
-    Observation: ``Box(-1, 1, (18,))``, the 16 edges values then the PID's action.
+    Observation: ``Box(-inf, inf, (23,))``: the 16 edges values, the PID's action (2), then the
+    PID's memory (``PIDFollower.memory``, 5).
     Action: ``Box(-1, 1, (2,))``, the residual; the env receives
     ``clip(pid_action + scale * residual, -1, 1)``. A non-finite residual raises ``ValueError``
     from the env, with its state untouched.
@@ -73,8 +75,8 @@ class PIDResidual(gym.Wrapper):
         if cfg.observation.value != "edges":
             raise ValueError(f"PIDResidual needs observation='edges', got {cfg.observation.value!r}")
         self.agent = ResidualAgent(PIDFollower.for_config(cfg), config or ResidualConfig())
-        n = env.observation_space.shape[0] + 2
-        self.observation_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
+        n = env.observation_space.shape[0] + 2 + N_MEMORY
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:

@@ -185,6 +185,19 @@ def test_dagger_config_validates() -> None:
         DaggerConfig(beta_decay=1.5)
     with pytest.raises(ValueError, match="iterations"):
         DaggerConfig(iterations=0)
+    with pytest.raises(ValueError, match="oracle_look_ahead"):
+        DaggerConfig(oracle_look_ahead=0.0)
+
+
+def test_residual_dagger_fits_the_oracles_steering_corrections() -> None:
+    residual = ResidualConfig()
+    venv = VecNormalize(make_vec_env("turn", "edges", 1, 0, subprocess=False, residual=residual))
+    model = make_model(venv, PPOConfig(), seed=0)
+    config = DaggerConfig(iterations=2, steps_per_iteration=2000, epochs=20)
+    history, (x, y) = pretrain(model, venv, "turn", "edges", config, 0, False, residual)
+    assert x.shape == (4000, 23) and np.all(y[:, 1] == 0.0) and np.abs(y[:, 0]).max() > 0.1
+    assert history[-1]["loss"] < 0.2 * np.mean(y**2), "the fit explains most of the corrections"
+    assert model.policy.log_std.detach().mean().item() == pytest.approx(residual.log_std)
 
 
 def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> None:
@@ -252,7 +265,7 @@ def test_zero_residual_drives_exactly_like_the_pid() -> None:
     zero = np.zeros(2, dtype=np.float32)
     for _ in range(200):
         action = pid.act(obs)
-        np.testing.assert_array_equal(wobs, np.concatenate([obs, action]))
+        np.testing.assert_array_equal(wobs, np.concatenate([obs, action, pid.memory()]))
         obs, r, term, trunc, info = plain.step(action)
         wobs, wr, wterm, wtrunc, winfo = wrapped.step(zero)
         assert (r, term, trunc) == (wr, wterm, wtrunc) and info["pose"] == winfo["pose"]
@@ -265,7 +278,7 @@ def test_residual_moves_the_pid_action_by_scale_and_clips() -> None:
     obs = np.zeros(16, dtype=np.float32)
     obs[[0, 3, 14]] = 1.0
     obs[[1, 4]] = 2.5 / 20  # centred between both walls: the PID steers straight
-    pid_action = agent.observe(obs)[16:]
+    pid_action = agent.observe(obs)[16:18]
     np.testing.assert_allclose(agent.action(np.array([0.4, -0.2])), np.clip(pid_action + np.array([0.2, -0.1]), -1, 1))
     assert np.all(agent.action(np.array([1.0, 1.0]) * 10) <= 1.0)
 
@@ -317,5 +330,70 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
         action = driver.act(obs)
         np.testing.assert_array_equal(action, pid.act(obs))
         obs, *_ = env.step(action)
-    with pytest.raises(ValueError, match="not both"):
-        train(observation="edges", out_dir=tmp_path / "x", pretrain=DaggerConfig(), residual=ResidualConfig())
+
+
+def test_pid_memory_flags_the_junction_plan() -> None:
+    """Before the junction the memory is the half-width alone; once the commanded side opens
+    the plan flag is up and the axle sits behind the planned corner (negative x in its frame)."""
+    env = gym.make("MineNav-v0", scenario="intersection")
+    pid = PIDFollower.for_env(env)
+    obs, _ = env.reset(seed=3)
+    pid.reset()
+    np.testing.assert_array_equal(pid.memory(), np.float32([0, 0, 0, 0, 2.5 / 5]))
+    planned = []
+    for _ in range(400):
+        obs, _, term, trunc, _ = env.step(pid.act(obs))
+        if pid.plan is not None:
+            planned.append(pid.memory())
+        if term or trunc:
+            break
+    assert planned, "the PID laid no plan through the junction"
+    first = planned[0]
+    assert first[0] == 1.0 and first[1] < 0.0 and abs(first[3]) < 0.3
+
+
+def test_oracle_teacher_drives_the_oracle_and_labels_only_roadway_following() -> None:
+    """The teacher's expert residual, through the PID, is the oracle's action: driving it retraces
+    the oracle's own path. Its labels are zero in junction manoeuvres and on the speed channel."""
+    from agents import OracleFollower
+    from agents.imitation import OracleLabels, _OracleResidualTeacher
+
+    cfg = ResidualConfig(scale=0.5)
+    plain = gym.make("MineNav-v0", scenario="intersection")
+    oracle = OracleFollower.for_env(plain)
+    obs, info = plain.reset(seed=3)
+    oracle.reset()
+    wrapped = PIDResidual(OracleLabels(gym.make("MineNav-v0", scenario="intersection")), cfg)
+    wobs, winfo = wrapped.reset(seed=3)
+    teacher = _OracleResidualTeacher(cfg.scale)
+    labels, planning = [], []
+    for _ in range(600):
+        teacher.oracle = winfo["oracle_action"][None]
+        _, label, exact = teacher.label(wobs[None])
+        labels.append(label[0])
+        planning.append(wobs[18] > 0.5 or wobs[14] < 0.5)
+        obs, _, term, trunc, info = plain.step(oracle.act_info(obs, info))
+        wobs, _, wterm, wtrunc, winfo = wrapped.step(exact[0])
+        np.testing.assert_allclose(winfo["pose"], info["pose"], atol=1e-4)
+        assert (wterm, wtrunc) == (term, trunc)
+        if term or trunc:
+            break
+    assert info["success"] and winfo["success"]
+    labels, planning = np.array(labels), np.array(planning)
+    assert planning.any() and (~planning).any()
+    assert np.all(labels[planning] == 0.0) and np.all(labels[:, 1] == 0.0)
+    assert np.abs(labels[~planning, 0]).max() > 0.0 and np.abs(labels).max() <= 1.0
+
+
+@pytest.mark.parametrize("name", ["edges", "scan"])
+def test_shipped_models_drive_a_straight_drift_to_the_goal(name: str) -> None:
+    policy = load_policy(Path(__file__).parents[1] / "models" / name)
+    env = gym.make("MineNav-v0", scenario="straight", observation=policy.observation)
+    driver = policy.driver()
+    obs, _ = env.reset(seed=0)
+    driver.reset()
+    while True:
+        obs, _, term, trunc, info = env.step(driver.act(obs))
+        if term or trunc:
+            break
+    assert info["success"]
