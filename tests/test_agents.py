@@ -397,3 +397,16 @@ def test_shipped_models_drive_a_straight_drift_to_the_goal(name: str) -> None:
         if term or trunc:
             break
     assert info["success"]
+
+
+def test_train_cli_picks_the_policy_by_observation() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("train_cli", Path(__file__).parents[1] / "train.py")
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    assert cli.parse([]).policy == "residual"
+    assert cli.parse(["--observation", "scan"]).policy == "dagger"
+    assert cli.parse(["--policy", "scratch"]).policy == "scratch"
+    with pytest.raises(SystemExit):
+        cli.parse(["--observation", "scan", "--policy", "residual"])
