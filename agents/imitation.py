@@ -22,13 +22,14 @@ import torch
 
 from detector._options import positive
 from mine_nav_env import EnvConfig
+from mine_nav_env.env import N_EDGE_OBS
 
 from .pid import OracleFollower, PIDFollower
 from .residual import ResidualConfig
 
-# MineNav-v0's edges observation (see its docstring): 16 values, the "straight" command flag at 14;
+# MineNav-v0's edges observation ends with the command one-hot [left, straight, right];
 # PIDResidual's observation appends the PID's action (2) and its memory, whose first value flags a plan
-N_EDGE_OBS, _STRAIGHT = 16, 14
+_STRAIGHT = N_EDGE_OBS - 2
 _PLAN_FLAG = N_EDGE_OBS + 2
 
 

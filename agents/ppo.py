@@ -167,7 +167,7 @@ class LoadedPolicy:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The network's deterministic output for its own observation (for a residual policy,
-        the edges observation followed by the PID's action; ``driver`` handles that)."""
+        the edges observation followed by the PID's action and memory; ``driver`` handles that)."""
         action, _ = self.model.predict(self.normalize(np.asarray(obs, dtype=np.float32)), deterministic=True)
         return np.asarray(action, dtype=np.float32)
 

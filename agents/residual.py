@@ -31,7 +31,8 @@ class ResidualConfig:
     log_std: float = -1.0
     """Initial log standard deviation of the residual's exploration noise (residual units)."""
     critic_warmup_steps: int = 20_000
-    """Env steps at the start during which only the critic learns (the residual stays zero)."""
+    """Env steps at the start during which only the critic learns (the residual stays zero);
+    without DAgger only: after DAgger, ``DaggerConfig.critic_warmup_steps`` applies."""
 
     def __post_init__(self) -> None:
         positive(self, "scale")
