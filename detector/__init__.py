@@ -9,14 +9,18 @@ Works on plain arrays in the sensor frame and knows nothing of any simulator::
 
 from .config import DetectorConfig
 from .core import BatchResult, EdgeDetector, EdgeResult, Metrics, Region, WallLine, detect, detect_batch, detect_scan
+from .tracker import EdgeTracker, HeadingGate, TrackingConfig
 
 __all__ = [
     "BatchResult",
     "DetectorConfig",
     "EdgeDetector",
     "EdgeResult",
+    "EdgeTracker",
+    "HeadingGate",
     "Metrics",
     "Region",
+    "TrackingConfig",
     "WallLine",
     "detect",
     "detect_batch",

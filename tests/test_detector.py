@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from detector import DetectorConfig, EdgeDetector, detect, detect_batch, detect_scan
+from detector import DetectorConfig, EdgeDetector, EdgeTracker, TrackingConfig, detect, detect_batch, detect_scan
 from detector.synthetic import corridor_scan
 
 
@@ -203,3 +203,77 @@ def test_dust_outliers_do_not_move_the_edges() -> None:
     res = detect(r, a, rng=1)
     assert res.left.distance == pytest.approx(2.0, abs=0.03)
     assert res.right.distance == pytest.approx(3.0, abs=0.03)
+
+
+# --------------------------------------------------------------------------- EdgeTracker
+
+
+def _yawed(yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    """A 2 m / 3 m corridor seen by a sensor yawed by ``yaw``: the walls run at -yaw in its frame."""
+    return corridor_scan(2.0, 3.0, yaw, sigma=0.01, rng=np.random.default_rng(round(1000 * yaw) + 5000))
+
+
+def test_tracker_follows_a_roadway_turning_past_the_heading_tolerance() -> None:
+    r, a = _yawed(math.radians(30.0))
+    assert detect(r, a, rng=0).left is None  # 30 deg is past the sensor-fixed gate's 20 deg
+    tracker = EdgeTracker(a)
+    for deg in range(0, 31, 3):  # the roadway turns away from the sensor 3 deg per scan
+        r, _ = _yawed(math.radians(deg))
+        f = tracker.features(r, rng=deg)
+    assert f[0] == 1.0 and f[3] == 1.0
+    assert f[1] * 20.0 == pytest.approx(2.0, abs=0.03) and f[4] * 20.0 == pytest.approx(3.0, abs=0.03)
+    # angles stay relative to the sensor's heading, not to the gate
+    assert f[2] * math.pi / 2 == pytest.approx(-math.radians(30.0), abs=math.radians(1.0))
+    assert tracker.gate == pytest.approx(-math.radians(30.0), abs=math.radians(1.0))
+    tracker.reset()
+    assert tracker.gate == 0.0
+
+
+def test_tracker_gate_is_bounded_and_returns_to_the_heading_when_edges_vanish() -> None:
+    tracker = EdgeTracker(_yawed(0.0)[1], tracking={"max_offset_deg": 35.0}, heading=0.1)
+    seen = []
+    for deg in range(0, 70, 3):
+        f = tracker.features(_yawed(math.radians(deg))[0], rng=deg)
+        seen.append(f[0] > 0)
+        assert abs(tracker.gate - 0.1) <= math.radians(35.0) + 1e-12
+    # the walls lie at -deg, 0.1 rad off the heading: followed while within 35 + 20 deg of it (to 49 deg)
+    assert all(seen[: 52 // 3]) and not any(seen[63 // 3 :])
+    tracker.features(np.full(541, 20.0))  # no returns: nothing to follow
+    assert tracker.gate == 0.1
+
+
+def test_sensor_gate_is_the_plain_detector() -> None:
+    tracker = EdgeTracker(_yawed(0.0)[1], tracking={"gate": "sensor"}, heading=0.05)
+    det = EdgeDetector(_yawed(0.0)[1])
+    for deg in (0, 10, 25, 5):
+        r, _ = _yawed(math.radians(deg))
+        np.testing.assert_array_equal(tracker.features(r, rng=deg), det.features(r, heading=0.05, rng=deg))
+        assert tracker.gate == 0.05
+
+
+def test_tracking_config_rejects_bad_values_with_the_valid_ones() -> None:
+    with pytest.raises(ValueError, match=r"\['sensor', 'tracked'\]"):
+        TrackingConfig(gate="vehicle")
+    with pytest.raises(ValueError, match="max_offset_deg"):
+        TrackingConfig(max_offset_deg=90.0)
+    with pytest.raises(ValueError, match="valid options"):
+        EdgeTracker(np.linspace(-2.0, 2.0, 100), tracking={"offset": 10.0})
+    with pytest.raises(ValueError, match="heading"):
+        EdgeTracker(np.linspace(-2.0, 2.0, 100), heading=math.nan)
+
+
+@given(
+    scans=st.lists(
+        arrays(np.float64, 181, elements=st.one_of(st.floats(0.0, 30.0), st.just(math.inf), st.just(math.nan))),
+        min_size=1,
+        max_size=4,
+    ),
+    heading=st.floats(-1.0, 1.0),
+)
+@settings(max_examples=40, deadline=None)
+def test_tracker_on_arbitrary_scans_keeps_features_and_gate_in_bounds(scans, heading) -> None:
+    tracker = EdgeTracker(np.deg2rad(np.arange(-90.0, 91.0)), heading=heading)
+    for k, r in enumerate(scans):
+        f = tracker.features(r, rng=k)
+        assert np.all(np.abs(f) <= 1.0)
+        assert abs(tracker.gate - heading) <= math.radians(35.0) + 1e-12
