@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from detector import DetectorConfig
+from detector import DetectorConfig, TrackingConfig
 from detector._options import build, enum_value, positive
 
 from .sim.lidar import LidarConfig
@@ -86,6 +86,8 @@ class EnvConfig:
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     lidar: LidarConfig = field(default_factory=LidarConfig)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    """How the detector's heading gate follows the roadway from step to step (``edges``)."""
     roadway: RoadwayConfig = field(default_factory=RoadwayConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     task: TaskConfig = field(default_factory=TaskConfig)

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from detector import EdgeDetector
+from detector import EdgeTracker
 
 from .config import EnvConfig, ObservationMode, default_time_limit
 from .sim.geometry import clamp
@@ -61,8 +61,10 @@ class MineNavEnv(gym.Env):
     - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``: the detector's 11 features
       (``detector.EdgeResult.features``: per side valid flag, distance / range_max, angle /
       (pi/2); width / (2 range_max), centre offset / range_max, centre heading / (pi/2); per
-      side how far ahead the edge reaches / range_max), then speed / max_speed, articulation /
-      max articulation, and the next junction's command one-hot [left, straight, right].
+      side how far ahead the edge reaches / range_max; angles relative to the sensor's
+      heading), then speed / max_speed, articulation / max articulation, and the next
+      junction's command one-hot [left, straight, right]. The detector's heading gate follows
+      the roadway from step to step (``tracking``, ``detector.EdgeTracker``; reset each episode).
     - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
       ``scan_beams`` (minimum over each group of beams).
     - ``"both"``: ``Dict(edges=..., scan=...)``.
@@ -92,9 +94,9 @@ class MineNavEnv(gym.Env):
     ``scenario`` (name), ``time`` (s).
 
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
-    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``roadway``, ``reward``, ``task`` as
-    mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise with the valid
-    ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
+    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
+    ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
+    with the valid ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
 
     Control runs at ``physics.control_hz`` (10 Hz) with ``physics.substeps`` pymunk sub-steps.
     All randomness comes from ``np_random``: the same seed gives identical observations.
@@ -148,8 +150,9 @@ class MineNavEnv(gym.Env):
             if mode is ObservationMode.SCAN
             else spaces.Dict({"edges": edges, "scan": scan})
         )
-        self._detector = EdgeDetector(cfg.lidar.angles, cfg.detector)
-        self._detector_heading = -math.radians(cfg.lidar.mount_heading_deg)
+        self._detector = EdgeTracker(
+            cfg.lidar.angles, cfg.detector, cfg.tracking, heading=-math.radians(cfg.lidar.mount_heading_deg)
+        )
         self._world: World | None = None
         self._renderer: Any = None
         self._last_scan: np.ndarray | None = None
@@ -180,6 +183,7 @@ class MineNavEnv(gym.Env):
             self._world.route_length, self.config.vehicle.max_speed
         )
         self._stall_mark = (self._s, 0.0)  # (progress, time) when progress last grew by 1 m
+        self._detector.reset()
         obs, info = self._observe()
         info["reward_terms"] = dict.fromkeys(
             ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal"), 0.0
@@ -255,9 +259,7 @@ class MineNavEnv(gym.Env):
         obs: Any
         if mode is not ObservationMode.SCAN:
             edges = np.empty(N_EDGE_OBS, dtype=np.float32)
-            edges[:N_FEATURES] = self._detector.features(
-                sensed.ranges, heading=self._detector_heading, rng=self.np_random
-            )
+            edges[:N_FEATURES] = self._detector.features(sensed.ranges, rng=self.np_random)
             # the detector's features lie in [-1, 1] already; np.clip would cost 5 us here
             edges[N_FEATURES] = clamp(speed / self._max_speed, -1.0, 1.0)
             edges[N_FEATURES + 1] = clamp(articulation / self._max_articulation, -1.0, 1.0)

@@ -14,7 +14,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import mine_nav_env
-from mine_nav_env import FAMILIES, MineNavEnv
+from agents import OracleFollower
+from mine_nav_env import FAMILIES, MineNavEnv, Scenario
 
 STRAIGHT_FILE = {
     "name": "drift",
@@ -206,3 +207,53 @@ def test_random_actions_all_families_stay_in_space(family: str, seed: int, actio
         assert math.isfinite(r)
         if term or trunc:
             break
+
+
+def _tight_turn(radius: float = 8.0, angle_deg: float = 100.0, half: float = 2.5) -> Scenario:
+    """A 5 m drift: 20 m straight, a left arc of ``radius`` through ``angle_deg``, 25 m straight."""
+    pts = [(x, 0.0) for x in np.arange(-10.0, 20.0, 0.5)]
+    pts += [
+        (20.0 + radius * math.sin(t), radius - radius * math.cos(t))
+        for t in np.linspace(0, math.radians(angle_deg), 60)
+    ]
+    h, (ex, ey) = math.radians(angle_deg), pts[-1]
+    pts += [(ex + d * math.cos(h), ey + d * math.sin(h)) for d in np.arange(0.5, 25.0, 0.5)]
+    c = np.array(pts)
+    t = np.gradient(c, axis=0)
+    n = np.column_stack([-t[:, 1], t[:, 0]]) / np.linalg.norm(t, axis=1, keepdims=True)
+    return Scenario(
+        (c + half * n, c - half * n), c[20:], (float(c[20, 0]), 0.0, 0.0), name="tight_turn", width=2 * half
+    )
+
+
+@pytest.mark.parametrize("gate", ["sensor", "tracked"])
+def test_tracked_gate_keeps_both_edges_through_a_tight_turn(gate: str) -> None:
+    # the oracle drives the same path either way; only what the detector reports differs
+    env = gym.make(
+        "MineNav-v0", scenario=_tight_turn(), tracking={"gate": gate},
+        task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0},
+    )  # fmt: skip
+    oracle = OracleFollower.for_env(env)
+    obs, info = env.reset(seed=0)
+    oracle.reset()
+    both, angle_error = [], []
+    while True:
+        obs, _, term, trunc, info = env.step(oracle.act_info(obs, info))
+        if 20.0 < info["progress"] < 20.0 + 8.0 * math.radians(100.0):  # on the arc
+            both.append(obs[0] > 0.5 and obs[3] > 0.5)
+            if obs[0] > 0.5:
+                angle_error.append(abs(obs[2] * math.pi / 2 - info["true_left_angle"]))
+        if term or trunc:
+            break
+    assert info["success"]
+    if gate == "tracked":
+        assert np.mean(both) > 0.9 and np.median(angle_error) < math.radians(4.0)
+    else:  # the wall beside the loader turns past the 20 deg gate: edges are lost a third of the arc
+        assert np.mean(both) < 0.8
+
+
+def test_tracking_option_validates() -> None:
+    with pytest.raises(ValueError, match=r"\['sensor', 'tracked'\]"):
+        gym.make("MineNav-v0", tracking={"gate": "vehicle"})
+    with pytest.raises(ValueError, match="valid options"):
+        gym.make("MineNav-v0", tracking={"gate": "sensor", "limit": 3})
