@@ -1,6 +1,6 @@
 """Drive one scenario with the PID follower, print the episode result, optionally save frames.
 
-python -m agents.demo --scenario intersection --seed 3 --png docs/sim.png --gif docs/drive.gif
+python -m agents.demo --scenario intersection --seed 3 --png docs/sim.png --png-step 90 --gif docs/drive.gif
 """
 
 from __future__ import annotations

@@ -37,7 +37,7 @@ class FollowMode(StrEnum):
 class PIDGains:
     """Gains and limits of the follower (tuned by ``python -m agents.tune_pid``)."""
 
-    kp: float = 0.5
+    kp: float = 0.35
     """Desired articulation per metre of look-ahead lateral error, rad/m."""
     ki: float = 0.01
     """Integral gain, rad/(m s)."""
@@ -47,7 +47,7 @@ class PIDGains:
     """Time constant of the derivative's low-pass filter, s."""
     integral_limit: float = 2.0
     """Anti-windup clamp of the error integral, m s."""
-    look_ahead: float = 6.0
+    look_ahead: float = 5.0
     """Look-ahead distance ahead of the sensor for the lateral error, m."""
     k_articulation: float = 8.0
     """Articulation-rate action per radian of articulation error (then clipped to +-1)."""

@@ -21,7 +21,7 @@ from mine_nav_env import EnvConfig  # importing mine_nav_env registers MineNav-v
 
 from . import imitation
 from .imitation import CriticWarmup, DaggerConfig
-from .pid import PIDFollower
+from .pid import PIDFollower, PIDGains
 from .residual import PIDResidual, ResidualAgent, ResidualConfig
 
 
@@ -183,7 +183,9 @@ class PolicyDriver:
         self.policy = policy
         residual = policy.residual
         env_cfg = EnvConfig.from_options(dict(policy.meta.get("ppo", {}).get("env_kwargs", {})))
-        self.agent = None if residual is None else ResidualAgent(PIDFollower.for_config(env_cfg), residual)
+        gains = policy.meta.get("pid_gains")  # the PID the residual was trained on
+        pid = PIDFollower.for_config(env_cfg, PIDGains(**gains) if gains else None)
+        self.agent = None if residual is None else ResidualAgent(pid, residual)
 
     def reset(self) -> None:
         if self.agent is not None:
@@ -319,6 +321,7 @@ def train(
         "ppo": asdict(cfg),
         "pretrain": asdict(pretrain) if pretrain is not None and resume is None else None,
         "residual": asdict(residual) if residual is not None else None,
+        "pid_gains": asdict(PIDGains()) if residual is not None else None,
     }
     curve: list[dict[str, float]] = []
     if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update

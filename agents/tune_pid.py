@@ -27,11 +27,10 @@ from .pid import OracleFollower, PIDFollower, PIDGains
 
 FAMILIES = ("straight", "turn", "intersection")
 GRID = {
-    "kp": [0.35, 0.5],
-    "look_ahead": [6.0],
-    "slow_articulation": [0.15],
+    "kp": [0.25, 0.35, 0.5],
+    "look_ahead": [5.0, 6.0, 7.0],
     "turn_delay": [8.0, 9.0],
-    "pursuit_distance": [4.0, 5.0],
+    "pursuit_distance": [5.0],
 }
 
 

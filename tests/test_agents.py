@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import zipfile
 from pathlib import Path
@@ -330,6 +331,13 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
         action = driver.act(obs)
         np.testing.assert_array_equal(action, pid.act(obs))
         obs, *_ = env.step(action)
+    # the residual is bound to the PID it was trained on: its gains travel in meta.json
+    meta_file = final / "meta.json"
+    meta = json.loads(meta_file.read_text())
+    assert meta["pid_gains"] == dataclasses.asdict(PIDGains())
+    meta["pid_gains"]["kp"] = 0.9
+    meta_file.write_text(json.dumps(meta))
+    assert load_policy(final).driver().agent.pid.gains == dataclasses.replace(PIDGains(), kp=0.9)
 
 
 def test_pid_memory_flags_the_junction_plan() -> None:
