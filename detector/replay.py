@@ -1,7 +1,7 @@
 """Run the edge detector over a whole recorded laser log and report how it did.
 
     python -m detector.replay LOG [--format carmen|g2o|rosbag|csv] [--json OUT] [--plot PNG]
-        [--video MP4] [--strict] [--design-width MIN MAX] [--expect-open]
+        [--video MP4] [--strict] [--design-width MIN MAX] [--expect-open] [--gate sensor|tracked]
 
 Reports how many scans had both, one or no edges, the distribution of the paper's metrics,
 roadway width statistics and detection speed. When the log has poses, it also measures
@@ -23,9 +23,11 @@ import numpy as np
 from tqdm import tqdm
 
 from . import _kernel as K
+from ._options import enum_value
 from .config import DetectorConfig
 from .core import detect_batch
 from .io import LogData, LogFormatError, iter_batches, read_log
+from .tracker import EdgeTracker, HeadingGate
 
 
 @dataclasses.dataclass
@@ -38,25 +40,45 @@ class ReplayResult:
     seconds: float
 
 
-def run(log: LogData, config: DetectorConfig, seed: int = 0, progress: bool = True) -> ReplayResult:
-    """Detect edges in every scan of a log, in batches."""
-    from .core import EdgeResult
-
+def run(
+    log: LogData,
+    config: DetectorConfig,
+    seed: int = 0,
+    progress: bool = True,
+    gate: HeadingGate | str = HeadingGate.SENSOR,
+) -> ReplayResult:
+    """Detect edges in every scan of a log: in batches with the sensor-fixed gate, or scan by scan
+    with the tracked one (``detector.EdgeTracker``, continued while the beam angles stay the same)."""
+    gate = enum_value(HeadingGate, gate, "gate")
     rng = np.random.default_rng(seed)
     lines, metrics = [], []
     elapsed = 0.0
+    tracker: EdgeTracker | None = None
     for batch in tqdm(list(iter_batches(log.scans)), desc="detecting", disable=not progress):
-        ranges = np.stack([s.ranges for s in batch])
-        angles = np.stack([s.angles for s in batch])
         cfg = dataclasses.replace(config, range_max=min(config.range_max, batch[0].range_max))
-        t = time.perf_counter()
-        res = detect_batch(ranges, angles, config=cfg, rng=rng)
-        elapsed += time.perf_counter() - t
-        for b in range(len(res)):
-            r: EdgeResult = res[b]
+        if gate is HeadingGate.SENSOR:
+            ranges, angles = np.stack([s.ranges for s in batch]), np.stack([s.angles for s in batch])
+            t = time.perf_counter()
+            res = detect_batch(ranges, angles, config=cfg, rng=rng)
+            elapsed += time.perf_counter() - t
+            results = [res[b] for b in range(len(res))]
+            lines.append(res.lines)
+        else:
+            t = time.perf_counter()
+            results = []
+            for s in batch:
+                if (
+                    tracker is None
+                    or tracker.detector.config != cfg
+                    or not np.array_equal(tracker.detector.angles, s.angles)
+                ):
+                    tracker = EdgeTracker(s.angles, cfg, {"gate": gate})
+                results.append(tracker.detect(s.ranges, rng=rng))
+            elapsed += time.perf_counter() - t
+            lines.append(np.stack([r.lines for r in results]))
+        for r in results:
             m = r.metrics
             metrics.append((m.parallelism, m.heading_fit, m.inlier_share, m.reliability))
-        lines.append(res.lines)
     empty = np.zeros((0, 2, K.LINE_FIELDS))
     return ReplayResult(log, np.concatenate(lines) if lines else empty, np.array(metrics).reshape(-1, 4), elapsed)
 
@@ -246,6 +268,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--video", type=Path)
     ap.add_argument("--video-scans", type=int, help="only the first N scans in the video")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--gate",
+        choices=[g.value for g in HeadingGate],
+        default="sensor",
+        help="lines must agree with the sensor's heading (the paper) or with the road tracked from the previous scan",
+    )
     args = ap.parse_args(argv)
     config = DetectorConfig(range_max=1e6)
     if args.design_width:
@@ -256,10 +284,10 @@ def main(argv: list[str] | None = None) -> dict:
         log = read_log(args.log, args.format, strict=args.strict, topic=args.topic)
     except LogFormatError as exc:
         ap.exit(2, f"error: {exc}\n")
-    result = run(log, config, args.seed)
-    summary = summarise(result, args.expect_open)
+    result = run(log, config, args.seed, gate=args.gate)
+    summary = summarise(result, args.expect_open) | {"gate": args.gate}
     print(
-        f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} corrupt lines skipped"
+        f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} corrupt lines skipped, {args.gate} gate"
     )
     n = max(summary["scans"], 1)
     print(

@@ -20,7 +20,7 @@ import numpy as np
 from . import _kernel as K
 from ._options import build, enum_value, in_range
 from .config import DetectorConfig
-from .core import EdgeDetector, SeedLike, _check_heading
+from .core import EdgeDetector, EdgeResult, SeedLike, _check_heading
 
 _HALF_PI = 0.5 * math.pi
 
@@ -78,10 +78,18 @@ class EdgeTracker:
     def features(self, ranges: np.ndarray, *, rng: SeedLike = None) -> np.ndarray:
         """The feature vector of ``EdgeResult.features`` relative to ``heading`` (float64 view of an
         internal buffer, overwritten by the next call); then moves the gate."""
-        det = self.detector
-        det._run(ranges, self.gate, rng)
+        self.detector._run(ranges, self.gate, rng)
+        return self._advance()
+
+    def detect(self, ranges: np.ndarray, *, rng: SeedLike = None) -> EdgeResult:
+        """The full result for one scan; its ``heading`` is the gate the scan was judged by. Then moves the gate."""
+        result = self.detector.detect(ranges, heading=self.gate, rng=rng)
+        self._advance()
+        return result
+
+    def _advance(self) -> np.ndarray:
         out = self._features
-        K.features_kernel(det.last_lines, self.heading, det.config.range_max, out)
+        K.features_kernel(self.detector.last_lines, self.heading, self.detector.config.range_max, out)
         if self.tracking.gate is HeadingGate.TRACKED:
             # the road's direction relative to the sensor: the centre line's, or the one edge's
             road = out[8] if out[0] > 0 and out[3] > 0 else out[2] if out[0] > 0 else out[5] if out[3] > 0 else 0.0

@@ -277,3 +277,17 @@ def test_tracker_on_arbitrary_scans_keeps_features_and_gate_in_bounds(scans, hea
         f = tracker.features(r, rng=k)
         assert np.all(np.abs(f) <= 1.0)
         assert abs(tracker.gate - heading) <= math.radians(35.0) + 1e-12
+
+
+def test_tracker_detect_is_features_with_the_full_result() -> None:
+    a = _yawed(0.0)[1]
+    by_features, by_detect = EdgeTracker(a), EdgeTracker(a)
+    for deg in range(0, 31, 5):
+        r, _ = _yawed(math.radians(deg))
+        gate = by_detect.gate
+        res = by_detect.detect(r, rng=deg)
+        by_features.features(r, rng=deg)
+        assert res.heading == gate  # judged by the gate it met
+        np.testing.assert_array_equal(res.lines, by_features.last_lines)
+        assert by_detect.gate == by_features.gate
+    assert res.left is not None and res.left.angle == pytest.approx(-math.radians(30.0), abs=math.radians(1.0))

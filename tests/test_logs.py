@@ -209,3 +209,18 @@ def test_open_hall_gives_no_false_roadway(tmp_path: Path) -> None:
     p = write_csv(scans, tmp_path / "hall.csv", cfg.angle_min, cfg.angle_increment, cfg.range_max)
     out = replay_main([str(p), "--expect-open"])
     assert out["false_roadway_rate"] < 0.05
+
+
+def test_replay_with_the_tracked_gate_follows_a_turning_corridor(tmp_path: Path) -> None:
+    # the sensor yaws 2 deg per scan from 1 to 41 deg off the corridor; the sensor-fixed gate loses it past 20 deg
+    scans = []
+    for i in range(21):
+        r, a = corridor_scan(2.0, 2.5, math.radians(1.0 + 2.0 * i), sigma=0.01, rng=np.random.default_rng(i))
+        scans.append(Scan(r, a, float(i), None, 20.0))
+    p = write_csv(scans, tmp_path / "turning.csv", float(a[0]), float(a[1] - a[0]), 20.0)
+    sensor = replay_main([str(p)])
+    tracked = replay_main([str(p), "--gate", "tracked"])
+    assert sensor["gate"] == "sensor" and tracked["gate"] == "tracked"
+    assert sensor["both_edges"] == 10 and sensor["no_edges"] == 11  # 1 to 19 deg, then nothing
+    assert tracked["both_edges"] == 21
+    assert tracked["width_m"]["median"] == pytest.approx(4.5, abs=0.05)
