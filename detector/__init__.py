@@ -5,6 +5,9 @@ Works on plain arrays in the sensor frame and knows nothing of any simulator::
     from detector import detect
     result = detect(ranges, angles, heading=0.0)
     result.left, result.right, result.metrics, result.features()
+
+For a sequence of scans from one sensor, ``EdgeTracker`` lets the heading gate follow the
+roadway found in the previous scan (tight curves keep the wall beside the vehicle).
 """
 
 from .config import DetectorConfig
