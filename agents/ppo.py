@@ -182,10 +182,11 @@ class PolicyDriver:
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
         residual = policy.residual
-        env_cfg = EnvConfig.from_options(dict(policy.meta.get("ppo", {}).get("env_kwargs", {})))
-        gains = policy.meta.get("pid_gains")  # the PID the residual was trained on
-        pid = PIDFollower.for_config(env_cfg, PIDGains(**gains) if gains else None)
-        self.agent = None if residual is None else ResidualAgent(pid, residual)
+        self.agent: ResidualAgent | None = None
+        if residual is not None:
+            env_cfg = EnvConfig.from_options(dict(policy.meta.get("ppo", {}).get("env_kwargs", {})))
+            gains = policy.meta.get("pid_gains")  # the PID the residual was trained on
+            self.agent = ResidualAgent(PIDFollower.for_config(env_cfg, PIDGains(**gains) if gains else None), residual)
 
     def reset(self) -> None:
         if self.agent is not None:
