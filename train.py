@@ -24,17 +24,14 @@ import sys
 import time
 from pathlib import Path
 
-DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger; the main job takes about 10 min on 2 cores
+DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
 def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str | None = None) -> Path:
-    from agents.imitation import DaggerConfig
     from agents.ppo import train
-    from agents.residual import ResidualConfig
 
     policy = policy or args.policy
-
     return train(
         observation=observation,
         scenario=args.scenarios.split(",") if "," in args.scenarios else args.scenarios,
@@ -45,8 +42,9 @@ def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, pol
         resume=args.resume,
         eval_freq=args.eval_freq,
         progress_bar=not args.no_progress,
-        pretrain=DaggerConfig() if policy in ("dagger", "residual") else None,
-        residual=ResidualConfig() if policy == "residual" else None,
+        config=args.ppo,
+        pretrain=args.dagger if policy in ("dagger", "residual") else None,
+        residual=args.residual if policy == "residual" else None,
     )
 
 
@@ -133,7 +131,14 @@ def compare(args: argparse.Namespace) -> None:
 
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    from agents.imitation import DaggerConfig
+    from agents.ppo import PPOConfig
+    from agents.residual import ResidualConfig
+    from mine_nav_common.options import add_config_arguments, config_from_arguments
+
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
+    )
     ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare"])
     ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
     ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
@@ -155,9 +160,17 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
         "scratch: plain PPO (compare mode always uses dagger)",
     )
     ap.add_argument("--no-progress", action="store_true")
+    configs = {"ppo": PPOConfig, "dagger": DaggerConfig, "residual": ResidualConfig}
+    for prefix, cls in configs.items():
+        add_config_arguments(ap, cls, prefix)
     args = ap.parse_args(argv)
     if args.timesteps < 1 or args.n_envs < 1:
         ap.error("--timesteps and --n-envs must be >= 1")
+    for prefix, cls in configs.items():
+        try:
+            setattr(args, prefix, config_from_arguments(args, cls, prefix))
+        except (TypeError, ValueError) as exc:
+            ap.error(str(exc))
     if args.policy is None:
         args.policy = "residual" if args.observation == "edges" else "dagger"
     if args.mode == "train" and args.policy == "residual" and args.observation != "edges":

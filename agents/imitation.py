@@ -16,21 +16,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 
-from detector._options import positive
+from mine_nav_common.options import positive
 from mine_nav_env import EnvConfig
-from mine_nav_env.env import N_EDGE_OBS
 
-from .pid import OracleFollower, PIDFollower
+from .envs import make_vec_env
+from .pid import PIDFollower
+from .residual import RESIDUAL_LAYOUT as R
 from .residual import ResidualConfig
 
-# MineNav-v0's edges observation ends with the command one-hot [left, straight, right];
-# PIDResidual's observation appends the PID's action (2) and its memory, whose first value flags a plan
-_STRAIGHT = N_EDGE_OBS - 2
-_PLAN_FLAG = N_EDGE_OBS + 2
+_STRAIGHT = R.command.start + 1  # the command one-hot is [left, straight, right]
 
 
 @dataclass(frozen=True)
@@ -46,6 +43,7 @@ class DaggerConfig:
     epochs: int = 10
     """Passes over all data collected so far, per round."""
     batch_size: int = 256
+    """Minibatch size of the fit, labelled steps."""
     learning_rate: float = 1e-3
     """Adam step size of the fit."""
     log_std: float = -1.2
@@ -57,8 +55,7 @@ class DaggerConfig:
     (keeps the actor near the PID where the PPO gradient has nothing better to say; 0: none)."""
     oracle_look_ahead: float = 3.0
     """Pure-pursuit look-ahead of the oracle whose corrections label a residual policy, m. Shorter
-    than the reference oracle's 5 m: it holds the route more tightly (lateral RMS on seeds
-    1000-1019: 0.16 against 0.25 m on multi-intersections), the same successes."""
+    than the reference oracle's 5 m, so it holds the route more tightly (README, residual policy)."""
 
     def __post_init__(self) -> None:
         positive(
@@ -67,26 +64,6 @@ class DaggerConfig:
         positive(self, "critic_warmup_steps", "bc_steps_per_update", allow_zero=True)
         if not 0.0 <= self.beta_decay <= 1.0:
             raise ValueError(f"DaggerConfig.beta_decay must be in [0, 1], got {self.beta_decay}")
-
-
-class OracleLabels(gym.Wrapper):
-    """Adds ``info["oracle_action"]``: the ground-truth oracle's action for the state just observed
-    (a training-time label only; nothing that drives reads it). ``look_ahead``: its pursuit's, m."""
-
-    def __init__(self, env: gym.Env, look_ahead: float = 5.0) -> None:
-        super().__init__(env)
-        self.oracle = OracleFollower(env, look_ahead=look_ahead)
-
-    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        self.oracle.reset()
-        info["oracle_action"] = self.oracle.act_info(obs, info)
-        return obs, info
-
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info["oracle_action"] = self.oracle.act_info(obs, info)
-        return obs, reward, terminated, truncated, info
 
 
 class _PIDTeacher:
@@ -128,10 +105,10 @@ class _OracleResidualTeacher:
         self.oracle = np.stack([i["oracle_action"] for i in venv.reset_infos]).astype(np.float32)
 
     def label(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        pid = obs[:, N_EDGE_OBS : N_EDGE_OBS + 2]
+        pid = obs[:, R.pid_action]
         exact = (self.oracle - pid) / self.scale  # drives exactly the oracle's action
         label = np.zeros_like(exact)
-        following = (obs[:, _PLAN_FLAG] < 0.5) & (obs[:, _STRAIGHT] > 0.5)
+        following = (obs[:, R.plan] < 0.5) & (obs[:, _STRAIGHT] > 0.5)
         label[following, 0] = np.clip(exact[following, 0], -1.0, 1.0)
         return obs, label, exact
 
@@ -226,8 +203,6 @@ def pretrain(
     observations and their labels.
     """
     from tqdm.auto import tqdm
-
-    from .ppo import make_vec_env
 
     rng = np.random.default_rng(seed)
     n_envs = 4

@@ -19,10 +19,21 @@ from typing import Any
 
 import numpy as np
 
-from detector._options import enum_value, positive
+from mine_nav_common.layout import Field, Layout
+from mine_nav_common.options import enum_value, positive
+from mine_nav_env import EDGE_LAYOUT as E
 
 HALF_PI = 0.5 * math.pi
-N_MEMORY = 5  # PIDFollower.memory()
+MEMORY_LAYOUT = Layout(
+    [
+        Field("plan", 0, 1, "1 while pursuing a planned junction turn"),
+        Field("plan_x", -np.inf, np.inf, "front axle from the planned corner, plan frame / 10 m (during a plan)"),
+        Field("plan_y", -np.inf, np.inf, "the same across / 10 m"),
+        Field("plan_heading", -np.inf, np.inf, "front-axle heading in the plan frame, rad"),
+        Field("half_width", 0, np.inf, "half-width estimate / 5 m"),
+    ]
+)
+"""``PIDFollower.memory()``."""
 
 
 class FollowMode(StrEnum):
@@ -52,7 +63,7 @@ class PIDGains:
     k_articulation: float = 8.0
     """Articulation-rate action per radian of articulation error (then clipped to +-1)."""
     max_articulation: float = 0.70
-    """Limit on the desired articulation, rad (the machine's limit is 0.73)."""
+    """Limit on the desired articulation, rad (kept just inside the vehicle's own limit)."""
     clearance: float = 2.5
     """Wall distance kept in LEFT/RIGHT mode, m."""
     cruise_speed: float = 2.5
@@ -164,7 +175,7 @@ class PIDFollower:
         self.last_articulation: float | None = None
 
     def memory(self) -> np.ndarray:
-        """The follower's memory as ``N_MEMORY`` numbers (float32), after :meth:`act`.
+        """The follower's memory (float32, laid out as ``MEMORY_LAYOUT``), after :meth:`act`.
 
         A junction manoeuvre's flag (1 while pursuing a planned turn), then, during one, the
         front axle's dead-reckoned position relative to the planned corner (/10 m) and heading
@@ -204,19 +215,19 @@ class PIDFollower:
         return steer, 2.0 * speed / self.max_speed - 1.0
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Action for one ``edges`` observation."""
+        """Action for one ``edges`` observation (``mine_nav_env.EDGE_LAYOUT``)."""
         o = np.asarray(obs, dtype=np.float64)
         g = self.gains
-        lv, rv = o[0] > 0.5, o[3] > 0.5
-        dl, dr = o[1] * self.range_scale, o[4] * self.range_scale
-        al, ar = o[2] * HALF_PI, o[5] * HALF_PI
-        ahead_l, ahead_r = o[9] * self.range_scale, o[10] * self.range_scale
-        articulation = o[12] * self.max_articulation
-        command = int(np.argmax(o[13:16]))  # 0 left, 1 straight, 2 right
+        lv, rv = o[E.left_valid] > 0.5, o[E.right_valid] > 0.5
+        dl, dr = o[E.left_distance] * self.range_scale, o[E.right_distance] * self.range_scale
+        al, ar = o[E.left_angle] * HALF_PI, o[E.right_angle] * HALF_PI
+        ahead_l, ahead_r = o[E.left_free_ahead] * self.range_scale, o[E.right_free_ahead] * self.range_scale
+        articulation = o[E.articulation] * self.max_articulation
+        command = int(np.argmax(o[E.command]))  # 0 left, 1 straight, 2 right
         if lv and rv:
             self.half_width = 0.5 * (dl + dr)
         heading = 0.5 * (al + ar) if lv and rv else al if lv else ar if rv else 0.0
-        speed = max(o[11], 0.0) * self.max_speed
+        speed = max(o[E.speed], 0.0) * self.max_speed
         self._advance(speed, articulation)
         if self.plan is not None:
             aligned = lv and rv and abs(heading) < 0.15 and min(ahead_l, ahead_r) > 2.0 * g.mouth_ahead

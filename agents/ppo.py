@@ -7,46 +7,71 @@ A saved policy is a directory (or the zip inside it) holding ``model.zip`` (the 
 from __future__ import annotations
 
 import json
-import os
-import signal
+import pickle
+import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
+from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
+from mine_nav_common.options import in_range, positive
 from mine_nav_env import EnvConfig  # importing mine_nav_env registers MineNav-v0
 
 from . import imitation
-from .imitation import CriticWarmup, DaggerConfig
+from .envs import make_vec_env
+from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
 from .pid import PIDFollower, PIDGains
-from .residual import PIDResidual, ResidualAgent, ResidualConfig
+from .residual import ResidualAgent, ResidualConfig
 
 
 @dataclass(frozen=True)
 class PPOConfig:
-    """All PPO hyperparameters in one place (SB3 names)."""
+    """All PPO hyperparameters in one place (stable-baselines3's names and meanings)."""
 
     learning_rate: float = 1e-4
-    """Small: PPO fine-tunes an actor already fitted to the PID (``agents.imitation``)."""
+    """Adam step size. Small: PPO fine-tunes an actor already fitted to the PID (``agents.imitation``)."""
     n_steps: int = 512
-    """Steps per env per update."""
+    """Env steps per env between updates (the rollout is n_steps x n_envs)."""
     batch_size: int = 256
+    """Minibatch size of each gradient step, env steps."""
     n_epochs: int = 5
+    """Passes over each rollout."""
     gamma: float = 0.995
-    """A horizon of about 20 s: a turn taken too fast ends in a collision seconds later."""
+    """Discount per env step (0.1 s): a horizon of about 20 s, since a turn taken too fast ends in a
+    collision seconds later."""
     gae_lambda: float = 0.95
+    """GAE's bias-variance trade-off."""
     clip_range: float = 0.2
+    """PPO's clipping of the probability ratio."""
     ent_coef: float = 0.0
+    """Entropy bonus weight."""
     vf_coef: float = 0.5
+    """Value loss weight."""
     max_grad_norm: float = 0.5
+    """Gradient norm clip."""
     net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layer sizes of the actor and of the critic (MLP)."""
     log_std_init: float = -0.5
+    """Initial log standard deviation of the Gaussian action noise (action units)."""
     normalize_obs: bool = True
+    """Normalise observations by running statistics (``VecNormalize``)."""
     normalize_reward: bool = True
+    """Scale rewards by the running return's standard deviation (``VecNormalize``)."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Env options for training and evaluation (``MineNav`` keywords, e.g. ``{"reward": {"collision": 50}}``)."""
+
+    def __post_init__(self) -> None:
+        positive(self, "learning_rate", "n_steps", "batch_size", "n_epochs", "clip_range", "max_grad_norm")
+        positive(self, "ent_coef", "vf_coef", allow_zero=True)
+        in_range(self, "gamma", 0.0, 1.0)
+        in_range(self, "gae_lambda", 0.0, 1.0)
+        if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
+            raise ValueError(f"PPOConfig.net_arch must be positive integers, got {self.net_arch!r}")
 
     def policy_kwargs(self) -> dict[str, Any]:
         return {"net_arch": list(self.net_arch), "log_std_init": self.log_std_init}
@@ -56,37 +81,8 @@ class PolicyFileError(ValueError):
     """A saved policy is missing or unreadable."""
 
 
-def make_env_fn(
-    scenario: Any,
-    observation: str,
-    seed: int,
-    rank: int,
-    residual: ResidualConfig | None = None,
-    oracle_look_ahead: float | None = None,
-    **kwargs: Any,
-):
-    """A picklable env factory for SB3's vector envs (``residual``: wrapped in ``PIDResidual``;
-    ``oracle_look_ahead``: the oracle's action in every info, ``imitation.OracleLabels``)."""
-
-    def _init() -> gym.Env:
-        from stable_baselines3.common.monitor import Monitor
-
-        env = gym.make("MineNav-v0", scenario=scenario, observation=observation, **kwargs)
-        if oracle_look_ahead is not None:
-            env = imitation.OracleLabels(env, oracle_look_ahead)
-        if residual is not None:
-            env = PIDResidual(env, residual)
-        env = Monitor(env, info_keywords=("success", "collision"))
-        env.reset(seed=seed + rank)
-        return env
-
-    return _init
-
-
 def make_model(venv: Any, config: PPOConfig, seed: int, tensorboard_log: str | None = None) -> Any:
     """An SB3 PPO with the MLP policy and these hyperparameters, on the CPU."""
-    from stable_baselines3 import PPO
-
     c = config
     return PPO(
         "MlpPolicy",
@@ -109,24 +105,6 @@ def make_model(venv: Any, config: PPOConfig, seed: int, tensorboard_log: str | N
     )
 
 
-def make_vec_env(
-    scenario: Any,
-    observation: str,
-    n_envs: int,
-    seed: int,
-    subprocess: bool = True,
-    residual: ResidualConfig | None = None,
-    oracle_look_ahead: float | None = None,
-    **kwargs: Any,
-):
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-
-    fns = [make_env_fn(scenario, observation, seed, i, residual, oracle_look_ahead, **kwargs) for i in range(n_envs)]
-    if subprocess and n_envs > 1:
-        return SubprocVecEnv(fns, start_method="fork" if os.name == "posix" else "spawn")
-    return DummyVecEnv(fns)
-
-
 def save_policy(model: Any, vecnorm: Any, path: Path, meta: dict[str, Any]) -> Path:
     """Write ``model.zip``, ``vecnormalize.pkl`` and ``meta.json`` into directory ``path``."""
     path = Path(path)
@@ -143,9 +121,8 @@ class LoadedPolicy:
     """A PPO policy with its normalisation, acting on raw env observations."""
 
     model: Any
-    obs_rms: Any
-    clip_obs: float
-    epsilon: float
+    vecnormalize: VecNormalize | None
+    """The training run's ``VecNormalize`` statistics (no env attached), or None."""
     meta: dict[str, Any]
 
     @property
@@ -153,11 +130,8 @@ class LoadedPolicy:
         return str(self.meta.get("observation", "edges"))
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if self.obs_rms is None:
-            return obs
-        return np.clip(
-            (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs
-        )
+        """The observation as the network saw it in training (``VecNormalize.normalize_obs``)."""
+        return obs if self.vecnormalize is None else self.vecnormalize.normalize_obs(obs)
 
     @property
     def residual(self) -> ResidualConfig | None:
@@ -200,11 +174,6 @@ class PolicyDriver:
 
 def load_policy(path: str | Path) -> LoadedPolicy:
     """Load a policy directory (or its ``model.zip``); a missing or corrupt file raises ``PolicyFileError``."""
-    import pickle
-    import zipfile
-
-    from stable_baselines3 import PPO
-
     p = Path(path)
     directory = p.parent if p.suffix == ".zip" else p
     model_file = directory / "model.zip"
@@ -216,17 +185,17 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyFileError(f"{model_file}: not a readable stable-baselines3 PPO model ({exc})") from None
     meta_file = directory / "meta.json"
     meta = json.loads(meta_file.read_text()) if meta_file.is_file() else {}
-    obs_rms, clip, eps = None, 10.0, 1e-8
+    vecnormalize = None
     norm_file = directory / "vecnormalize.pkl"
     if norm_file.is_file():
         try:
             with norm_file.open("rb") as fh:
-                vn = pickle.load(fh)
+                vecnormalize = pickle.load(fh)  # VecNormalize.load would also want an env to wrap
         except (pickle.UnpicklingError, EOFError, AttributeError) as exc:
             raise PolicyFileError(f"{norm_file}: corrupt normalisation statistics ({exc})") from None
-        if getattr(vn, "norm_obs", False):
-            obs_rms, clip, eps = vn.obs_rms, vn.clip_obs, vn.epsilon
-    return LoadedPolicy(model, obs_rms, clip, eps, meta)
+        if not isinstance(vecnormalize, VecNormalize):
+            raise PolicyFileError(f"{norm_file}: not VecNormalize statistics (got {type(vecnormalize).__name__})")
+    return LoadedPolicy(model, vecnormalize, meta)
 
 
 def _evaluate(model: Any, eval_env: Any, episodes: int) -> dict[str, float]:
@@ -243,6 +212,86 @@ def _evaluate(model: Any, eval_env: Any, episodes: int) -> dict[str, float]:
         model, eval_env, episodes, deterministic=True, return_episode_rewards=True, callback=record
     )
     return {"mean_return": float(np.mean(returns)), "success_rate": float(np.mean(successes))}
+
+
+class SeededEvalCallback(EvalCallback):
+    """``EvalCallback`` whose every evaluation replays the same episodes (the eval env is re-seeded
+    with ``eval_seed`` first), so the points of the learning curve and the choice of the best model
+    compare like with like. It also writes ``curve_path``: success rate and return against steps,
+    after ``initial`` (a point measured before the first update, or none)."""
+
+    def __init__(self, *args: Any, eval_seed: int, curve_path: Path, initial: list[dict[str, float]], **kwargs: Any):
+        super().__init__(*args, **kwargs)
+        self.eval_seed, self.curve_path, self.curve = eval_seed, curve_path, list(initial)
+
+    def _on_step(self) -> bool:
+        evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+        if evaluating:
+            self.eval_env.seed(self.eval_seed)
+        keep_going = super()._on_step()
+        if evaluating:
+            successes = self.evaluations_successes[-1] if self.evaluations_successes else []
+            self.curve.append(
+                {
+                    "steps": int(self.num_timesteps),
+                    "mean_return": float(np.mean(self.evaluations_results[-1])),
+                    "success_rate": float(np.mean(successes)) if successes else 0.0,
+                }
+            )
+            self.curve_path.write_text(json.dumps(self.curve, indent=1))
+        return keep_going
+
+
+class SaveStatsOnBest(BaseCallback):
+    """Keep the normalisation statistics that go with the best model (``EvalCallback``'s new-best hook)."""
+
+    def __init__(self, directory: Path) -> None:
+        super().__init__()
+        self.directory = directory
+
+    def _on_step(self) -> bool:
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self.model.get_vec_normalize_env().save(str(self.directory / "vecnormalize.pkl"))
+        return True
+
+
+class ActorSchedule(BaseCallback):
+    """Drives the actor's schedule during PPO: the critic warm-up (``imitation.CriticWarmup``) and,
+    after DAgger, the imitation minibatches between updates (``imitation.ImitationRegulariser``)."""
+
+    def __init__(self, warmup: CriticWarmup | None, regulariser: ImitationRegulariser | None) -> None:
+        super().__init__()
+        self.warmup, self.regulariser = warmup, regulariser
+
+    def _on_step(self) -> bool:
+        if self.regulariser is not None:
+            self.regulariser.on_step(self.num_timesteps)
+        if self.warmup is not None:
+            self.warmup.update(self.num_timesteps)
+        return True
+
+    def _on_rollout_start(self) -> None:
+        if self.regulariser is not None:
+            self.regulariser.after_update()
+
+
+def _resume_model(resume: Path, venv: Any, tensorboard_log: str) -> tuple[Any, Any]:
+    """(PPO, VecNormalize) continued from a checkpoint directory or its ``model.zip``."""
+    directory = Path(resume).parent if Path(resume).suffix == ".zip" else Path(resume)
+    if not (directory / "model.zip").is_file():
+        raise PolicyFileError(f"{resume}: no checkpoint to resume (expected {directory / 'model.zip'})")
+    stats = directory / "vecnormalize.pkl"
+    venv = VecNormalize.load(str(stats), venv) if stats.is_file() else VecNormalize(venv)
+    return PPO.load(directory / "model.zip", env=venv, device="cpu", tensorboard_log=tensorboard_log), venv
+
+
+def _start_at_zero(model: Any, residual: ResidualConfig) -> CriticWarmup:
+    """A residual without DAgger starts at exactly the PID: a zero action head, the critic alone first."""
+    with torch.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.zero_()
+        model.policy.log_std.fill_(residual.log_std)
+    return CriticWarmup(model.policy, residual.critic_warmup_steps)
 
 
 def train(
@@ -275,44 +324,28 @@ def train(
     ``final/``, and ``eval_curve.json`` (success rate and return against steps). Ctrl-C saves
     ``interrupted/`` before exiting.
     """
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
-    from stable_baselines3.common.vec_env import VecNormalize
-
     cfg = config or PPOConfig()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     eval_seed = seed + 10_000  # every evaluation replays the episodes of this seed
+    tensorboard_log = str(out_dir / "tb")
     venv = make_vec_env(scenario, observation, n_envs, seed, subprocess, residual, **cfg.env_kwargs)
     eval_env = make_vec_env(scenario, observation, 1, eval_seed, False, residual, **cfg.env_kwargs)
     if resume is not None:
-        loaded_dir = Path(resume).parent if Path(resume).suffix == ".zip" else Path(resume)
-        if not (loaded_dir / "model.zip").is_file():
-            raise PolicyFileError(f"{resume}: no checkpoint to resume (expected {loaded_dir / 'model.zip'})")
-        venv = (
-            VecNormalize.load(str(loaded_dir / "vecnormalize.pkl"), venv)
-            if (loaded_dir / "vecnormalize.pkl").is_file()
-            else VecNormalize(venv)
-        )
-        model = PPO.load(loaded_dir / "model.zip", env=venv, device="cpu", tensorboard_log=str(out_dir / "tb"))
+        model, venv = _resume_model(resume, venv, tensorboard_log)
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma)
-        model = make_model(venv, cfg, seed, tensorboard_log=str(out_dir / "tb"))
-    regulariser = None
+        model = make_model(venv, cfg, seed, tensorboard_log=tensorboard_log)
+    regulariser = warmup = None
     if pretrain is not None and resume is None:
         history, data = imitation.pretrain(
             model, venv, scenario, observation, pretrain, seed, progress_bar, residual, **cfg.env_kwargs
         )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
-        regulariser = imitation.ImitationRegulariser(model, venv, data, pretrain, seed)
-    warmup = None
-    if residual is not None and pretrain is None and resume is None:  # start exactly at the PID
-        with torch.no_grad():
-            model.policy.action_net.weight.zero_()
-            model.policy.action_net.bias.zero_()
-            model.policy.log_std.fill_(residual.log_std)
-        warmup = CriticWarmup(model.policy, residual.critic_warmup_steps)
+        regulariser = ImitationRegulariser(model, venv, data, pretrain, seed)
+    if residual is not None and pretrain is None and resume is None:
+        warmup = _start_at_zero(model, residual)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         "observation": observation,
@@ -324,76 +357,31 @@ def train(
         "residual": asdict(residual) if residual is not None else None,
         "pid_gains": asdict(PIDGains()) if residual is not None else None,
     }
-    curve: list[dict[str, float]] = []
+    initial: list[dict[str, float]] = []
     if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update
-        eval_env.obs_rms = venv.obs_rms
+        sync_envs_normalization(venv, eval_env)
         eval_env.seed(eval_seed)
-        curve.append({"steps": 0, **_evaluate(model, eval_env, eval_episodes)})
-
-    class SyncNormalisation(BaseCallback):
-        """Evaluate with the training env's current observation statistics; drive the regulariser."""
-
-        def _on_step(self) -> bool:
-            eval_env.obs_rms = venv.obs_rms
-            if regulariser is not None:
-                regulariser.on_step(self.num_timesteps)
-            if warmup is not None:
-                warmup.update(self.num_timesteps)
-            return True
-
-        def _on_rollout_start(self) -> None:
-            if regulariser is not None:
-                regulariser.after_update()
-
-    class SaveStatsOnBest(BaseCallback):
-        """Keep the normalisation statistics that go with the best model."""
-
-        def _on_step(self) -> bool:
-            (out_dir / "best").mkdir(parents=True, exist_ok=True)
-            venv.save(str(out_dir / "best" / "vecnormalize.pkl"))
-            return True
-
-    class Recorder(BaseCallback):
-        def _on_step(self) -> bool:
-            ev = self.parent
-            curve.append(
-                {
-                    "steps": int(self.num_timesteps),
-                    "mean_return": float(ev.last_mean_reward),
-                    "success_rate": float(np.mean(ev._is_success_buffer)) if ev._is_success_buffer else 0.0,
-                }
-            )
-            (out_dir / "eval_curve.json").write_text(json.dumps(curve, indent=1))
-            return True
-
-    class SeededEvalCallback(EvalCallback):
-        """Every evaluation replays the same episodes (the eval env is re-seeded first), so the
-        points of the learning curve and the choice of the best model compare like with like."""
-
-        def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                self.eval_env.seed(eval_seed)
-            return super()._on_step()
-
+        initial.append({"steps": 0, **_evaluate(model, eval_env, eval_episodes)})
     evaluator = SeededEvalCallback(
         eval_env,
         n_eval_episodes=eval_episodes,
         eval_freq=max(eval_freq // n_envs, 1),
+        log_path=str(out_dir),
         best_model_save_path=str(out_dir / "best"),
         deterministic=True,
-        callback_after_eval=Recorder(),
-        callback_on_new_best=SaveStatsOnBest(),
+        callback_on_new_best=SaveStatsOnBest(out_dir / "best"),
         verbose=0,
+        eval_seed=eval_seed,
+        curve_path=out_dir / "eval_curve.json",
+        initial=initial,
     )
     checkpoints = CheckpointCallback(
         max(checkpoint_freq // n_envs, 1), str(out_dir / "checkpoints"), name_prefix="ppo", save_vecnormalize=True
     )
-    callbacks = CallbackList([SyncNormalisation(), evaluator, checkpoints])
-    previous = signal.getsignal(signal.SIGINT)
     try:
         model.learn(
             total_timesteps=total_timesteps,
-            callback=callbacks,
+            callback=CallbackList([ActorSchedule(warmup, regulariser), evaluator, checkpoints]),
             progress_bar=progress_bar,
             reset_num_timesteps=resume is None,
             tb_log_name=f"ppo_{observation}_{seed}",
@@ -403,7 +391,6 @@ def train(
         print(f"\ninterrupted: checkpoint saved to {path} at {model.num_timesteps} steps")
         raise
     finally:
-        signal.signal(signal.SIGINT, previous)
         venv.close()
         eval_env.close()
     final = save_policy(model, venv, out_dir / "final", meta | {"steps": int(model.num_timesteps)})

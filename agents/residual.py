@@ -17,9 +17,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from detector._options import in_range, positive
+from mine_nav_common.layout import Field, Layout
+from mine_nav_common.options import in_range, positive
+from mine_nav_env import EDGE_LAYOUT
 
-from .pid import N_MEMORY, PIDFollower
+from .pid import MEMORY_LAYOUT, PIDFollower
+
+RESIDUAL_LAYOUT = (
+    EDGE_LAYOUT + Layout([Field("pid_action", -1, 1, "the PID's action for this observation", size=2)]) + MEMORY_LAYOUT
+)
+"""``PIDResidual``'s observation: the edges observation, the PID's action, the PID's memory."""
 
 
 @dataclass(frozen=True)
@@ -63,8 +70,8 @@ class ResidualAgent:
 class PIDResidual(gym.Wrapper):
     """``MineNav-v0`` (``edges``) seen through the PID follower.
 
-    Observation: ``Box(-inf, inf, (23,))``: the 16 edges values, the PID's action (2), then the
-    PID's memory (``PIDFollower.memory``, 5).
+    Observation: ``Box(-inf, inf, (RESIDUAL_LAYOUT.size,))``, laid out as ``RESIDUAL_LAYOUT``: the
+    edges values, the PID's action, then the PID's memory (``PIDFollower.memory``).
     Action: ``Box(-1, 1, (2,))``, the residual; the env receives
     ``clip(pid_action + scale * residual, -1, 1)``. A non-finite residual raises ``ValueError``
     from the env, with its state untouched.
@@ -76,8 +83,7 @@ class PIDResidual(gym.Wrapper):
         if cfg.observation.value != "edges":
             raise ValueError(f"PIDResidual needs observation='edges', got {cfg.observation.value!r}")
         self.agent = ResidualAgent(PIDFollower.for_config(cfg), config or ResidualConfig())
-        n = env.observation_space.shape[0] + 2 + N_MEMORY
-        self.observation_space = spaces.Box(-np.inf, np.inf, (n,), np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (RESIDUAL_LAYOUT.size,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:

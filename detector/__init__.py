@@ -10,11 +10,23 @@ For a sequence of scans from one sensor, ``EdgeTracker`` lets the heading gate f
 roadway found in the previous scan (tight curves keep the wall beside the vehicle).
 """
 
+from ._kernel import FEATURES
 from .config import DetectorConfig
-from .core import BatchResult, EdgeDetector, EdgeResult, Metrics, Region, WallLine, detect, detect_batch, detect_scan
+from .core import (
+    BatchResult,
+    EdgeDetector,
+    EdgeResult,
+    Metrics,
+    Region,
+    WallLine,
+    detect,
+    detect_batch,
+    detect_scan,
+)
 from .tracker import EdgeTracker, HeadingGate, TrackingConfig
 
 __all__ = [
+    "FEATURES",
     "BatchResult",
     "DetectorConfig",
     "EdgeDetector",

@@ -12,7 +12,8 @@ import math
 import numba
 import numpy as np
 
-from ._random import uniform as _uniform
+from mine_nav_common.layout import Field, Layout
+from mine_nav_common.streams import uniform as _uniform
 
 # Line record fields (one row per side in the ``lines`` output, and per region).
 L_VALID, L_DIST, L_ANGLE, L_X0, L_Y0, L_X1, L_Y1, L_NINL, L_RATIO, L_RMS, L_VDD, L_VDA, L_VAA, L_NPTS, L_AHEAD = range(
@@ -24,8 +25,29 @@ R_START, R_END, R_STATUS = 0, 1, 2  # then a line record from column 3
 REGION_FIELDS = 3 + LINE_FIELDS
 # Region status codes.
 NO_LINE, BAD_HEADING, BAD_DISTANCE, LEFT, RIGHT, DISAGREES = 0, 1, 2, 3, 4, 5
-# Feature vector length (see ``detector.core.EdgeResult.features``).
-N_FEATURES = 11
+# The feature vector of ``EdgeResult.features`` (exported as ``detector.FEATURES``); ``features_kernel``
+# below writes it, by these names. Distances are over the range scale s, angles relative to the heading.
+FEATURES = Layout(
+    [
+        Field("left_valid", 0, 1, "1 when the left edge is found"),
+        Field("left_distance", 0, 1, "perpendicular distance to the left edge / s"),
+        Field("left_angle", -1, 1, "direction of the left edge / (pi/2)"),
+        Field("right_valid", 0, 1, "1 when the right edge is found"),
+        Field("right_distance", 0, 1, "perpendicular distance to the right edge / s"),
+        Field("right_angle", -1, 1, "direction of the right edge / (pi/2)"),
+        Field("width", 0, 1, "roadway width d_L + d_R / (2 s), both edges"),
+        Field("centre_offset", -1, 1, "roadway centre across the heading, left +, / s, both edges"),
+        Field("centre_heading", -1, 1, "direction of the centre line / (pi/2), both edges"),
+        Field("left_free_ahead", 0, 1, "how far ahead the left edge runs without a gap / s"),
+        Field("right_free_ahead", 0, 1, "how far ahead the right edge runs without a gap / s"),
+    ]
+)
+N_FEATURES = FEATURES.size
+_SIDE_FIELDS = (
+    (FEATURES.left_valid, FEATURES.left_distance, FEATURES.left_angle, FEATURES.left_free_ahead),
+    (FEATURES.right_valid, FEATURES.right_distance, FEATURES.right_angle, FEATURES.right_free_ahead),
+)
+_WIDTH, _OFFSET, _CENTRE = FEATURES.width, FEATURES.centre_offset, FEATURES.centre_heading
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -347,23 +369,22 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
 
 @numba.njit(cache=True)
 def features_kernel(lines, heading, scale, out):
-    """The fixed-length feature vector of ``EdgeResult.features`` from the two line records."""
+    """The feature vector ``FEATURES`` (of ``EdgeResult.features``) from the two line records."""
     half_pi = 0.5 * math.pi
     for f in range(N_FEATURES):
         out[f] = 0.0
     for s in range(2):
+        valid, dist, angle, ahead = _SIDE_FIELDS[s]
         if lines[s, L_VALID] > 0:
-            out[3 * s] = 1.0
-            out[3 * s + 1] = min(lines[s, L_DIST] / scale, 1.0)
+            out[valid] = 1.0
+            out[dist] = min(lines[s, L_DIST] / scale, 1.0)
             d = lines[s, L_ANGLE] - heading
-            out[3 * s + 2] = ((d + half_pi) % math.pi - half_pi) / half_pi
+            out[angle] = ((d + half_pi) % math.pi - half_pi) / half_pi
+            out[ahead] = min(1.0, lines[s, L_AHEAD] / scale)
     if lines[0, L_VALID] > 0 and lines[1, L_VALID] > 0:
-        out[6] = min((lines[0, L_DIST] + lines[1, L_DIST]) / (2.0 * scale), 1.0)
-        out[7] = max(-1.0, min(1.0, 0.5 * (lines[0, L_DIST] - lines[1, L_DIST]) / scale))
-        out[8] = 0.5 * (out[2] + out[5])
-    for s in range(2):
-        if lines[s, L_VALID] > 0:
-            out[9 + s] = min(1.0, lines[s, L_AHEAD] / scale)
+        out[_WIDTH] = min((lines[0, L_DIST] + lines[1, L_DIST]) / (2.0 * scale), 1.0)
+        out[_OFFSET] = max(-1.0, min(1.0, 0.5 * (lines[0, L_DIST] - lines[1, L_DIST]) / scale))
+        out[_CENTRE] = 0.5 * (out[_SIDE_FIELDS[0][2]] + out[_SIDE_FIELDS[1][2]])
 
 
 @numba.njit(cache=True)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._options import in_range, positive
+from mine_nav_common.options import in_range, positive
 
 
 @dataclass(frozen=True)

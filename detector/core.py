@@ -8,8 +8,9 @@ from functools import cached_property
 
 import numpy as np
 
+from mine_nav_common.options import build
+
 from . import _kernel as K
-from ._options import build
 from .config import DetectorConfig
 
 SeedLike = np.random.Generator | int | None
@@ -196,15 +197,13 @@ class EdgeResult:
         return Metrics(parallel, heading_fit, share, (parallel + heading_fit + share) / 3.0, len(sides) == 1, False)
 
     def features(self) -> np.ndarray:
-        """Fixed-length float32 vector (11) used by the ``edges`` observation.
+        """Fixed-length float32 vector used by the ``edges`` observation, laid out as ``FEATURES``.
 
-        Layout: [left_valid, left_distance / s, left_angle / (pi/2), right_valid,
-        right_distance / s, right_angle / (pi/2), width / (2 s), centre_offset / s,
-        centre_heading / (pi/2), left_free_ahead / s, right_free_ahead / s], with s =
-        ``range_scale`` (the config's range_max), angles relative to the heading, and
-        ``*_free_ahead`` how far ahead of the sensor the edge runs without a gap (a junction
-        mouth on that side shows as a small value); each clipped to [-1, 1]. A missing side's entries are 0; width,
-        centre offset and centre heading are 0 unless both sides are found.
+        s = ``range_scale`` (the config's range_max); angles are relative to the heading;
+        ``*_free_ahead`` is how far ahead of the sensor the edge runs without a gap (a junction
+        mouth on that side shows as a small value). Each value is clipped to its field's range.
+        A missing side's entries are 0; width, centre offset and centre heading are 0 unless
+        both sides are found.
         """
         out = np.empty(K.N_FEATURES)
         K.features_kernel(self.lines, self.heading, self.range_scale, out)
@@ -219,7 +218,7 @@ def _seed(rng: SeedLike) -> int:
     if rng is None:
         rng = 0
     if isinstance(rng, np.random.Generator):
-        return (rng.bit_generator.random_raw() >> 1) | 1  # one raw draw: 5x cheaper than integers()
+        return (rng.bit_generator.random_raw() >> 1) | 1  # one raw draw: cheaper than integers()
     if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
         z = (int(rng) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
         z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
@@ -386,40 +385,46 @@ def detect_scan(
 
 @dataclass(frozen=True, eq=False)
 class BatchResult:
-    """Detector output for a batch of scans: raw records plus per-scan ``EdgeResult`` on demand."""
+    """Detector output for a batch of scans: raw records plus per-scan ``EdgeResult`` on demand.
+
+    Item ``b`` equals ``detect(ranges[b], angles[b], heading=headings[b], rng=int(seeds[b]))``.
+    """
 
     lines: np.ndarray
     """(B, 2, 15) line records."""
     counts: np.ndarray
     """(B, 2): number of regions, number of valid points."""
-    _regions: np.ndarray
-    _labels: np.ndarray
-    _ranges: np.ndarray
-    _angles: np.ndarray
+    seeds: np.ndarray
+    """(B,) the int RANSAC seed of each scan."""
+    regions: np.ndarray
+    labels: np.ndarray
+    ranges: np.ndarray
+    angles: np.ndarray
     headings: np.ndarray
-    range_scale: float
+    config: DetectorConfig
+
+    @property
+    def range_scale(self) -> float:
+        return self.config.range_max
 
     def __len__(self) -> int:
         return self.lines.shape[0]
 
-    _config: DetectorConfig
-
     def __getitem__(self, b: int) -> EdgeResult:
-        r, a = self._ranges[b], self._angles[b]
         nreg = int(self.counts[b, 0])
         return EdgeResult(
             self.lines[b],
-            self._regions[b, :nreg],
-            self._labels[b],
-            r,
-            a,
+            self.regions[b, :nreg],
+            self.labels[b],
+            self.ranges[b],
+            self.angles[b],
             float(self.headings[b]),
             int(self.counts[b, 1]),
-            self._config,
+            self.config,
         )
 
     def features(self) -> np.ndarray:
-        """(B, 11) float32 feature vectors (layout of ``EdgeResult.features``)."""
+        """(B, ``FEATURES.size``) float32 feature vectors (layout ``FEATURES``)."""
         out = np.empty((len(self), K.N_FEATURES))
         for b in range(len(self)):
             K.features_kernel(self.lines[b], self.headings[b], self.range_scale, out[b])
@@ -436,8 +441,8 @@ def detect_batch(
 ) -> BatchResult:
     """``detect`` over many scans at once: ``ranges`` (B, n); ``angles`` (n,) or (B, n).
 
-    Each scan gets its own RANSAC seed drawn from ``rng``, so the result equals running
-    ``detect`` scan by scan with those seeds.
+    Each scan gets its own int RANSAC seed drawn from ``rng`` (``BatchResult.seeds``): item b
+    equals ``detect`` on scan b with ``rng=int(seeds[b])``.
     """
     r = np.ascontiguousarray(np.asarray(ranges, dtype=np.float64))
     if r.ndim != 2:
@@ -453,10 +458,11 @@ def detect_batch(
     cfg = _config(config)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(_seed(rng))
     seeds = gen.integers(1, 2**63 - 1, size=r.shape[0], dtype=np.int64)
+    states = np.array([_seed(int(v)) for v in seeds], dtype=np.int64)  # as detect(rng=int) mixes them
     B, n = r.shape
     lines = np.empty((B, 2, K.LINE_FIELDS))
     regions = np.empty((B, n // cfg.min_region_points + 1, K.REGION_FIELDS))
     labels = np.empty((B, n), dtype=np.int64)
     counts = np.empty((B, 2), dtype=np.int64)
-    K.batch_kernel(r, np.cos(a), np.sin(a), h, cfg.as_array, seeds, lines, regions, labels, counts)
-    return BatchResult(lines, counts, regions, labels, r, a, h, cfg.range_max, cfg)
+    K.batch_kernel(r, np.cos(a), np.sin(a), h, cfg.as_array, states, lines, regions, labels, counts)
+    return BatchResult(lines, counts, seeds, regions, labels, r, a, h, cfg)

@@ -248,7 +248,7 @@ def read_log(
     path: str | Path, format: str | LogFormat | None = None, *, strict: bool = False, topic: str | None = None
 ) -> LogData:
     """Read every scan of a laser log (format inferred when not given)."""
-    from ._options import enum_value
+    from mine_nav_common.options import enum_value
 
     p = Path(path)
     if not p.exists():

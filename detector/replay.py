@@ -22,8 +22,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from mine_nav_common.options import enum_value
+
 from . import _kernel as K
-from ._options import enum_value
 from .config import DetectorConfig
 from .core import detect_batch
 from .io import LogData, LogFormatError, iter_batches, read_log

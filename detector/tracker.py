@@ -17,8 +17,9 @@ from enum import StrEnum
 
 import numpy as np
 
+from mine_nav_common.options import build, enum_value, in_range
+
 from . import _kernel as K
-from ._options import build, enum_value, in_range
 from .config import DetectorConfig
 from .core import EdgeDetector, EdgeResult, SeedLike, _check_heading
 
@@ -92,7 +93,17 @@ class EdgeTracker:
         K.features_kernel(self.detector.last_lines, self.heading, self.detector.config.range_max, out)
         if self.tracking.gate is HeadingGate.TRACKED:
             # the road's direction relative to the sensor: the centre line's, or the one edge's
-            road = out[8] if out[0] > 0 and out[3] > 0 else out[2] if out[0] > 0 else out[5] if out[3] > 0 else 0.0
+            F = K.FEATURES
+            left, right = out[F.left_valid] > 0, out[F.right_valid] > 0
+            road = (
+                out[F.centre_heading]
+                if left and right
+                else out[F.left_angle]
+                if left
+                else out[F.right_angle]
+                if right
+                else 0.0
+            )
             road = max(-self._max_offset, min(self._max_offset, road))
             self.gate = self.heading + road * _HALF_PI
         return out

@@ -7,6 +7,7 @@ from gymnasium.envs.registration import register, registry
 
 from .config import EnvConfig, ObservationMode, RewardConfig, TaskConfig
 from .env import MineNavEnv
+from .observation import EDGE_LAYOUT
 from .sim.lidar import LidarConfig, LidarPreset
 from .sim.roadways import (
     FAMILIES,
@@ -29,6 +30,7 @@ if "MineNav-v0" not in registry:
     register(id="MineNav-v0", entry_point="mine_nav_env.env:MineNavEnv")
 
 __all__ = [
+    "EDGE_LAYOUT",
     "FAMILIES",
     "Command",
     "EnvConfig",

@@ -9,7 +9,7 @@ from enum import StrEnum
 from typing import Any
 
 from detector import DetectorConfig, TrackingConfig
-from detector._options import build, enum_value, positive
+from mine_nav_common.options import build, enum_value, positive
 
 from .sim.lidar import LidarConfig
 from .sim.roadways import RoadwayConfig

@@ -6,7 +6,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -15,13 +15,22 @@ from gymnasium import spaces
 from detector import EdgeTracker
 
 from .config import EnvConfig, ObservationMode, default_time_limit
+from .observation import DETECTOR_PART, EDGE_LAYOUT
 from .sim.geometry import clamp
 from .sim.roadways import FAMILIES, Command, Scenario, generate, load_scenario
-from .sim.world import World
+from .sim.world import Sensed, World
 
 ScenarioSpec = str | os.PathLike | Scenario
-N_EDGE_OBS = 16
-N_FEATURES = 11  # detector.EdgeResult.features
+REWARD_TERMS = ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal")
+_SPEED, _ARTICULATION, _COMMAND = EDGE_LAYOUT.speed, EDGE_LAYOUT.articulation, EDGE_LAYOUT.command.start
+
+
+class Outcome(NamedTuple):
+    """What happened in one step, judged on the ground truth."""
+
+    collision: bool
+    success: bool
+    off_route: bool
 
 
 def _resolve_scenarios(spec: ScenarioSpec | Sequence[ScenarioSpec]) -> list[str | Scenario]:
@@ -45,61 +54,76 @@ def _resolve_scenarios(spec: ScenarioSpec | Sequence[ScenarioSpec]) -> list[str 
 class MineNavEnv(gym.Env):
     """Drive an articulated loader (LHD) along a mine roadway from a 2-D lidar, with no map.
 
-    **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
-    ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``),
-    a YAML/JSON scenario file, a ``Scenario``, or a list mixing these (one is drawn per reset from
-    ``np_random``). Families are generated anew each reset from ``np_random``.
+        **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
+        ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``),
+        a YAML/JSON scenario file, a ``Scenario``, or a list mixing these (one is drawn per reset from
+        ``np_random``). Families are generated anew each reset from ``np_random``.
 
-    **Action.** ``Box(-1, 1, (2,), float32)``: [articulation-rate command, speed command];
-    the first scales to +- ``vehicle.max_articulation_rate_deg`` (15 deg/s), the second maps
-    [-1, 1] linearly to [0, ``vehicle.max_speed``] (0-4 m/s; forward only, -1 brakes to a stop).
-    A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
-    finite values outside [-1, 1] are clipped.
+        **Action space**: ``Box(-1, 1, (2,), float32)``
 
-    **Observation** (``observation=``):
+        === ========================= === === ==============================================================
+        Num Name                      Min Max Meaning
+        === ========================= === === ==============================================================
+        0   articulation-rate command -1  1   times ``vehicle.max_articulation_rate_deg`` (15 deg/s), left +
+        1   speed command             -1  1   linear to [0, ``vehicle.max_speed``] (0-4 m/s); -1 brakes to a stop
+        === ========================= === === ==============================================================
 
-    - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``: the detector's 11 features
-      (``detector.EdgeResult.features``: per side valid flag, distance / range_max, angle /
-      (pi/2); width / (2 range_max), centre offset / range_max, centre heading / (pi/2); per
-      side how far ahead the edge reaches / range_max; angles relative to the sensor's
-      heading), then speed / max_speed, articulation / max articulation, and the next
-      junction's command one-hot [left, straight, right]. The detector's heading gate follows
-      the roadway from step to step (``tracking``, ``detector.EdgeTracker``; reset each episode).
-    - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
-      ``scan_beams`` (minimum over each group of beams).
-    - ``"both"``: ``Dict(edges=..., scan=...)``.
+        A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
+        finite values outside [-1, 1] are clipped.
 
-    **Reward**, the sum of named terms times ``reward.*`` weights, each term in
-    ``info["reward_terms"]``: ``progress`` (m along the route this step, +), ``lateral`` (|lateral
-    error| m, -), ``heading`` (|heading error| rad, -), ``effort`` (articulation command squared,
-    -), ``collision`` (1 on wall contact, -), ``off_route`` (1 on leaving the roadway, -),
-    ``goal`` (1 on reaching the goal, +).
+        **Observation space** (``observation=``):
 
-    **Termination**: wall contact (``info["collision"]``: either body's rectangle within half of
-    ``physics.wall_thickness`` of a wall line, tested after every sub-step; a crashed loader
-    stays put), goal reached (within ``task.goal_tolerance`` m of the route's end,
-    ``info["success"]``), or left the roadway (the articulation joint over
-    ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
-    **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed), or
-    stalled: less than 1 m of progress in ``task.stall_time`` s (15 s; ``info["stalled"]``).
+        - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``, laid out as ``mine_nav_env.EDGE_LAYOUT``
+          (read it by name: ``obs[EDGE_LAYOUT.left_distance]``; each value's own range below).
+          s = ``lidar.range_max``; detector angles are relative to the sensor's heading. The
+          detector's heading gate follows the roadway from step to step (``tracking``,
+          ``detector.EdgeTracker``; reset each episode).
 
-    **Info** (ground truth, SI units): ``lateral_error`` (m, left +), ``heading_error`` (rad),
-    ``progress`` (m), ``distance_to_goal`` (m along the route), ``collision``, ``success``,
-    ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
-    ``true_left_distance``/``true_left_angle``/``true_right_distance``/
-    ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
-    out of range), ``clearance`` (smallest distance from the loader's two rectangles to a wall line, m;
-    inf when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
-    ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
-    ``scenario`` (name), ``time`` (s).
+    {edges_table}
 
-    **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
-    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
-    ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
-    with the valid ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
+        - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
+          ``scan_beams`` (minimum over each group of beams).
+        - ``"both"``: ``Dict(edges=..., scan=...)``.
 
-    Control runs at ``physics.control_hz`` (10 Hz) with ``physics.substeps`` pymunk sub-steps.
-    All randomness comes from ``np_random``: the same seed gives identical observations.
+        **Step**, a fixed pipeline: action check, physics (``physics.substeps`` pymunk sub-steps at
+        ``physics.control_hz``, 10 Hz), sense (lidar and ground truth), observe, outcome, reward terms,
+        terminated / truncated, info.
+
+        **Reward**, the sum of named terms times ``reward.*`` weights, each term in
+        ``info["reward_terms"]``: ``progress`` (m along the route this step, +), ``lateral`` (|lateral
+        error| m, -), ``heading`` (|heading error| rad, -), ``effort`` (articulation command squared,
+        -), ``collision`` (1 on wall contact, -), ``off_route`` (1 on leaving the roadway, -),
+        ``goal`` (1 on reaching the goal, +).
+
+        **Termination**: wall contact (``info["collision"]``: either body's rectangle within half of
+        ``physics.wall_thickness`` of a wall line, tested after every sub-step; a crashed loader
+        stays put), goal reached (within ``task.goal_tolerance`` m of the route's end,
+        ``info["success"]``), or left the roadway (the articulation joint over
+        ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
+        **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed), or
+        stalled: less than 1 m of progress in ``task.stall_time`` s (15 s; ``info["stalled"]``).
+
+        **Info** (ground truth, SI units): ``lateral_error`` (m, left +), ``heading_error`` (rad),
+        ``progress`` (m), ``distance_to_goal`` (m along the route), ``collision``, ``success``,
+        ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
+        ``true_left_distance``/``true_left_angle``/``true_right_distance``/
+        ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
+        out of range), ``clearance`` (smallest distance from the loader's two rectangles to a wall line, m;
+        inf when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
+        ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
+        ``scenario`` (name), ``time`` (s).
+
+        **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
+        (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
+        ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
+        with the valid ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
+
+        All randomness comes from ``np_random``: the same seed gives identical observations,
+        rewards and infos.
+
+        **Version history**
+
+        - v0: the loader, lidar, detector features (tracked heading gate) and reward described here.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
@@ -140,7 +164,7 @@ class MineNavEnv(gym.Env):
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
         self._max_articulation = cfg.vehicle.max_articulation
-        edges = spaces.Box(-1.0, 1.0, (N_EDGE_OBS,), np.float32)
+        edges = spaces.Box(-1.0, 1.0, (EDGE_LAYOUT.size,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
         mode = cfg.observation
         self.observation_space = (
@@ -184,51 +208,36 @@ class MineNavEnv(gym.Env):
         )
         self._stall_mark = (self._s, 0.0)  # (progress, time) when progress last grew by 1 m
         self._detector.reset()
-        obs, info = self._observe()
-        info["reward_terms"] = dict.fromkeys(
-            ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal"), 0.0
-        )
+        sensed = self._sense()
+        obs = self._observe(sensed)
+        info = self._info(sensed, Outcome(self._world.collided, False, False), dict.fromkeys(REWARD_TERMS, 0.0), False)
         if self.render_mode == "human":
             self.render()
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        world = self._world
-        if world is None:
+        if self._world is None:
             raise RuntimeError("MineNav-v0: call reset() before step()")
         steer, speed = self._check_action(action)
-        cfg = self.config
         s_before = self._s
-        world.step(steer * self._max_rate, (speed + 1.0) * 0.5 * self._max_speed)
-        self._time += self._dt
-        obs, info = self._observe()
-        task = cfg.task
-        collision = world.collided
-        success = info["distance_to_goal"] <= task.goal_tolerance and not collision
-        off_route = abs(info["lateral_error"]) > task.max_route_deviation
-        progress, lateral, heading = self._s - s_before, abs(info["lateral_error"]), abs(info["heading_error"])
-        effort, hit, left, goal = steer * steer, float(collision), float(off_route and not collision), float(success)
-        w = cfg.reward
-        reward = (
-            w.progress * progress - w.lateral * lateral - w.heading * heading - w.effort * effort
-            - w.collision * hit - w.off_route * left + w.goal * goal
-        )  # fmt: skip
-        terms = {
-            "progress": progress, "lateral": lateral, "heading": heading, "effort": effort,
-            "collision": hit, "off_route": left, "goal": goal,
-        }  # fmt: skip
-        terminated = collision or success or off_route
-        if self._s >= self._stall_mark[0] + 1.0:
-            self._stall_mark = (self._s, self._time)
-        stalled = task.stall_time is not None and self._time - self._stall_mark[1] >= task.stall_time
-        truncated = not terminated and (self._time >= self._time_limit - 1e-9 or stalled)
-        info["success"] = info["is_success"] = success
-        info["off_route"], info["stalled"], info["reward_terms"] = off_route, stalled, terms
+        self._simulate(steer, speed)
+        sensed = self._sense()
+        obs = self._observe(sensed)
+        outcome = self._outcome(sensed)
+        terms = self._reward_terms(sensed, outcome, s_before, steer)
+        reward = self._reward(terms)
+        terminated = self._is_terminated(outcome)
+        stalled = self._is_stalled()
+        truncated = self._is_truncated(terminated, stalled)
+        info = self._info(sensed, outcome, terms, stalled)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
 
+    # ------------------------------------------------------------------ the step's stages
+
     def _check_action(self, action: Any) -> tuple[float, float]:
+        """The action as (steer, speed) in [-1, 1]; raises ``ValueError`` before anything moves."""
         if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":
             a0, a1 = action.tolist()
             if math.isfinite(a0) and math.isfinite(a1):
@@ -243,56 +252,101 @@ class MineNavEnv(gym.Env):
             raise ValueError(f"MineNav-v0: action must be finite, got {a.tolist()}")
         return float(np.clip(a[0], -1.0, 1.0)), float(np.clip(a[1], -1.0, 1.0))
 
-    # ------------------------------------------------------------------ observation
+    def _simulate(self, steer: float, speed: float) -> None:
+        """Physics: one control period with the articulation-rate and speed commands held."""
+        self._world.step(steer * self._max_rate, (speed + 1.0) * 0.5 * self._max_speed)
+        self._time += self._dt
 
-    def _observe(self) -> tuple[Any, dict[str, Any]]:
-        world = self._world
-        assert world is not None
-        sensed = world.sense(self.np_random, self._s)
+    def _sense(self) -> Sensed:
+        """The lidar scan and the ground truth at the new pose; the progress moves on."""
+        sensed = self._world.sense(self.np_random, self._s)
         self._last_scan = sensed.ranges
-        self._s = s = sensed.progress
-        command = world.next_command(s)
-        speed = world.speed
-        x, y, heading, rear_heading = world.pose
-        articulation = heading - rear_heading
+        self._s = sensed.progress
+        return sensed
+
+    def _observe(self, sensed: Sensed) -> Any:
+        """The observation of the configured mode from a sensed scan."""
+        world = self._world
         mode = self._mode
         obs: Any
         if mode is not ObservationMode.SCAN:
-            edges = np.empty(N_EDGE_OBS, dtype=np.float32)
-            edges[:N_FEATURES] = self._detector.features(sensed.ranges, rng=self.np_random)
-            # the detector's features lie in [-1, 1] already; np.clip would cost 5 us here
-            edges[N_FEATURES] = clamp(speed / self._max_speed, -1.0, 1.0)
-            edges[N_FEATURES + 1] = clamp(articulation / self._max_articulation, -1.0, 1.0)
-            edges[N_FEATURES + 2 :] = 0.0
-            edges[N_FEATURES + 2 + command] = 1.0
+            edges = np.empty(EDGE_LAYOUT.size, dtype=np.float32)
+            edges[DETECTOR_PART] = self._detector.features(sensed.ranges, rng=self.np_random)
+            # the detector's features lie in [-1, 1] already; np.clip would be slower than these two clamps
+            _, _, heading, rear_heading = world.pose
+            edges[_SPEED] = clamp(world.speed / self._max_speed, -1.0, 1.0)
+            edges[_ARTICULATION] = clamp((heading - rear_heading) / self._max_articulation, -1.0, 1.0)
+            edges[EDGE_LAYOUT.command] = 0.0
+            edges[_COMMAND + world.next_command(self._s)] = 1.0
             obs = edges
         if mode is not ObservationMode.EDGES:
             scan = sensed.scaled if self._groups is None else np.minimum.reduceat(sensed.scaled, self._groups)
             obs = scan if mode is ObservationMode.SCAN else {"edges": edges, "scan": scan}
+        return obs
+
+    def _outcome(self, sensed: Sensed) -> Outcome:
+        task, world = self.config.task, self._world
+        collision = world.collided
+        success = world.route_length - self._s <= task.goal_tolerance and not collision
+        return Outcome(collision, success, abs(sensed.lateral_error) > task.max_route_deviation)
+
+    def _reward_terms(self, sensed: Sensed, outcome: Outcome, s_before: float, steer: float) -> dict[str, float]:
+        """The unweighted reward terms of this step (see the class docstring), by name."""
+        return {
+            "progress": self._s - s_before, "lateral": abs(sensed.lateral_error),
+            "heading": abs(sensed.heading_error), "effort": steer * steer, "collision": float(outcome.collision),
+            "off_route": float(outcome.off_route and not outcome.collision), "goal": float(outcome.success),
+        }  # fmt: skip
+
+    def _reward(self, t: dict[str, float]) -> float:
+        w = self.config.reward
+        return (
+            w.progress * t["progress"] - w.lateral * t["lateral"] - w.heading * t["heading"]
+            - w.effort * t["effort"] - w.collision * t["collision"] - w.off_route * t["off_route"]
+            + w.goal * t["goal"]
+        )  # fmt: skip
+
+    def _is_terminated(self, outcome: Outcome) -> bool:
+        return outcome.collision or outcome.success or outcome.off_route
+
+    def _is_stalled(self) -> bool:
+        """Less than 1 m of progress in ``task.stall_time`` s (and the stall mark moves on)."""
+        if self._s >= self._stall_mark[0] + 1.0:
+            self._stall_mark = (self._s, self._time)
+        stall_time = self.config.task.stall_time
+        return stall_time is not None and self._time - self._stall_mark[1] >= stall_time
+
+    def _is_truncated(self, terminated: bool, stalled: bool) -> bool:
+        return not terminated and (self._time >= self._time_limit - 1e-9 or stalled)
+
+    def _info(self, sensed: Sensed, outcome: Outcome, terms: dict[str, float], stalled: bool) -> dict[str, Any]:
+        world = self._world
+        s = self._s
+        x, y, heading, rear_heading = world.pose
         left_d, left_a, right_d, right_a = sensed.true_walls
-        info = {
+        return {
             "lateral_error": sensed.lateral_error,
             "heading_error": sensed.heading_error,
             "progress": s,
             "distance_to_goal": max(0.0, world.route_length - s),
-            "collision": world.collided,
-            "success": False,
-            "is_success": False,
-            "off_route": False,
-            "stalled": False,
+            "collision": outcome.collision,
+            "success": outcome.success,
+            "is_success": outcome.success,
+            "off_route": outcome.off_route,
+            "stalled": stalled,
             "true_left_distance": left_d,
             "true_left_angle": left_a,
             "true_right_distance": right_d,
             "true_right_angle": right_a,
-            "route_command": int(command),
+            "route_command": int(world.next_command(s)),
             "clearance": world.clearance(),
-            "speed": speed,
-            "articulation": articulation,
+            "speed": world.speed,
+            "articulation": heading - rear_heading,
             "pose": (x, y, heading),
             "scenario": world.scenario.name,
             "time": self._time,
+            "reward_terms": terms,
         }
-        return obs, info
 
     # ------------------------------------------------------------------ helpers for agents and tools
 
@@ -333,4 +387,6 @@ class MineNavEnv(gym.Env):
         return state
 
 
-__all__ = ["N_EDGE_OBS", "Command", "MineNavEnv"]
+MineNavEnv.__doc__ = (MineNavEnv.__doc__ or "").replace("{edges_table}", EDGE_LAYOUT.table(indent="      "))
+
+__all__ = ["Command", "MineNavEnv", "Outcome"]

@@ -12,11 +12,13 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import mine_nav_env  # noqa: F401
 from agents import PIDFollower, PIDGains
+from agents.envs import make_vec_env
 from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
 from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
-from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, make_vec_env, train
-from agents.residual import PIDResidual, ResidualAgent, ResidualConfig
+from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, train
+from agents.residual import RESIDUAL_LAYOUT, PIDResidual, ResidualAgent, ResidualConfig
+from mine_nav_env import EDGE_LAYOUT as E
 
 
 def _drive(family: str, seed: int) -> tuple[dict, list[float]]:
@@ -38,7 +40,7 @@ def test_pid_completes_straight_and_turn_with_bounded_lateral_error(
 ) -> None:
     runs = [_drive(family, seed) for seed in range(5)]
     done = [lat for info, lat in runs if info["success"] and not info["collision"]]
-    assert len(done) >= min_successes, "the PID's target: >= 95 % on straight and turn scenes"
+    assert len(done) >= min_successes, f"at least {min_successes} of 5 episodes reach the goal"
     assert max(np.max(np.abs(lat)) for lat in done) < bound
 
 
@@ -51,12 +53,12 @@ def test_pid_gains_validate() -> None:
 
 def test_pid_holds_the_other_wall_when_one_edge_is_missing() -> None:
     pid = PIDFollower()
-    obs = np.zeros(16, dtype=np.float32)
-    obs[14] = 1.0  # command straight
-    obs[0], obs[1] = 1.0, 2.5 / 20  # left only, 2.5 m away = the default half width: no correction
+    obs = np.zeros(E.size, dtype=np.float32)
+    obs[E.command.start + 1] = 1.0  # command straight
+    obs[E.left_valid], obs[E.left_distance] = 1.0, 2.5 / 20  # left only, 2.5 m away = the default half width
     a = pid.act(obs)
     assert abs(a[0]) < 1e-6
-    obs[1] = 3.5 / 20  # left wall 1 m farther: the centre is to the left, steer left
+    obs[E.left_distance] = 3.5 / 20  # left wall 1 m farther: the centre is to the left, steer left
     pid.reset()
     assert pid.act(obs)[0] > 0
     assert pid.act(obs)[1] < 2 * pid.gains.cruise_speed / 4.0 - 1.0, "slows down with an edge missing"
@@ -91,21 +93,27 @@ def trained(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_short_ppo_run_improves_its_return(trained: Path) -> None:
     curve = json.loads((trained / "run" / "eval_curve.json").read_text())
     assert len(curve) >= 2
     assert curve[-1]["mean_return"] > curve[0]["mean_return"]
 
 
+@pytest.mark.slow
 def test_saved_policy_loads_and_acts(trained: Path) -> None:
     policy = load_policy(trained / "run" / "final")
-    assert policy.observation == "edges" and policy.obs_rms is not None
+    assert policy.observation == "edges" and policy.vecnormalize is not None
     env = gym.make("MineNav-v0", scenario=str(trained / "drift.yaml"))
     obs, _ = env.reset(seed=0)
+    rms, vn = policy.vecnormalize.obs_rms, policy.vecnormalize
+    expected = np.clip((obs - rms.mean) / np.sqrt(rms.var + vn.epsilon), -vn.clip_obs, vn.clip_obs)
+    np.testing.assert_array_equal(policy.normalize(obs), expected.astype(np.float32))
     act = policy.act(obs)
     assert act.shape == (2,) and np.all(np.abs(act) <= 1.0 + 1e-6)
 
 
+@pytest.mark.slow
 def test_resume_continues_the_step_count(trained: Path) -> None:
     ckpt = sorted((trained / "run" / "checkpoints").glob("ppo_*_steps.zip"))[-1]
     # SB3 names the statistics beside the checkpoint; put them where the loader looks
@@ -140,7 +148,7 @@ def test_bad_model_path_gives_clear_error(tmp_path: Path) -> None:
         load_policy(tmp_path)
     with zipfile.ZipFile(tmp_path / "model.zip", "w") as z:
         z.writestr("data", "{}")
-    with pytest.raises(PolicyFileError):
+    with pytest.raises(PolicyFileError, match=r"model\.zip"):
         load_policy(tmp_path / "model.zip")
 
 
@@ -176,7 +184,7 @@ def test_evaluate_on_a_scenario_file_writes_the_json(tmp_path: Path) -> None:
 
 
 def test_evaluate_rejects_unknown_family(capsys) -> None:
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="2"):
         evaluate_main(["--controller", "pid", "--scenarios", "moon"])
     assert "unknown scenario families" in capsys.readouterr().err
 
@@ -190,17 +198,19 @@ def test_dagger_config_validates() -> None:
         DaggerConfig(oracle_look_ahead=0.0)
 
 
+@pytest.mark.slow
 def test_residual_dagger_fits_the_oracles_steering_corrections() -> None:
     residual = ResidualConfig()
     venv = VecNormalize(make_vec_env("turn", "edges", 1, 0, subprocess=False, residual=residual))
     model = make_model(venv, PPOConfig(), seed=0)
     config = DaggerConfig(iterations=2, steps_per_iteration=2000, epochs=20)
     history, (x, y) = pretrain(model, venv, "turn", "edges", config, 0, False, residual)
-    assert x.shape == (4000, 23) and np.all(y[:, 1] == 0.0) and np.abs(y[:, 0]).max() > 0.1
+    assert x.shape == (4000, RESIDUAL_LAYOUT.size) and np.all(y[:, 1] == 0.0) and np.abs(y[:, 0]).max() > 0.1
     assert history[-1]["loss"] < 0.2 * np.mean(y**2), "the fit explains most of the corrections"
     assert model.policy.log_std.detach().mean().item() == pytest.approx(residual.log_std)
 
 
+@pytest.mark.slow
 def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> None:
     (tmp_path / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
     scenario = str(tmp_path / "drift.yaml")
@@ -276,10 +286,10 @@ def test_zero_residual_drives_exactly_like_the_pid() -> None:
 
 def test_residual_moves_the_pid_action_by_scale_and_clips() -> None:
     agent = ResidualAgent(PIDFollower(), ResidualConfig(scale=0.5))
-    obs = np.zeros(16, dtype=np.float32)
-    obs[[0, 3, 14]] = 1.0
-    obs[[1, 4]] = 2.5 / 20  # centred between both walls: the PID steers straight
-    pid_action = agent.observe(obs)[16:18]
+    obs = np.zeros(E.size, dtype=np.float32)
+    obs[[E.left_valid, E.right_valid, E.command.start + 1]] = 1.0
+    obs[[E.left_distance, E.right_distance]] = 2.5 / 20  # centred between both walls: the PID steers straight
+    pid_action = agent.observe(obs)[RESIDUAL_LAYOUT.pid_action]
     np.testing.assert_allclose(agent.action(np.array([0.4, -0.2])), np.clip(pid_action + np.array([0.2, -0.1]), -1, 1))
     assert np.all(agent.action(np.array([1.0, 1.0]) * 10) <= 1.0)
 
@@ -301,6 +311,7 @@ def test_residual_wrapper_rejects_bad_input() -> None:
     assert env.unwrapped._world.pose == pose
 
 
+@pytest.mark.slow
 def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
     """Within the critic warm-up the residual stays zero: the saved policy drives as the PID does,
     and every evaluation, replaying the same episodes, scores the same."""
@@ -364,7 +375,8 @@ def test_oracle_teacher_drives_the_oracle_and_labels_only_roadway_following() ->
     """The teacher's expert residual, through the PID, is the oracle's action: driving it retraces
     the oracle's own path. Its labels are zero in junction manoeuvres and on the speed channel."""
     from agents import OracleFollower
-    from agents.imitation import OracleLabels, _OracleResidualTeacher
+    from agents.envs import OracleLabels
+    from agents.imitation import _OracleResidualTeacher
 
     cfg = ResidualConfig(scale=0.5)
     plain = gym.make("MineNav-v0", scenario="intersection")
@@ -379,7 +391,7 @@ def test_oracle_teacher_drives_the_oracle_and_labels_only_roadway_following() ->
         teacher.oracle = winfo["oracle_action"][None]
         _, label, exact = teacher.label(wobs[None])
         labels.append(label[0])
-        planning.append(wobs[18] > 0.5 or wobs[14] < 0.5)
+        planning.append(wobs[RESIDUAL_LAYOUT.plan] > 0.5 or wobs[RESIDUAL_LAYOUT.command.start + 1] < 0.5)
         obs, _, term, trunc, info = plain.step(oracle.act_info(obs, info))
         wobs, _, wterm, wtrunc, winfo = wrapped.step(exact[0])
         np.testing.assert_allclose(winfo["pose"], info["pose"], atol=1e-4)
@@ -416,5 +428,5 @@ def test_train_cli_picks_the_policy_by_observation() -> None:
     assert cli.parse([]).policy == "residual"
     assert cli.parse(["--observation", "scan"]).policy == "dagger"
     assert cli.parse(["--policy", "scratch"]).policy == "scratch"
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="2"):
         cli.parse(["--observation", "scan", "--policy", "residual"])

@@ -143,21 +143,24 @@ def test_bad_input_raises_clear_errors() -> None:
         detect(np.ones(10), a, rng="seed")
 
 
-def test_same_seed_same_output_and_batch_matches() -> None:
+def test_same_seed_same_output_and_batch_matches_single_detection() -> None:
     rng = np.random.default_rng(5)
-    scans = np.stack([corridor_scan(2.0 + 0.1 * i, 2.5, 0.02 * i, sigma=0.02, rng=rng)[0] for i in range(6)])
+    # range noise as wide as the inlier band: RANSAC's draws matter, so the batch must use the
+    # very seeds that a single call with ``rng=int(seeds[i])`` uses
+    scans = np.stack([corridor_scan(2.0 + 0.1 * i, 2.5, 0.02 * i, sigma=0.08, rng=rng)[0] for i in range(6)])
     a = corridor_scan(2, 2, 0)[1]
     x, y = detect(scans[0], a, rng=42), detect(scans[0], a, rng=42)
     np.testing.assert_array_equal(x.lines, y.lines)
     batch = detect_batch(scans, a, rng=7)
-    seeds = np.random.default_rng(7).integers(1, 2**63 - 1, size=6, dtype=np.int64)
+    assert len(np.unique(batch.seeds)) == 6
     for i in range(6):
-        single = detect(scans[i], a, rng=np.random.default_rng(0))  # only to touch the path
-        assert single.left is not None
-        np.testing.assert_array_equal(batch[i].lines, batch.lines[i])
-        np.testing.assert_allclose(batch[i].left.distance, 2.0 + 0.1 * i, atol=0.02)
-    assert batch.features().shape == (6, 11)
-    assert len(seeds) == 6
+        single = detect(scans[i], a, rng=int(batch.seeds[i]))
+        np.testing.assert_array_equal(batch[i].lines, single.lines)
+        np.testing.assert_array_equal(batch[i].labels, single.labels)
+        np.testing.assert_allclose(single.left.distance, 2.0 + 0.1 * i, atol=0.05)
+    others = [detect(scans[i], a, rng=int(batch.seeds[i]) + 1).lines for i in range(6)]
+    assert any(not np.array_equal(o, batch[i].lines) for i, o in enumerate(others)), "the seeds matter here"
+    np.testing.assert_array_equal(batch.features(), np.stack([batch[i].features() for i in range(6)]))
 
 
 def test_edge_detector_matches_function_and_ros_style() -> None:

@@ -7,7 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
-from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.env_checker import check_env, data_equivalence
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -15,6 +15,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import mine_nav_env
 from agents import OracleFollower
+from mine_nav_env import EDGE_LAYOUT as E
 from mine_nav_env import FAMILIES, MineNavEnv, Scenario
 
 STRAIGHT_FILE = {
@@ -48,26 +49,26 @@ def test_spaces() -> None:
     assert env.action_space.shape == (2,)
 
 
-def _rollout(env: gym.Env, seed: int, n: int = 40) -> list[np.ndarray]:
-    obs, _ = env.reset(seed=seed)
-    out = [obs]
+def _rollout(env: gym.Env, seed: int, n: int = 40) -> list[tuple]:
+    """Every observation, reward, terminated, truncated and info of a random-action drive with resets."""
+    obs, info = env.reset(seed=seed)
+    out: list[tuple] = [(obs, info)]
     act_rng = np.random.default_rng(123)
     for _ in range(n):
-        obs, _, term, trunc, _ = env.step(act_rng.uniform(-1, 1, 2).astype(np.float32))
-        out.append(obs)
-        if term or trunc:
-            obs, _ = env.reset()
-            out.append(obs)
+        step = env.step(act_rng.uniform(-1, 1, 2).astype(np.float32))
+        out.append(step)
+        if step[2] or step[3]:
+            out.append(env.reset())
     return out
 
 
-@pytest.mark.parametrize("observation", ["edges", "scan"])
+@pytest.mark.parametrize("observation", ["edges", "scan", "both"])
 def test_same_seed_bitwise_identical(observation: str) -> None:
     a = _rollout(MineNavEnv(observation=observation, scenario="mixed"), 5)
     b = _rollout(MineNavEnv(observation=observation, scenario="mixed"), 5)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert len(a) == len(b) and all(data_equivalence(x, y, exact=True) for x, y in zip(a, b, strict=True))
     c = _rollout(MineNavEnv(observation=observation, scenario="mixed"), 6)
-    assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=False))
+    assert not all(data_equivalence(x, y) for x, y in zip(a, c, strict=False)), "another seed, another drive"
 
 
 def test_pickle_round_trip_continues_the_episode() -> None:
@@ -83,6 +84,7 @@ def test_pickle_round_trip_continues_the_episode() -> None:
         assert r1 == pytest.approx(r2, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_async_vector_env_and_subproc() -> None:
     venv = gym.make_vec("MineNav-v0", num_envs=2, vectorization_mode="async", scenario="straight")
     obs, _ = venv.reset(seed=0)
@@ -153,8 +155,9 @@ def test_info_ground_truth_and_goal(drift_file: Path) -> None:
     assert info["true_left_distance"] == pytest.approx(2.5) and info["true_right_distance"] == pytest.approx(2.5)
     assert info["true_left_angle"] == pytest.approx(0.0, abs=1e-9)
     assert info["clearance"] == pytest.approx(2.5 - 2.7 / 2, abs=1e-6), "centred 2.7 m loader in a 5 m drift"
-    assert obs[0] == 1.0 and obs[3] == 1.0, "both edges detected"
-    assert obs[1] * 20 == pytest.approx(2.5, abs=0.05) and obs[4] * 20 == pytest.approx(2.5, abs=0.05)
+    assert obs[E.left_valid] == 1.0 and obs[E.right_valid] == 1.0, "both edges detected"
+    assert obs[E.left_distance] * 20 == pytest.approx(2.5, abs=0.05)
+    assert obs[E.right_distance] * 20 == pytest.approx(2.5, abs=0.05)
     total = 0.0
     for _ in range(400):
         obs, _r, term, trunc, info = env.step(np.array([0.0, 1.0], dtype=np.float32))
@@ -240,9 +243,9 @@ def test_tracked_gate_keeps_both_edges_through_a_tight_turn(gate: str) -> None:
     while True:
         obs, _, term, trunc, info = env.step(oracle.act_info(obs, info))
         if 20.0 < info["progress"] < 20.0 + 8.0 * math.radians(100.0):  # on the arc
-            both.append(obs[0] > 0.5 and obs[3] > 0.5)
-            if obs[0] > 0.5:
-                angle_error.append(abs(obs[2] * math.pi / 2 - info["true_left_angle"]))
+            both.append(obs[E.left_valid] > 0.5 and obs[E.right_valid] > 0.5)
+            if obs[E.left_valid] > 0.5:
+                angle_error.append(abs(obs[E.left_angle] * math.pi / 2 - info["true_left_angle"]))
         if term or trunc:
             break
     assert info["success"]

@@ -150,9 +150,15 @@ def test_dropouts_and_dust() -> None:
 
 
 @pytest.mark.parametrize(
-    "bad",
-    [dict(fov_deg=0.0), dict(resolution_deg=-1.0), dict(range_max=math.inf), dict(dust_prob=1.5), dict(range_min=30.0)],
+    ("bad", "message"),
+    [
+        (dict(fov_deg=0.0), r"fov_deg must lie in \[1.0, 360.0\]"),
+        (dict(resolution_deg=-1.0), "resolution_deg must be a finite number > 0"),
+        (dict(range_max=math.inf), "range_max must be a finite number > 0"),
+        (dict(dust_prob=1.5), r"dust_prob must lie in \[0.0, 1.0\]"),
+        (dict(range_min=30.0), "range_min must be < range_max"),
+    ],
 )
-def test_bad_lidar_config_raises(bad: dict) -> None:
-    with pytest.raises(ValueError):
+def test_bad_lidar_config_raises(bad: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
         LidarConfig(**bad)

@@ -18,6 +18,7 @@ def killian() -> Path:
     return Path(rtbdata.__file__).parent / "data" / "killian.g2o.zip"
 
 
+@pytest.mark.slow
 def test_reads_the_killian_g2o(killian: Path) -> None:
     log = read_log(killian)
     assert log.format.value == "g2o" and log.skipped == 0
@@ -29,6 +30,7 @@ def test_reads_the_killian_g2o(killian: Path) -> None:
     assert s.pose == pytest.approx((1.96, 37.867, -2.01239))  # the VERTEX_SE2 before it
 
 
+@pytest.mark.slow
 def test_replay_on_killian_is_consistent_in_the_world_frame(killian: Path, tmp_path: Path) -> None:
     out = replay_main(
         [
@@ -174,6 +176,7 @@ def test_ros1_bag_of_laser_scans(tmp_path: Path) -> None:
     np.testing.assert_allclose(log.scans[0].angles, a, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_replay_video(tmp_path: Path) -> None:
     r, a = corridor_scan(2.0, 3.0, 0.0)
     scans = [Scan(r, a, float(i), (0.5 * i, 0.0, 0.0), 20.0) for i in range(6)]

@@ -90,7 +90,7 @@ def test_missing_file_and_bad_syntax(tmp_path: Path) -> None:
 def test_yaml_is_safe_loaded(tmp_path: Path) -> None:
     p = tmp_path / "evil.yaml"
     p.write_text("!!python/object/apply:os.system ['echo hi']\n")
-    with pytest.raises(ScenarioError):
+    with pytest.raises(ScenarioError, match=r"evil\.yaml: not valid YAML"):
         load_scenario(p)
 
 

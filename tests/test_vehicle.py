@@ -122,3 +122,27 @@ def test_bad_vehicle_config() -> None:
         VehicleConfig(front_mass=-1.0)
     with pytest.raises(ValueError, match="axles"):
         VehicleConfig(front_axle_to_joint=5.0)
+
+
+def test_chipmunk_adapter_matches_pymunk() -> None:
+    """The vehicle reaches into pymunk's internals through one adapter: every name it needs exists,
+    and reading and writing through it agrees with pymunk's public API. A pymunk release that
+    changes those internals fails here, by name."""
+    from mine_nav_env.sim import chipmunk
+
+    assert chipmunk.missing() == [], f"pymunk {pymunk.version} changed the internals the vehicle uses"
+    space = pymunk.Space()
+    body = pymunk.Body(2.0, 3.0)
+    space.add(body)
+    cp, h = chipmunk.lib, chipmunk.body(body)
+    cp.cpBodySetPosition(h, (1.5, -2.0))
+    cp.cpBodySetAngle(h, 0.3)
+    assert tuple(body.position) == (1.5, -2.0) and body.angle == 0.3
+    body.angular_velocity = 0.7
+    assert cp.cpBodyGetAngularVelocity(h) == 0.7
+    body.velocity = (1.0, 0.0)
+    cp.cpSpaceStep(chipmunk.space(space), 0.5)
+    assert body.position.x == pytest.approx(2.0) and body.angle == pytest.approx(0.65)
+    motor = pymunk.SimpleMotor(body, space.static_body, 0.0)
+    cp.cpSimpleMotorSetRate(chipmunk.constraint(motor), 1.25)
+    assert motor.rate == 1.25

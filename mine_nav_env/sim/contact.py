@@ -1,7 +1,7 @@
 """Exact wall contact and clearance of the loader's two bodies, on a uniform grid of the walls.
 
 Contact ends an episode, so the walls never need to push back: instead of thousands of pymunk
-segment shapes (about 15 us each to create from Python), each body's rectangle is tested exactly
+segment shapes (slow to create from Python, and streamed in as the loader moves), each body's rectangle is tested exactly
 against the wall segments near it, after every physics sub-step. A segment is looked up through
 a uniform grid built once per roadway, so the cost does not grow with the roadway's length.
 """

@@ -9,7 +9,7 @@ import numpy as np
 
 
 def clamp(x: float, lo: float, hi: float) -> float:
-    """x limited to [lo, hi] (for Python floats in hot paths: 10x faster than max(lo, min(hi, x)))."""
+    """x limited to [lo, hi] (for Python floats in hot paths, where it beats max(lo, min(hi, x)))."""
     return lo if x < lo else hi if x > hi else x
 
 

@@ -15,12 +15,12 @@ from enum import StrEnum
 import numba
 import numpy as np
 
-from detector._options import build, enum_value, in_range, positive
-from detector._random import _normal_tail
-from detector._random import normal as _normal
-from detector._random import normal_from_bits as _normal_from_bits
-from detector._random import uniform as _uniform
-from detector._random import xorshift as _xorshift
+from mine_nav_common.options import build, enum_value, in_range, positive
+from mine_nav_common.streams import normal as _normal
+from mine_nav_common.streams import normal_from_bits as _normal_from_bits
+from mine_nav_common.streams import normal_tail as _normal_tail
+from mine_nav_common.streams import uniform as _uniform
+from mine_nav_common.streams import xorshift as _xorshift
 
 
 class LidarPreset(StrEnum):
@@ -218,7 +218,7 @@ def _noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax):
     state = np.empty(1, dtype=np.uint64)
     state[0] = np.uint64(seed) | np.uint64(1)
     if sigma > 0.0 and dust_p == 0.0 and drop_p == 0.0:
-        # the default model, Gaussian noise only: the state stays in a register (2x faster)
+        # the default model, Gaussian noise only: the state stays in a register (measured faster)
         x = state[0]
         for k in range(ranges.shape[0]):
             r = ranges[k]
@@ -244,7 +244,7 @@ def _noise(ranges, seed, sigma, dust_p, drop_p, rmin, rmax):
 
 
 def noise_seed(rng: np.random.Generator | int) -> int:
-    """One raw 64-bit draw from the generator (5x cheaper than Generator.integers), or the int."""
+    """One raw 64-bit draw from the generator (cheaper than Generator.integers), or the int."""
     return rng.bit_generator.random_raw() >> 1 if isinstance(rng, np.random.Generator) else int(rng)
 
 

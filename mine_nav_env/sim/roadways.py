@@ -21,7 +21,7 @@ import yaml
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
-from detector._options import build, enum_value, in_range, positive
+from mine_nav_common.options import build, enum_value, in_range, positive
 
 from .geometry import cumulative_length, point_segment_distance, polylines_to_segments, resample, segments_intersect
 
@@ -309,6 +309,11 @@ class _Builder:
 
     rng: np.random.Generator
     width: float
+    """Width of the drift being laid, m."""
+    branch_length: float = 15.0
+    """Length of the side branches not taken, m."""
+    turn_widening: float = 2.0
+    """Extra mined-out width on both sides along a junction turn, m."""
     pts: list[tuple[float, float]] = field(default_factory=list)
     heading: float = 0.0
     areas: list[Polygon] = field(default_factory=list)
@@ -446,9 +451,6 @@ class _Builder:
             walls, route, (float(route[0, 0]), float(route[0, 1]), h), junctions, roughness, name, self.width
         )
 
-    branch_length: float = 15.0
-    turn_widening: float = 2.0
-
 
 @numba.njit(cache=True)
 def _comes_near_itself(pts: np.ndarray, s: np.ndarray, apart: float, near: float) -> bool:
@@ -499,6 +501,71 @@ def _chamber(b: _Builder, rng: np.random.Generator) -> None:
     b.chamber(float(rng.uniform(10.0, 25.0)), float(rng.uniform(20.0, 40.0)), int(rng.integers(2, 5)))
 
 
+def _lay_straight(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(float(rng.uniform(*cfg.straight_length)))
+
+
+def _lay_turn(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig | None = None, lead: float = 20.0) -> None:
+    b.straight(lead)
+    b.arc(float(rng.uniform(8.0, 15.0)), _turn_angle(rng))
+
+
+def _lay_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(8.0)
+    _intersection(b, rng)
+
+
+def _lay_multi_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(8.0)
+    for k in range(int(rng.integers(3, 5))):
+        _intersection(b, rng, kind="cross" if k % 2 else "side_t")
+        b.straight(float(rng.uniform(8.0, 20.0)))
+
+
+def _lay_irregular(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(8.0)
+    _irregular(b, rng)
+
+
+def _lay_stope(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(10.0)
+    _chamber(b, rng)
+
+
+# the pieces of a mixed roadway, each with its probability
+_MIXED_PIECES: dict[str, tuple[float, Callable[[_Builder, np.random.Generator], None]]] = {
+    "straight": (0.2, lambda b, rng: b.straight(float(rng.uniform(15.0, 35.0)))),
+    "turn": (0.25, lambda b, rng: _lay_turn(b, rng, lead=5.0)),
+    "intersection": (0.3, _intersection),
+    "irregular": (0.15, _irregular),
+    "stope": (0.1, _chamber),
+}
+
+
+def _lay_mixed(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(10.0)
+    names = list(_MIXED_PIECES)
+    weights = [p for p, _ in _MIXED_PIECES.values()]
+    for _piece in range(int(rng.integers(3, 6))):
+        _MIXED_PIECES[str(rng.choice(names, p=weights))][1](b, rng)
+        b.straight(5.0)
+
+
+LayoutFn = Callable[[_Builder, np.random.Generator, RoadwayConfig], None]
+"""Lays one family's roadway with the builder, drawing from the generator."""
+
+LAYOUTS: dict[Family, LayoutFn] = {
+    Family.STRAIGHT: _lay_straight,
+    Family.TURN: _lay_turn,
+    Family.INTERSECTION: _lay_intersection,
+    Family.MULTI_INTERSECTION: _lay_multi_intersection,
+    Family.IRREGULAR_INTERSECTION: _lay_irregular,
+    Family.STOPE: _lay_stope,
+    Family.MIXED: _lay_mixed,
+}
+"""Each family's layout function: a new family is an entry here (and a ``Family`` member)."""
+
+
 def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConfig | Mapping | None = None) -> Scenario:
     """Generate a scenario of a built-in family, reproducibly from ``rng``."""
     fam = enum_value(Family, family, "scenario family")
@@ -506,45 +573,8 @@ def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConf
     for _ in range(50):
         width = float(rng.uniform(4.0, 7.0)) if cfg.random_width else cfg.width
         b = _Builder(rng, width, branch_length=cfg.branch_length, turn_widening=cfg.turn_widening)
-        lo, hi = cfg.straight_length
         try:
-            if fam is Family.STRAIGHT:
-                b.straight(float(rng.uniform(lo, hi)))
-            elif fam is Family.TURN:
-                b.straight(20.0)
-                b.arc(float(rng.uniform(8.0, 15.0)), _turn_angle(rng))
-            elif fam is Family.INTERSECTION:
-                b.straight(8.0)
-                _intersection(b, rng)
-            elif fam is Family.MULTI_INTERSECTION:
-                b.straight(8.0)
-                for k in range(int(rng.integers(3, 5))):
-                    _intersection(b, rng, kind="cross" if k % 2 else "side_t")
-                    b.straight(float(rng.uniform(8.0, 20.0)))
-            elif fam is Family.IRREGULAR_INTERSECTION:
-                b.straight(8.0)
-                _irregular(b, rng)
-            elif fam is Family.STOPE:
-                b.straight(10.0)
-                _chamber(b, rng)
-            else:
-                b.straight(10.0)
-                for _piece in range(int(rng.integers(3, 6))):
-                    kind = rng.choice(
-                        ["straight", "turn", "intersection", "irregular", "stope"], p=[0.2, 0.25, 0.3, 0.15, 0.1]
-                    )
-                    if kind == "straight":
-                        b.straight(float(rng.uniform(15.0, 35.0)))
-                    elif kind == "turn":
-                        b.straight(5.0)
-                        b.arc(float(rng.uniform(8.0, 15.0)), _turn_angle(rng))
-                    elif kind == "intersection":
-                        _intersection(b, rng)
-                    elif kind == "irregular":
-                        _irregular(b, rng)
-                    else:
-                        _chamber(b, rng)
-                    b.straight(5.0)
+            LAYOUTS[fam](b, rng, cfg)
             rough = (
                 Roughness(cfg.roughness, cfg.correlation_length, int(rng.integers(2**31)))
                 if cfg.roughness > 0

@@ -14,10 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
-from pymunk._chipmunk_cffi import lib as _cp
 
-from detector._options import positive
+from mine_nav_common.options import positive
 
+from . import chipmunk
+from .chipmunk import lib as _cp
 from .geometry import clamp
 
 GRAVITY = 9.81  # m/s^2
@@ -154,16 +155,16 @@ class ArticulatedVehicle:
         self._drive = (0.0, 0.0)  # force on each axle along its body, N
         self._max_rate = c.max_articulation_rate
         self._front_axle, self._rear_axle = (self._l1, 0.0), (-self._l2, 0.0)
-        # Hot path: pymunk's public accessors cost ~1.5 us each here (Vec2d, checks), so the
-        # per-sub-step code calls the same chipmunk functions they wrap directly.
+        # Hot path: the per-sub-step code calls the Chipmunk functions that pymunk's public
+        # accessors wrap, through the ``chipmunk`` adapter (the accessors' Vec2d and checks cost more).
         self._bind()
         self._lay_rails()
 
     def _bind(self) -> None:
-        self._hf, self._hr = self.front._body, self.rear._body
-        self._hrails = [rail._body for rail in self._rails]
-        self._hsteer = self.steer._constraint
-        self._hspace = self.front.space._space
+        self._hf, self._hr = chipmunk.body(self.front), chipmunk.body(self.rear)
+        self._hrails = [chipmunk.body(rail) for rail in self._rails]
+        self._hsteer = chipmunk.constraint(self.steer)
+        self._hspace = chipmunk.space(self.front.space)
 
     # pickling (pymunk pickles the bodies and constraints; the raw chipmunk handles are re-bound)
     def __getstate__(self) -> dict:

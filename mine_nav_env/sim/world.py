@@ -11,7 +11,7 @@ import numba
 import numpy as np
 import pymunk
 
-from detector._options import positive
+from mine_nav_common.options import positive
 
 from . import lidar
 from .contact import ContactModel
@@ -43,7 +43,7 @@ class PhysicsConfig:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _wall_truth(segs, sx, sy, sth, range_max):
+def wall_truth(segs, sx, sy, sth, range_max):
     """Distance and angle of the walls hit by the beams at +90 deg (left) and -90 deg (right)
     in the sensor frame: (left d, left angle, right d, right angle), m and rad, NaN for none."""
     c, s = math.cos(sth), math.sin(sth)
@@ -98,7 +98,7 @@ def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab,
     for k in range(ranges.shape[0]):
         scaled[k] = ranges[k] / rmax
     progress, lateral, tangent, _ = project_on_route(x, y, route, route_s, s_hint, 30.0)
-    ld, la, rd, ra = _wall_truth(nominal, sx, sy, sth, rmax)
+    ld, la, rd, ra = wall_truth(nominal, sx, sy, sth, rmax)
     return sx, sy, sth, progress, lateral, wrap_angle(af - tangent), ld, la, rd, ra
 
 

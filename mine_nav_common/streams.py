@@ -43,7 +43,7 @@ _INV_2_40 = 1.0 / 1099511627776.0
 
 
 @numba.njit(cache=True)
-def _normal_tail(state: np.ndarray) -> float:
+def normal_tail(state: np.ndarray) -> float:
     """Z conditioned on Z > _TAIL (Marsaglia's exponential rejection, exact)."""
     while True:
         x = -np.log(1.0 - uniform(state)) / _TAIL
@@ -55,7 +55,7 @@ def _normal_tail(state: np.ndarray) -> float:
 @numba.njit(cache=True, inline="always")
 def normal_from_bits(u: np.uint64) -> tuple[float, float]:
     """The inverse-CDF part of ``normal`` for 64 random bits: (z, 0.0), or (nan, +-1.0) when
-    the bits fall in a tail, which must then be drawn by ``_normal_tail`` with that sign."""
+    the bits fall in a tail, which must then be drawn by ``normal_tail`` with that sign."""
     x = float(u >> np.uint64(52)) + float((u >> np.uint64(12)) & np.uint64(0xFFFFFFFFFF)) * _INV_2_40 - 0.5
     if x < _K:
         return np.nan, -1.0
@@ -75,4 +75,4 @@ def normal(state: np.ndarray) -> float:
     interpolated part is below 1e-4.
     """
     z, tail = normal_from_bits(next_u64(state))
-    return z if tail == 0.0 else tail * _normal_tail(state)
+    return z if tail == 0.0 else tail * normal_tail(state)

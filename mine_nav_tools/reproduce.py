@@ -1,13 +1,14 @@
 """Reproduce Bi, Duan & Ren (2020), Tables 1-3, on the simulator's six scene families.
 
-    python -m detector.reproduce [--sweep] [--json PATH] [--plots DIR] [--frames N] [--poses N]
+    python -m mine_nav_tools.reproduce [--sweep] [--json PATH] [--plots DIR] [--frames N] [--poses N]
 
 Each scene is one fixed-seed roadway with the scanner at a representative pose; its figures
 are the mean over ``--frames`` LMS111-like noise draws. Beyond the paper: errors against the
 simulator's true walls and the detection rate over ``--poses`` random poses per family.
 
-This is tooling: it uses ``mine_nav_env`` to make scans. The detector itself (``detect``)
-knows nothing of the simulator.
+Tooling above both packages: the simulator (``mine_nav_env.sim``) makes the scans, the detector
+(``detector``, which knows nothing of any simulator) reads them. The paper's published figures
+ship with this package (``data/bi2020_tables.json``, with their source) or come from ``--paper``.
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import detect
-from .config import DetectorConfig
+from detector import DetectorConfig, detect
+from mine_nav_env.sim.lidar import LidarConfig, scan
+from mine_nav_env.sim.roadways import RoadwayConfig, generate
+from mine_nav_env.sim.world import wall_truth
 
 SCENES = {  # paper label -> family; the pose is placed by ``_representative_s``
     "a": "straight",
@@ -34,7 +37,7 @@ SCENES = {  # paper label -> family; the pose is placed by ``_representative_s``
 }
 SCENE_SEED = 2020
 SCENE_ROUGHNESS = 0.02  # m: smooth-blasted walls for the paper's tables; the sweep varies it
-TABLES = Path(__file__).resolve().parents[2] / "shared" / "reference" / "bi2020_tables.json"
+TABLES = Path(__file__).resolve().parent / "data" / "bi2020_tables.json"  # the paper's figures, with their source
 
 
 @dataclass
@@ -73,9 +76,6 @@ class SceneScanner:
     """Scans of one scenario from chosen poses, with the true walls at +-90 deg."""
 
     def __init__(self, family: str, seed: int, roughness: float = SCENE_ROUGHNESS) -> None:
-        from mine_nav_env.sim.lidar import LidarConfig
-        from mine_nav_env.sim.roadways import RoadwayConfig, generate
-
         self.family = family
         self.scenario = generate(family, np.random.default_rng(seed), RoadwayConfig(roughness=roughness))
         self.segments = self.scenario.wall_segments()
@@ -83,12 +83,9 @@ class SceneScanner:
         self.lidar = LidarConfig()
 
     def frame(self, pose: tuple[float, float, float], rng: np.random.Generator, lidar=None) -> Frame:
-        from mine_nav_env.sim.lidar import scan
-        from mine_nav_env.sim.world import _wall_truth
-
         cfg = lidar or self.lidar
         ranges = scan(self.segments, pose, cfg, rng)
-        truth = _wall_truth(self.nominal, pose[0], pose[1], pose[2], cfg.range_max)
+        truth = wall_truth(self.nominal, pose[0], pose[1], pose[2], cfg.range_max)
         return Frame(ranges, cfg.angles, truth)
 
 
@@ -173,8 +170,6 @@ def sweep(frames: int, seed: int) -> dict:
 
     Each value is the mean over the straight, turn and intersection scenes.
     """
-    from mine_nav_env.sim.lidar import LidarConfig
-
     base = [SceneScanner(SCENES[k], SCENE_SEED) for k in "abc"]
     out: dict[str, list] = {name: [] for name in SWEEP}
     for name, values in SWEEP.items():
@@ -266,12 +261,15 @@ def plot_sweep(data: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _paper() -> dict | None:
-    return json.loads(TABLES.read_text()) if TABLES.exists() else None
+def _paper(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise SystemExit(f"error: cannot read the paper's tables from {path}: {exc}") from None
 
 
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m detector.reproduce", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.reproduce", description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=50, help="noise draws per scene (default 50)")
     ap.add_argument(
         "--poses", type=int, default=200, help="random poses per family for the detection rate (default 200)"
@@ -280,14 +278,15 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--sweep", action="store_true", help="also sweep noise, dust and angular step")
     ap.add_argument("--json", type=Path, help="write every figure to this JSON file")
     ap.add_argument("--plots", type=Path, help="write Fig. 3-like plots to this directory")
+    ap.add_argument("--paper", type=Path, default=TABLES, help="the paper's tables as JSON (default: the shipped copy)")
     args = ap.parse_args(argv)
     for name in ("frames", "poses"):
         if getattr(args, name) < 1:
             ap.error(f"--{name} must be >= 1")
-    paper = _paper()
-    t1 = paper["table1_reliability_percent"] if paper else {}
-    t2 = paper["table2_solve_time_ms"] if paper else {}
-    t3 = paper["table3_reliability_by_angular_step_percent"] if paper else {}
+    paper = _paper(args.paper)
+    t1 = paper["table1_reliability_percent"]
+    t2 = paper["table2_solve_time_ms"]
+    t3 = paper["table3_reliability_by_angular_step_percent"]
 
     scanners = {k: SceneScanner(fam, SCENE_SEED) for k, fam in SCENES.items()}
     results: dict = {"scenes": {}, "config": vars(DetectorConfig()) | {}}

@@ -1,0 +1,140 @@
+"""Frozen config dataclasses: built from user mappings and command lines, with clear errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from enum import Enum
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def build(cls: type[T], options: Mapping[str, Any] | T | None, what: str | None = None) -> T:
+    """Return ``cls(**options)``; unknown keys raise ``ValueError`` listing the valid ones.
+
+    ``options`` may already be an instance of ``cls`` (returned as is) or ``None`` (defaults).
+    """
+    if options is None:
+        return cls()
+    if isinstance(options, cls):
+        return options
+    if not isinstance(options, Mapping):
+        raise TypeError(f"{what or cls.__name__}: expected a mapping or {cls.__name__}, got {type(options).__name__}")
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    unknown = sorted(set(options) - set(names))
+    if unknown:
+        raise ValueError(f"{what or cls.__name__}: unknown option(s) {unknown}; valid options: {names}")
+    return cls(**options)
+
+
+def positive(owner: object, *names: str, allow_zero: bool = False) -> None:
+    """Raise ``ValueError`` unless every named field is a finite number > 0 (or >= 0)."""
+    for name in names:
+        value = getattr(owner, name)
+        ok = isinstance(value, (int, float)) and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+        if not ok:
+            bound = ">= 0" if allow_zero else "> 0"
+            raise ValueError(f"{type(owner).__name__}.{name} must be a finite number {bound}, got {value!r}")
+
+
+def in_range(owner: object, name: str, lo: float, hi: float) -> None:
+    """Raise ``ValueError`` unless the named field lies in the closed interval [lo, hi]."""
+    value = getattr(owner, name)
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+        raise ValueError(f"{type(owner).__name__}.{name} must lie in [{lo}, {hi}], got {value!r}")
+
+
+def enum_value(enum: type[Enum], value: Any, what: str) -> Any:
+    """Coerce ``value`` (member or its value/name) to a member of ``enum``; raise listing options."""
+    if isinstance(value, enum):
+        return value
+    for member in enum:
+        if value == member.value or (isinstance(value, str) and value.lower() == member.name.lower()):
+            return member
+    raise ValueError(f"{what}: {value!r} is not valid; valid options: {[m.value for m in enum]}")
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The attribute docstrings of a dataclass (the string literal under each field), by field name."""
+    import ast
+    import inspect
+    import textwrap
+
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__[:-1]):
+        try:
+            tree = ast.parse(textwrap.dedent(inspect.getsource(klass)))
+        except (OSError, TypeError):
+            continue
+        body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+        for node, after in zip(body, [*body[1:], None], strict=True):
+            if (
+                isinstance(node, ast.AnnAssign)
+                and isinstance(node.target, ast.Name)
+                and isinstance(after, ast.Expr)
+                and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)
+            ):
+                docs[node.target.id] = " ".join(after.value.value.split())
+    return docs
+
+
+def add_config_arguments(parser: Any, cls: type, prefix: str) -> None:
+    """One ``--PREFIX-FIELD`` option per field of dataclass ``cls``, its help the field's docstring.
+
+    Numbers, strings, booleans (``--x`` / ``--no-x``), enums (their values as choices), tuples of
+    numbers (several values) and mappings (as JSON) are supported; the default is the field's own,
+    so :func:`config_from_arguments` passes only what was given on the command line.
+    """
+    import argparse
+    import types
+    import typing
+
+    hints = typing.get_type_hints(cls)
+    docs = field_docs(cls)
+    group = parser.add_argument_group(f"{cls.__name__} (--{prefix}-*)", (cls.__doc__ or "").split("\n")[0])
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        kind = hints[f.name]
+        origin, args = typing.get_origin(kind), typing.get_args(kind)
+        if origin in (typing.Union, types.UnionType) and type(None) in args:
+            kind = next(a for a in args if a is not type(None))
+            origin, args = typing.get_origin(kind), typing.get_args(kind)
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        flag = f"--{prefix}-{f.name.replace('_', '-')}"
+        help_text = f"{docs.get(f.name, '')} (default: {default!r})".strip()
+        dest = f"{prefix}__{f.name}"
+        opts: dict[str, Any] = {"dest": dest, "default": argparse.SUPPRESS, "help": help_text}
+        if kind is bool:
+            group.add_argument(flag, action=argparse.BooleanOptionalAction, **opts)
+        elif isinstance(kind, type) and issubclass(kind, Enum):
+            group.add_argument(flag, choices=[m.value for m in kind], **opts)
+        elif origin is tuple:
+            group.add_argument(flag, nargs="+", type=args[0], metavar=args[0].__name__.upper(), **opts)
+        elif origin is dict or kind is dict:
+            group.add_argument(flag, type=_json_mapping, metavar="JSON", **opts)
+        else:
+            group.add_argument(flag, type=kind, **opts)
+
+
+def _json_mapping(text: str) -> dict[str, Any]:
+    import json
+
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"not valid JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"expected a JSON object, got {text!r}")
+    return value
+
+
+def config_from_arguments(args: Any, cls: type[T], prefix: str, base: T | None = None) -> T:
+    """``cls`` (or ``base`` with the fields replaced) from the options :func:`add_config_arguments` added.
+
+    Tuples given on the command line become tuples; the dataclass validates the values.
+    """
+    given = {name.split("__", 1)[1]: value for name, value in vars(args).items() if name.startswith(f"{prefix}__")}
+    given = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
+    return dataclasses.replace(base, **given) if base is not None else build(cls, given, cls.__name__)

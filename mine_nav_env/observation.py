@@ -1,0 +1,24 @@
+"""The ``edges`` observation's layout, defined once: every reader indexes it by name.
+
+``EDGE_LAYOUT`` is the detector's features (``detector.FEATURES``) followed by the loader's own
+state and the route command. ``obs[EDGE_LAYOUT.left_distance]``, ``obs[EDGE_LAYOUT.command]``.
+"""
+
+from __future__ import annotations
+
+from detector import FEATURES
+from mine_nav_common.layout import Field, Layout
+
+EDGE_LAYOUT = FEATURES + Layout(
+    [
+        Field("speed", -1, 1, "front-axle speed / vehicle.max_speed"),
+        Field("articulation", -1, 1, "articulation angle / vehicle.max_articulation"),
+        Field("command", 0, 1, "next junction's command, one-hot [left, straight, right]", size=3),
+    ]
+)
+"""The ``edges`` observation (float32); detector distances are over ``lidar.range_max``."""
+
+DETECTOR_PART = slice(0, FEATURES.size)
+"""Where the detector's features lie in the ``edges`` observation."""
+
+__all__ = ["DETECTOR_PART", "EDGE_LAYOUT"]
