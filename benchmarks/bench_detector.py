@@ -2,7 +2,8 @@
 
 Reference measured in the same run: ``skimage.measure.ransac`` with ``LineModelND`` fitting
 one wall (the left wall's points of the same scan). Targets (issue 3): median <= 100 us, and
-the whole detector <= 0.3x that single fit.
+the whole detector <= 0.3x that single fit. Edges plus openings (``find_openings``, issue 12),
+in the drift and at a T junction: <= 80 us.
 
     python benchmarks/bench_detector.py
 """
@@ -12,8 +13,13 @@ from __future__ import annotations
 import numpy as np
 from _timing import pin_one_core, sample, summary
 
-from detector import EdgeDetector, detect
-from detector.synthetic import corridor_scan
+from detector import EdgeDetector, detect, find_openings
+from detector.synthetic import corridor_scan, segments_scan
+
+# a 5 m drift with a 5 m branch to the left whose mouth lies 6-11 m ahead of the sensor
+T_JUNCTION = np.array(
+    [[-8, 2.5, 6, 2.5], [11, 2.5, 40, 2.5], [-8, -2.5, 40, -2.5], [6, 2.5, 6, 17.5], [11, 2.5, 11, 17.5]], float
+)
 
 
 def main() -> None:
@@ -35,12 +41,20 @@ def main() -> None:
     t_obj = sample(lambda: ed.detect(ranges, rng=1), 3000)
     t_feat = sample(lambda: ed.features(ranges, rng=1), 3000)
     t_sk = sample(sk, 100, warmup=5)
+    t_open = sample(lambda: find_openings(detect(ranges, angles, rng=1)), 3000)
+    tr, ta = segments_scan(T_JUNCTION, sigma=0.012, rng=rng)
+    assert find_openings(detect(tr, ta, rng=1)), "the T's mouth is found"
+    t_open_t = sample(lambda: find_openings(detect(tr, ta, rng=1)), 3000)
     print(f"scan: {len(ranges)} beams, {len(left)} left-wall points for the skimage fit")
     print(summary("detector.detect (whole pipeline)", t_detect))
     print(summary("EdgeDetector.detect", t_obj))
     print(summary("EdgeDetector.features (env path)", t_feat))
     print(summary("skimage ransac LineModelND, one wall", t_sk))
+    print(summary("detect + find_openings, drift", t_open))
+    print(summary("detect + find_openings, T junction", t_open_t))
     print(f"whole detector / one skimage wall fit: {np.median(t_detect) / np.median(t_sk):.3f}x  (target <= 0.3x)")
+    for name, t in (("drift", t_open), ("T junction", t_open_t)):
+        print(f"edges + openings, {name} / one skimage wall fit: {np.median(t) / np.median(t_sk):.3f}x")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from .core import (
     detect_batch,
     detect_scan,
 )
+from .openings import Opening, OpeningsConfig, Side, find_openings
 from .tracker import EdgeTracker, HeadingGate, TrackingConfig
 
 __all__ = [
@@ -34,10 +35,14 @@ __all__ = [
     "EdgeTracker",
     "HeadingGate",
     "Metrics",
+    "Opening",
+    "OpeningsConfig",
     "Region",
+    "Side",
     "TrackingConfig",
     "WallLine",
     "detect",
     "detect_batch",
     "detect_scan",
+    "find_openings",
 ]

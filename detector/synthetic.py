@@ -34,3 +34,31 @@ def corridor_scan(
         hit = ranges < range_max
         ranges = ranges + np.where(hit, rng.normal(0, sigma, n), 0.0)
     return ranges, angles
+
+
+def segments_scan(
+    segments: np.ndarray,
+    *,
+    fov_deg: float = 270.0,
+    step_deg: float = 0.5,
+    range_max: float = 20.0,
+    sigma: float = 0.0,
+    rng: np.random.Generator | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ranges of a sensor at the origin, heading +x, among wall segments (m, 4: x1, y1, x2, y2 in
+    the sensor frame, m): the exact nearest hit per beam (range_max where none), brute force."""
+    n = round(fov_deg / step_deg) + 1
+    angles = np.deg2rad(-fov_deg / 2 + step_deg * np.arange(n))
+    d = np.stack([np.cos(angles), np.sin(angles)], axis=1)[:, None, :]  # (n, 1, 2)
+    a = np.asarray(segments, dtype=np.float64)[None, :, 0:2]
+    e = np.asarray(segments, dtype=np.float64)[None, :, 2:4] - a
+    den = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (a[..., 0] * e[..., 1] - a[..., 1] * e[..., 0]) / den
+        u = (a[..., 0] * d[..., 1] - a[..., 1] * d[..., 0]) / den
+    hit = (np.abs(den) > 1e-12) & (r > 0) & (u >= 0) & (u <= 1)
+    ranges = np.minimum(np.where(hit, r, np.inf).min(axis=1), range_max)
+    if sigma > 0:
+        assert rng is not None
+        ranges = np.where(ranges < range_max, ranges + rng.normal(0, sigma, n), ranges)
+    return ranges, angles

@@ -11,9 +11,11 @@ from .observation import EDGE_LAYOUT
 from .sim.lidar import LidarConfig, LidarPreset
 from .sim.roadways import (
     FAMILIES,
+    Branch,
     Command,
     Family,
     Junction,
+    Mouth,
     RoadwayConfig,
     Roughness,
     Scenario,
@@ -32,6 +34,7 @@ if "MineNav-v0" not in registry:
 __all__ = [
     "EDGE_LAYOUT",
     "FAMILIES",
+    "Branch",
     "Command",
     "EnvConfig",
     "Family",
@@ -39,6 +42,7 @@ __all__ = [
     "LidarConfig",
     "LidarPreset",
     "MineNavEnv",
+    "Mouth",
     "ObservationMode",
     "PhysicsConfig",
     "RewardConfig",

@@ -430,3 +430,42 @@ def test_train_cli_picks_the_policy_by_observation() -> None:
     assert cli.parse(["--policy", "scratch"]).policy == "scratch"
     with pytest.raises(SystemExit, match="2"):
         cli.parse(["--observation", "scan", "--policy", "residual"])
+
+
+def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
+    import importlib.util
+
+    from mine_nav_common.options import field_docs
+
+    spec = importlib.util.spec_from_file_location("train_cli", Path(__file__).parents[1] / "train.py")
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    args = cli.parse(
+        [
+            *("--ppo-learning-rate", "3e-4", "--ppo-net-arch", "32", "32", "--no-ppo-normalize-reward"),
+            *(
+                "--ppo-env-kwargs",
+                '{"reward": {"collision": 50}}',
+                "--dagger-iterations",
+                "2",
+                "--residual-scale",
+                "0.3",
+            ),
+        ]
+    )
+    assert args.ppo == PPOConfig(
+        learning_rate=3e-4, net_arch=(32, 32), normalize_reward=False, env_kwargs={"reward": {"collision": 50}}
+    )
+    assert args.dagger == dataclasses.replace(DaggerConfig(), iterations=2)
+    assert args.residual == ResidualConfig(scale=0.3)
+    assert cli.parse([]).ppo == PPOConfig(), "nothing given: the defaults"
+    with pytest.raises(SystemExit, match="2"):
+        cli.parse(["--ppo-gamma", "1.5"])
+    assert "PPOConfig.gamma must lie in [0.0, 1.0]" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match="0"):
+        cli.parse(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for cls, prefix in ((PPOConfig, "ppo"), (DaggerConfig, "dagger"), (ResidualConfig, "residual")):
+        for field in dataclasses.fields(cls):
+            assert f"--{prefix}-{field.name.replace('_', '-')}" in text
+            assert " ".join(field_docs(cls)[field.name].split()[:4]) in text, f"{cls.__name__}.{field.name}"

@@ -174,15 +174,10 @@ def test_edge_detector_matches_function_and_ros_style() -> None:
 
 def test_metrics_definition_reproduces_paper_rows() -> None:
     import json
-    from pathlib import Path
 
-    tables = (
-        json.loads((Path(__file__).resolve().parents[2] / "shared/reference/bi2020_tables.json").read_text())
-        if (Path(__file__).resolve().parents[2] / "shared/reference/bi2020_tables.json").exists()
-        else None
-    )
-    if tables is None:
-        pytest.skip("shared/reference not beside the checkout")
+    from mine_nav_tools.reproduce import TABLES
+
+    tables = json.loads(TABLES.read_text())
     for scene in "abcdef":
         p, h, s, rel = tables["table1_reliability_percent"][scene]
         assert (p + h + s) / 3 == pytest.approx(rel, abs=0.01)

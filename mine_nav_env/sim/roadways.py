@@ -6,6 +6,7 @@ own scenes as YAML or JSON files (``load_scenario`` / ``save_scenario``).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Callable, Mapping
@@ -65,11 +66,73 @@ class Roughness:
 
 
 @dataclass(frozen=True)
+class Mouth:
+    """Where a branch leaves a drift, in the world frame: the stretch of the drift's wall it cuts out."""
+
+    centre: tuple[float, float]
+    """Where the branch axis crosses the drift's wall line, m."""
+    width: float
+    """Length of the mouth along the drift's wall, m (the branch width / |sin| of its angle to the drift)."""
+    axis: float
+    """Direction of the branch, away from the drift, rad."""
+    branch_width: float
+    """Width of the branch across its axis, m."""
+    taken: bool
+    """The route turns into this branch."""
+
+
+@dataclass(frozen=True)
+class Branch:
+    """A branch leaving a junction (world frame)."""
+
+    angle: float
+    """Its axis direction relative to the drift's heading, rad, left positive (0 and pi excluded)."""
+    width: float
+    """Its width, m."""
+    taken: bool = False
+    """The route turns into it."""
+    mouth: tuple[float, float] | None = None
+    """The gap the walls actually leave in the drift's wall line on the branch's side, as distances
+    along the drift from the junction's centre, m (bells and widened corners included); None:
+    the branch's own width (``Junction.mouths``)."""
+
+
+@dataclass(frozen=True)
 class Junction:
-    """A junction on the route: arc length of its centre along the route (m) and the command."""
+    """A junction on the route: arc length of its centre along the route (m), the command, and
+    (when known, as for generated roadways) its geometry."""
 
     s: float
     command: Command
+    centre: tuple[float, float] | None = None
+    """Where the branch axes cross the drift's centre line, m."""
+    heading: float | None = None
+    """The drift's direction at the junction, rad."""
+    width: float | None = None
+    """The drift's width, m."""
+    branches: tuple[Branch, ...] = ()
+
+    def mouths(self) -> tuple[Mouth, ...]:
+        """Each branch's mouth (none without the geometry)."""
+        if self.centre is None or self.heading is None or self.width is None:
+            return ()
+        out = []
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        for b in self.branches:
+            axis = self.heading + b.angle
+            if b.mouth is None:  # the branch's own width, centred where its axis meets the wall line
+                along = (
+                    0.5 * self.width / math.tan(b.angle)
+                    if math.sin(b.angle) > 0
+                    else -0.5 * self.width / math.tan(b.angle)
+                )
+                width = b.width / abs(math.sin(b.angle))
+            else:
+                along, width = 0.5 * (b.mouth[0] + b.mouth[1]), b.mouth[1] - b.mouth[0]
+            lateral = math.copysign(0.5 * self.width, math.sin(b.angle))
+            centre = (self.centre[0] + c * along - s * lateral, self.centre[1] + s * along + c * lateral)
+            out.append(Mouth(centre, width, axis, b.width, b.taken))
+        return tuple(out)
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +150,10 @@ class Scenario:
     name: str = "scenario"
     width: float | None = None
     """Design width of the roadway, m (None: unknown)."""
+
+    def mouths(self) -> tuple[Mouth, ...]:
+        """The branch mouths of every junction whose geometry is known (world frame)."""
+        return tuple(m for j in self.junctions for m in j.mouths())
 
     def wall_segments(self, rough: bool = True) -> np.ndarray:
         """Wall segments (m, 4): with roughness applied (what the lidar and the physics see) or nominal."""
@@ -317,7 +384,7 @@ class _Builder:
     pts: list[tuple[float, float]] = field(default_factory=list)
     heading: float = 0.0
     areas: list[Polygon] = field(default_factory=list)
-    junctions: list[tuple[float, Command]] = field(default_factory=list)
+    junctions: list[Junction] = field(default_factory=list)
     _piece_start: int = 0
 
     def __post_init__(self) -> None:
@@ -385,14 +452,16 @@ class _Builder:
             a = self.heading + angle
             tip = centre + self.branch_length * np.array([math.cos(a), math.sin(a)])
             self.areas.append(LineString(np.stack([centre, tip])).buffer(bw / 2.0, cap_style="flat"))
+        command = Command.STRAIGHT if taken is None else Command.LEFT if taken[0] > 0 else Command.RIGHT
+        geometry = tuple(Branch(angle, bw, i == take) for i, (angle, bw) in enumerate(branches))
+        centre_xy = (float(centre[0]), float(centre[1]))
+        self.junctions.append(Junction(route_s, command, centre_xy, self.heading, w, geometry))
         if taken is None:
             if not through:
                 raise ValueError("a junction with no through drift needs a branch to take")
-            self.junctions.append((route_s, Command.STRAIGHT))
             self.straight(2.0 * w)
         else:
             self._close_piece()
-            self.junctions.append((route_s, Command.LEFT if taken[0] > 0 else Command.RIGHT))
             arc_from = len(self.pts) - 1
             self.arc(radius, taken[0])
             # intersections are mined out along the turn so that a 10 m loader can make it
@@ -446,10 +515,40 @@ class _Builder:
         if _comes_near_itself(rs, cumulative_length(rs), apart, near):
             raise _Retry
         h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
-        junctions = tuple(Junction(js, c) for js, c in self.junctions)
+        nominal = polylines_to_segments(list(walls))
+        junctions = tuple(_measure_mouths(j, nominal) for j in self.junctions)
         return Scenario(
             walls, route, (float(route[0, 0]), float(route[0, 1]), h), junctions, roughness, name, self.width
         )
+
+
+_MOUTH_PROBE = 0.25  # m beyond the drift's wall line: a wall crossing that probe line bounds the mouth
+
+
+def _measure_mouths(junction: Junction, segments: np.ndarray) -> Junction:
+    """The junction with each branch's mouth measured on the roadway's walls (``Branch.mouth``):
+    the probe line just beyond the drift's wall line, on the branch's side, is free from where
+    the branch axis crosses it to the nearest wall crossing on either hand."""
+    assert junction.centre is not None and junction.heading is not None and junction.width is not None
+    c, s = math.cos(junction.heading), math.sin(junction.heading)
+    # the walls in the junction's frame: along the drift (t) and across it (left +)
+    dx, dy = segments[:, [0, 2]] - junction.centre[0], segments[:, [1, 3]] - junction.centre[1]
+    t, n = c * dx + s * dy, -s * dx + c * dy
+    branches = []
+    for b in junction.branches:
+        side = 1.0 if math.sin(b.angle) > 0 else -1.0
+        probe = side * (0.5 * junction.width + _MOUTH_PROBE)
+        crossing = side * 0.5 * junction.width / math.tan(b.angle)  # where the axis meets the wall line
+        n0, n1 = n[:, 0] - probe, n[:, 1] - probe
+        hits = (n0 * n1 <= 0.0) & (n0 != n1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            th = t[hits, 0] + (t[hits, 1] - t[hits, 0]) * n0[hits] / (n0[hits] - n1[hits])
+        before, after = th[th <= crossing], th[th > crossing]
+        if not len(before) or not len(after):
+            branches.append(b)
+            continue
+        branches.append(dataclasses.replace(b, mouth=(float(before.max()), float(after.min()))))
+    return dataclasses.replace(junction, branches=tuple(branches))
 
 
 @numba.njit(cache=True)

@@ -102,6 +102,27 @@ def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab,
     return sx, sy, sth, progress, lateral, wrap_angle(af - tangent), ld, la, rd, ra
 
 
+@numba.njit(cache=True)
+def mouths_in_view(mouths, sx, sy, sth, range_max):
+    """The branch mouths (rows: x, y, axis, mouth width, branch width, taken; world frame) whose
+    centre lies within ``range_max`` of a sensor at (sx, sy, sth), in its frame: rows of bearing
+    (rad), range (m), axis (rad), mouth width (m), branch width (m), taken (1 or 0)."""
+    c, s = math.cos(sth), math.sin(sth)
+    out = np.empty((mouths.shape[0], 6))
+    k = 0
+    for i in range(mouths.shape[0]):
+        dx, dy = mouths[i, 0] - sx, mouths[i, 1] - sy
+        r = math.hypot(dx, dy)
+        if r > range_max:
+            continue
+        out[k, 0] = math.atan2(-s * dx + c * dy, c * dx + s * dy)
+        out[k, 1] = r
+        out[k, 2] = (mouths[i, 2] - sth + math.pi) % (2.0 * math.pi) - math.pi
+        out[k, 3], out[k, 4], out[k, 5] = mouths[i, 3], mouths[i, 4], mouths[i, 5]
+        k += 1
+    return out[:k]
+
+
 class Sensed(NamedTuple):
     """What the loader senses at one instant, with the ground truth to judge it (SI units)."""
 
@@ -167,6 +188,10 @@ class World:
         self.route_length = float(self.route_s[-1])
         self._junction_s = [j.s for j in scenario.junctions]
         self._junction_cmd = [j.command for j in scenario.junctions]
+        self.mouths = np.array(
+            [[*m.centre, m.axis, m.width, m.branch_width, float(m.taken)] for m in scenario.mouths()], dtype=np.float64
+        ).reshape(-1, 6)
+        """The roadway's branch mouths, world frame: x, y (m), axis (rad), mouth width, branch width (m), taken."""
         c = sensor
         self._mount = np.array([c.mount_x, c.mount_y, math.radians(c.mount_heading_deg)])
         self._lidar_params = np.array(
@@ -252,6 +277,10 @@ class World:
         """The command at the next junction ahead (until its centre is passed); STRAIGHT when none."""
         i = bisect.bisect_right(self._junction_s, s)
         return self._junction_cmd[i] if i < len(self._junction_cmd) else Command.STRAIGHT
+
+    def true_openings(self, sensor: tuple[float, float, float]) -> np.ndarray:
+        """The branch mouths within lidar range, in the frame of the sensor at ``sensor`` (see ``mouths_in_view``)."""
+        return mouths_in_view(self.mouths, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
 
     def clearance(self) -> float:
         """Smallest distance from the loader's two rectangles to a wall's centre line, m.

@@ -1,0 +1,368 @@
+"""Openings: where the roadway goes, found in one scan (beyond Bi, Duan & Ren 2020).
+
+An opening is a gap in a wall wide enough for the loader: a side branch or crosscut, the mouth
+of a T, a stope's exit in the chamber's far wall, a curve's continuation. Every wall line the
+detector fitted in the scan (each region's RANSAC line, whatever its heading) serves as a
+reference line. Walking outward from the end of the line's inliers, beam by beam, each return
+either lies on the line's extension (the wall goes on), stops short of it (something in front),
+or passes through it (free space beyond). A run of passing beams that starts at the end of the
+wall and spans at least ``min_width`` along the line is an opening: its mouth is that stretch of
+the line. The branch's axis comes from a wall fitted among the returns beyond the mouth when
+one is in view, else from the direction of the free space beyond it, each with an uncertainty.
+
+Works on plain arrays in the sensor frame, like ``detect``::
+
+    from detector import detect, find_openings
+    result = detect(ranges, angles)
+    for o in find_openings(result):
+        o.bearing, o.range, o.width, o.side, o.axis, o.axis_sigma
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from mine_nav_common.options import build, in_range, positive
+
+from . import _kernel as K
+from .core import EdgeResult
+
+# a beam's return relative to a reference line's extension
+_UNKNOWN, _WALL, _SHORT, _THROUGH = 0, 1, 2, 3
+# gap record fields (one row per gap found by the kernel)
+G_REGION, G_DIR, G_TA, G_TB, G_K0, G_K1, G_NTHROUGH, G_BOUNDED = range(8)
+GAP_FIELDS = 8
+
+
+class Side(StrEnum):
+    """Where an opening lies, by the wall it is a gap in."""
+
+    LEFT = "left"
+    """A gap in a wall left of the heading, running along it."""
+    AHEAD = "ahead"
+    """A gap in a wall across the heading (a chamber's far wall, a drift's end)."""
+    RIGHT = "right"
+    """A gap in a wall right of the heading."""
+
+
+@dataclass(frozen=True)
+class OpeningsConfig:
+    """How openings are found (lengths in m, angles in deg)."""
+
+    min_width: float = 3.2
+    """The narrowest mouth reported, m: the loader's width (2.7 m) plus a margin."""
+    through_margin: float = 0.5
+    """A return farther than this beyond a reference line's extension passes through it; within
+    it, the wall goes on, m. Above range noise and wall roughness."""
+    corner_slack: float = 1.5
+    """The passing beams must start within this distance of the end of the line's inliers
+    (rounded corners, break points), m."""
+    min_line_length: float = 1.5
+    """Reference lines whose inliers span less are not used, m."""
+    min_line_distance: float = 1.0
+    """Reference lines passing closer than this to the sensor are not used (everything lies beyond them), m."""
+    max_range: float = 20.0
+    """Openings whose mouth centre lies farther from the sensor are not reported, m."""
+    merge_distance: float = 1.5
+    """Openings found from different reference lines whose centres lie this close are one, m."""
+    ahead_angle_deg: float = 20.0
+    """An opening whose branch axis (seen in its walls) lies within this angle of the heading is ahead;
+    without branch walls in view, one in a wall across the heading is, deg."""
+    axis_min_length: float = 1.5
+    """A branch wall beyond the mouth must span this much to give the branch axis, m (the longest one does)."""
+    axis_min_angle_deg: float = 15.0
+    """... and lie at least this far from the reference line's direction, deg."""
+
+    def __post_init__(self) -> None:
+        positive(self, "min_width", "through_margin", "min_line_length", "min_line_distance", "max_range")
+        positive(self, "axis_min_length")
+        positive(self, "corner_slack", "merge_distance", allow_zero=True)
+        in_range(self, "ahead_angle_deg", 1.0, 89.0)
+        in_range(self, "axis_min_angle_deg", 0.0, 89.0)
+
+
+@dataclass(frozen=True)
+class Opening:
+    """A gap in a wall, in the sensor frame (m, rad; angles counter-clockwise from the sensor's x axis)."""
+
+    bearing: float
+    """Direction of the mouth's centre, rad."""
+    range: float
+    """Distance to the mouth's centre, m."""
+    width: float
+    """Length of the mouth along its wall, m (a branch at angle a to the wall: its width / sin a)."""
+    side: Side
+    axis: float
+    """Direction of the branch beyond the mouth, pointing away from the sensor's side of the wall, rad."""
+    axis_sigma: float
+    """One standard deviation of ``axis``, rad."""
+    axis_from_walls: bool
+    """True when ``axis`` comes from a branch wall in view; False: from the free space beyond the mouth."""
+    start: tuple[float, float]
+    """The mouth's end nearer the wall the gap was found from (the corner), m."""
+    end: tuple[float, float]
+    """The mouth's far end, m."""
+    bounded: bool
+    """False when the far end was not seen (the passing beams ran out of range or field of view):
+    the mouth is at least ``width`` wide."""
+    support: int
+    """Beams through the mouth."""
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return 0.5 * (self.start[0] + self.end[0]), 0.5 * (self.start[1] + self.end[1])
+
+
+@numba.njit(cache=True)
+def _classify(r, cos_k, sin_k, nx, ny, c, rmin, rmax, margin):
+    """(class, crossing t along the line direction (-ny, nx)) of one beam against a line n.p = c."""
+    den = nx * cos_k + ny * sin_k
+    if den <= 1e-9:
+        return _UNKNOWN, 0.0
+    rc = c / den
+    if rc >= rmax:
+        return _UNKNOWN, 0.0
+    t = -ny * rc * cos_k + nx * rc * sin_k
+    if not math.isfinite(r):
+        if r > 0.0:  # +inf: no return
+            return _THROUGH, t
+        return _UNKNOWN, t
+    if r <= rmin:
+        return _UNKNOWN, t
+    if r >= rmax or r > rc + margin:
+        return _THROUGH, t
+    if r >= rc - margin:
+        return _WALL, t
+    return _SHORT, t
+
+
+@numba.njit(cache=True)
+def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
+    """Walk outward from both ends of every region line; record each run of passing beams.
+
+    ``prm``: rmin, rmax, margin, corner_slack, min_line_length, min_width, min_line_distance.
+    ``out`` rows: the ``G_*`` fields. Returns the number of gaps.
+    """
+    rmin, rmax, margin, slack, min_len, min_w = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5]
+    min_c = prm[6]
+    n = ranges.shape[0]
+    ng = 0
+    for g in range(nreg):
+        rec = regions[g]
+        if rec[3 + K.L_VALID] <= 0:
+            continue
+        x0, y0, x1, y1 = rec[3 + K.L_X0], rec[3 + K.L_Y0], rec[3 + K.L_X1], rec[3 + K.L_Y1]
+        if math.hypot(x1 - x0, y1 - y0) < min_len:
+            continue
+        ang = rec[3 + K.L_ANGLE]
+        nx, ny = -math.sin(ang), math.cos(ang)
+        c = nx * x0 + ny * y0
+        if c < 0.0:
+            nx, ny, c = -nx, -ny, -c
+        if c < min_c:
+            continue
+        tx, ty = -ny, nx
+        ta_ = tx * x0 + ty * y0
+        tb_ = tx * x1 + ty * y1
+        t_lo, t_hi = min(ta_, tb_), max(ta_, tb_)
+        for direction in range(2):
+            step = -1 if direction == 0 else 1
+            k = int(rec[0]) - 1 if direction == 0 else int(rec[1]) + 1
+            # which end of the inliers this walk leaves from: t moves monotonically with the beam index
+            end_t = last_wall = start_t = far_t = np.nan
+            sgn = 1.0
+            k_first = k_last = -1
+            count = 0
+            bounded = False
+            while 0 <= k < n:
+                cls, t = _classify(ranges[k], cos_a[k], sin_a[k], nx, ny, c, rmin, rmax, margin)
+                if cls == _UNKNOWN:
+                    if count > 0 and math.isnan(ranges[k]):  # a missing return inside a run
+                        k += step
+                        continue
+                    break
+                if math.isnan(end_t):
+                    # the first beam past the region tells which end of the inliers the walk leaves
+                    end_t = t_hi if abs(t - t_hi) <= abs(t - t_lo) else t_lo
+                    sgn = 1.0 if end_t == t_hi else -1.0
+                    last_wall = end_t
+                if cls == _THROUGH:
+                    if count == 0:
+                        if sgn * (t - last_wall) > slack:  # the passing beams begin too far from the wall
+                            break
+                        start_t, k_first = last_wall, k
+                    count += 1
+                    k_last, far_t = k, t
+                elif count == 0:
+                    if cls == _WALL and sgn * (t - end_t) <= slack:  # still on the wall (a break point)
+                        if sgn * (t - last_wall) > 0.0:
+                            last_wall = t
+                    else:
+                        break
+                else:
+                    nxt = k + step
+                    if cls == _SHORT and 0 <= nxt < n:  # one stray return (dust) inside a run?
+                        cls2, _ = _classify(ranges[nxt], cos_a[nxt], sin_a[nxt], nx, ny, c, rmin, rmax, margin)
+                        if cls2 == _THROUGH:
+                            k += step
+                            continue
+                    far_t, bounded = t, True
+                    break
+                k += step
+            if count >= 2 and abs(far_t - start_t) >= min_w and ng < out.shape[0]:
+                out[ng, G_REGION] = g
+                out[ng, G_DIR] = sgn
+                out[ng, G_TA] = start_t
+                out[ng, G_TB] = far_t
+                out[ng, G_K0] = k_first
+                out[ng, G_K1] = k_last
+                out[ng, G_NTHROUGH] = count
+                out[ng, G_BOUNDED] = 1.0 if bounded else 0.0
+                ng += 1
+    return ng
+
+
+def _line_frame(rec: np.ndarray) -> tuple[float, float, float]:
+    """(nx, ny, c) of a region's line with c >= 0 (n points from the sensor towards the line)."""
+    ang = rec[3 + K.L_ANGLE]
+    nx, ny = -math.sin(ang), math.cos(ang)
+    c = nx * rec[3 + K.L_X0] + ny * rec[3 + K.L_Y0]
+    return (-nx, -ny, -c) if c < 0 else (nx, ny, c)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _axis(
+    result: EdgeResult, gap: np.ndarray, nx: float, ny: float, centre: np.ndarray, cfg: OpeningsConfig
+) -> tuple[float, float, bool]:
+    """(axis, sigma, from_walls) of the branch beyond a mouth."""
+    k0, k1 = sorted((int(gap[G_K0]), int(gap[G_K1])))
+    ref = math.atan2(nx, -ny)  # the reference line's direction
+    best, best_n = None, 0
+    for rec in result.region_records:
+        if rec[3 + K.L_VALID] <= 0:
+            continue
+        lo, hi = int(rec[K.R_START]), int(rec[K.R_END])
+        overlap = min(hi, k1) - max(lo, k0) + 1
+        if overlap < 0.6 * (hi - lo + 1):
+            continue
+        length = math.hypot(rec[3 + K.L_X1] - rec[3 + K.L_X0], rec[3 + K.L_Y1] - rec[3 + K.L_Y0])
+        d = abs(_wrap(2.0 * (rec[3 + K.L_ANGLE] - ref))) / 2.0  # line directions differ mod pi
+        # the longest wall beyond the mouth is the branch's own (a bell or a slashed corner gives short chords)
+        if length >= cfg.axis_min_length and d >= math.radians(cfg.axis_min_angle_deg) and length > best_n:
+            best, best_n = rec, length
+    if best is not None:
+        a = best[3 + K.L_ANGLE]
+        if math.cos(a) * nx + math.sin(a) * ny < 0:  # point into the branch, away from the sensor's side
+            a += math.pi
+        sigma = math.sqrt(max(best[3 + K.L_VAA], 0.0)) + math.radians(1.0)
+        return _wrap(a), sigma, True
+    # no branch wall in view: the direction of the free space seen through the mouth
+    ks = np.arange(k0, k1 + 1)
+    r = np.where(np.isfinite(result.ranges[ks]), result.ranges[ks], result.config.range_max)
+    r = np.minimum(r, result.config.range_max)
+    pts = np.column_stack([r * np.cos(result.angles[ks]), r * np.sin(result.angles[ks])]) - centre
+    dirs = np.arctan2(pts[:, 1], pts[:, 0])
+    mean = math.atan2(float(np.sin(dirs).mean()), float(np.cos(dirs).mean()))
+    spread = float(np.sqrt(np.mean(np.square([_wrap(d - mean) for d in dirs]))))
+    return _wrap(mean), max(spread, math.radians(10.0)), False
+
+
+def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = None) -> tuple[Opening, ...]:
+    """The openings of the scan behind ``result`` (see the module docstring), nearest first."""
+    cfg = build(OpeningsConfig, config, "OpeningsConfig")
+    regions = np.ascontiguousarray(result.region_records)
+    det = result.config
+    reach = min(det.range_max, cfg.max_range + 10.0)
+    prm = np.array(
+        [
+            *(det.range_min, reach, cfg.through_margin, cfg.corner_slack),
+            *(cfg.min_line_length, cfg.min_width, cfg.min_line_distance),
+        ]
+    )
+    gaps = np.empty((2 * len(regions) + 1, GAP_FIELDS))
+    ranges = np.ascontiguousarray(result.ranges, dtype=np.float64)
+    ng = gaps_kernel(ranges, np.cos(result.angles), np.sin(result.angles), regions, len(regions), prm, gaps)
+    found: list[Opening] = []
+    ahead = math.radians(cfg.ahead_angle_deg)
+    hc, hs = math.cos(result.heading), math.sin(result.heading)
+    for gap in gaps[:ng]:
+        nx, ny, c = _line_frame(regions[int(gap[G_REGION])])
+        tx, ty = -ny, nx
+        a = np.array([c * nx + gap[G_TA] * tx, c * ny + gap[G_TA] * ty])
+        b = np.array([c * nx + gap[G_TB] * tx, c * ny + gap[G_TB] * ty])
+        centre = 0.5 * (a + b)
+        rng_ = float(np.hypot(*centre))
+        if rng_ > cfg.max_range:
+            continue
+        axis, sigma, walls = _axis(result, gap, nx, ny, centre, cfg)
+        if walls:  # where the branch leads
+            rel = _wrap(axis - result.heading)
+            side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT
+        else:  # which wall it is a gap in
+            across = abs(tx * hc + ty * hs) < math.cos(ahead)
+            side = Side.AHEAD if across else Side.LEFT if -hs * centre[0] + hc * centre[1] > 0 else Side.RIGHT
+        found.append(
+            Opening(
+                float(math.atan2(centre[1], centre[0])),
+                rng_,
+                float(abs(gap[G_TB] - gap[G_TA])),
+                side,
+                axis,
+                sigma,
+                walls,
+                (float(a[0]), float(a[1])),
+                (float(b[0]), float(b[1])),
+                bool(gap[G_BOUNDED]),
+                int(gap[G_NTHROUGH]),
+            )
+        )
+    merged: list[Opening] = []
+    for o in sorted(found, key=lambda o: -o.support):  # the best-supported of near duplicates stays
+        if all(math.dist(o.centre, m.centre) > cfg.merge_distance for m in merged):
+            merged.append(o)
+    return tuple(sorted(merged, key=lambda o: o.range))
+
+
+def plot_openings(result: EdgeResult, openings: tuple[Opening, ...], path: str | Path, title: str = "") -> None:
+    """The scan's points, its edges and its openings (mouth, centre, axis with its uncertainty), to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    pts = result.points
+    ax.scatter(pts[:, 0], pts[:, 1], s=2, c="0.55", label="scan")
+    for line, colour in ((result.left, "tab:green"), (result.right, "tab:red")):
+        if line is not None:
+            ax.plot([line.start[0], line.end[0]], [line.start[1], line.end[1]], color=colour, lw=2)
+    colours = {Side.LEFT: "tab:blue", Side.AHEAD: "tab:purple", Side.RIGHT: "tab:orange"}
+    for o in openings:
+        col = colours[o.side]
+        ax.plot([o.start[0], o.end[0]], [o.start[1], o.end[1]], color=col, lw=4, alpha=0.8)
+        cx, cy = o.centre
+        length = min(4.0, 0.6 * o.width + 1.0)
+        for a, style in ((o.axis, "-"), (o.axis - o.axis_sigma, ":"), (o.axis + o.axis_sigma, ":")):
+            ax.plot([cx, cx + length * math.cos(a)], [cy, cy + length * math.sin(a)], style, color=col, lw=1.5)
+        ax.plot(cx, cy, "o", color=col, ms=6)
+        kind = "walls" if o.axis_from_walls else "free space"
+        ax.plot([], [], color=col, lw=4, label=f"{o.side}: {o.width:.1f} m at {o.range:.1f} m, axis from {kind}")
+    ax.plot(0, 0, "k^", ms=9, label="sensor")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, sensor frame (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or f"{len(openings)} openings")
+    ax.legend(loc="lower left", fontsize=7)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

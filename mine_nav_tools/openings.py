@@ -1,0 +1,201 @@
+"""Judge the openings detector (``detector.find_openings``) against the roadway generator's truth.
+
+    python -m mine_nav_tools.openings [--poses 200] [--seed 0] [--json PATH] [--plots DIR]
+
+Junction families: ``--poses`` random sensor poses per family, each on a new roadway, on the route
+from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 deg, LMS111 noise).
+Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader and in the
+lidar's line of sight is judged: detected when a reported opening's centre lies within
+max(1.5 m, a quarter of the mouth's width) of the true centre; then the bearing error of the
+centre and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error.
+
+Plain drifts (straight and turn families, and straight drifts with 0.2 m rough walls):
+``--poses`` random poses each; a scan has a false opening when a reported opening's mouth does
+not lead into the roadway: the point 2 m beyond the mouth's centre along its axis lies outside
+the roadway's area (a curve's continuation ahead is not false; a gap in a solid wall is).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+from shapely import contains_xy
+from shapely.geometry import Polygon
+
+from detector import Opening, OpeningsConfig, detect, find_openings
+from mine_nav_env.sim.geometry import segments_intersect
+from mine_nav_env.sim.lidar import LidarConfig, scan
+from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
+from mine_nav_env.sim.vehicle import VehicleConfig
+
+JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersection")
+PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
+JUDGED_WITHIN = 15.0  # m from the sensor
+MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
+
+
+def _pose_on_route(route: np.ndarray, s: float, lateral: float, yaw: float) -> tuple[float, float, float]:
+    seg = np.hypot(*np.diff(route, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = float(np.clip(s, 0.0, cum[-1] - 1e-6))
+    i = int(np.searchsorted(cum, s, side="right") - 1)
+    p = route[i] + (s - cum[i]) / seg[i] * (route[i + 1] - route[i])
+    d = (route[i + 1] - route[i]) / seg[i]
+    return float(p[0] - d[1] * lateral), float(p[1] + d[0] * lateral), math.atan2(d[1], d[0]) + yaw
+
+
+def _to_sensor(pose: tuple[float, float, float], xy: tuple[float, float]) -> np.ndarray:
+    x, y, th = pose
+    c, s = math.cos(th), math.sin(th)
+    dx, dy = xy[0] - x, xy[1] - y
+    return np.array([c * dx + s * dy, -s * dx + c * dy])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _area(scenario: Scenario) -> Polygon:
+    rings = sorted(scenario.walls, key=lambda w: -Polygon(w).area)
+    return Polygon(rings[0], rings[1:])
+
+
+def _false(o: Opening, pose: tuple[float, float, float], area: Polygon) -> bool:
+    cx, cy = o.centre
+    bx, by = cx + 2.0 * math.cos(o.axis), cy + 2.0 * math.sin(o.axis)
+    x, y, th = pose
+    c, s = math.cos(th), math.sin(th)
+    return not bool(contains_xy(area, x + c * bx - s * by, y + s * bx + c * by))
+
+
+def _scan(scenario: Scenario, segs: np.ndarray, pose, lidar: LidarConfig, rng) -> tuple[np.ndarray, tuple]:
+    ranges = scan(segs, pose, lidar, rng)
+    result = detect(ranges, lidar.angles, rng=rng)
+    return result, find_openings(result)
+
+
+def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> dict:
+    """Detection rate, bearing and axis errors of the branch mouths near random poses."""
+    rng = np.random.default_rng(seed)
+    judged = detected = 0
+    bearing_err, axis_err, false_scans, with_walls = [], [], 0, 0
+    example = None
+    for _ in range(poses):
+        scenario = generate(family, rng)
+        junction = scenario.junctions[int(rng.integers(len(scenario.junctions)))]
+        s = junction.s + float(rng.uniform(-18.0, 3.0))
+        pose = _pose_on_route(scenario.route, s, rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
+        segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
+        result, openings = _scan(scenario, segs, pose, lidar, rng)
+        area = _area(scenario)
+        false_scans += any(_false(o, pose, area) for o in openings)
+        for mouth in scenario.mouths():
+            centre = _to_sensor(pose, mouth.centre)
+            r = float(np.hypot(*centre))
+            bearing = math.atan2(centre[1], centre[0])
+            if r > JUDGED_WITHIN or r < 1.0 or mouth.branch_width < MIN_BRANCH:
+                continue
+            if abs(bearing) > math.radians(lidar.fov_deg / 2):
+                continue
+            sight = np.array([[pose[0], pose[1], *mouth.centre]])
+            # the line of sight to the mouth's centre, stopped 0.3 m short of it
+            sight[0, 2:] = sight[0, :2] + (1.0 - 0.3 / r) * (sight[0, 2:] - sight[0, :2])
+            if segments_intersect(sight, nominal).any():
+                continue
+            judged += 1
+            best = min(openings, key=lambda o: math.dist(o.centre, centre), default=None)
+            if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
+                continue
+            detected += 1
+            bearing_err.append(_wrap(best.bearing - bearing))
+            if best.axis_from_walls:
+                with_walls += 1
+                axis_err.append(_wrap(best.axis - _wrap(mouth.axis - pose[2])))
+        if example is None and openings:
+            example = (scenario, pose, result, openings)
+    return {
+        "poses": poses,
+        "branches_judged": judged,
+        "detected_rate": detected / judged if judged else math.nan,
+        "bearing_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(bearing_err))))) if bearing_err else math.nan,
+        "axis_from_walls_rate": with_walls / detected if detected else math.nan,
+        "axis_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(axis_err))))) if axis_err else math.nan,
+        "false_opening_scan_rate": false_scans / poses,
+        "_example": example,
+    }
+
+
+def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarConfig) -> dict:
+    """Share of scans with a false opening at random poses in a plain drift."""
+    rng = np.random.default_rng(seed)
+    family = name.split(",")[0]
+    false_scans, example = 0, None
+    for _ in range(poses):
+        scenario = generate(family, rng, RoadwayConfig(**roadway))
+        length = float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
+        pose = _pose_on_route(
+            scenario.route, rng.uniform(0, length), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
+        )
+        result, openings = _scan(scenario, scenario.wall_segments(), pose, lidar, rng)
+        area = _area(scenario)
+        bad = [o for o in openings if _false(o, pose, area)]
+        false_scans += bool(bad)
+        if bad and example is None:
+            example = (scenario, pose, result, openings)
+    return {"poses": poses, "false_opening_scan_rate": false_scans / poses, "_example": example}
+
+
+def plot_example(name: str, example: tuple, path: Path) -> None:
+    from detector.openings import plot_openings
+
+    _, _, result, openings = example
+    plot_openings(result, openings, path, title=name)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.openings", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--poses", type=int, default=200, help="random poses per family (default 200)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    ap.add_argument("--plots", type=Path, help="write an example scan with its openings per family here")
+    args = ap.parse_args(argv)
+    if args.poses < 1:
+        ap.error("--poses must be >= 1")
+    lidar = LidarConfig()
+    out: dict = {"config": asdict(OpeningsConfig()), "junctions": {}, "plain": {}}
+    print(f"Branch mouths within {JUDGED_WITHIN:g} m, at least {MIN_BRANCH:.1f} m wide, in line of sight")
+    print(
+        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'bearing RMS':>12s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s}"
+    )
+    for k, family in enumerate(JUNCTION_FAMILIES):
+        r = judge_junctions(family, args.poses, args.seed + k, lidar)
+        ex = r.pop("_example")
+        out["junctions"][family] = r
+        print(
+            f"{family:24s} {r['branches_judged']:8d} {100 * r['detected_rate']:8.1f}% {r['bearing_rms_deg']:10.2f} deg"
+            f" {r['axis_rms_deg']:5.2f} deg {100 * r['axis_from_walls_rate']:5.0f}% {100 * r['false_opening_scan_rate']:5.1f}%"
+        )
+        if args.plots and ex is not None:
+            args.plots.mkdir(parents=True, exist_ok=True)
+            plot_example(family, ex, args.plots / f"openings_{family}.png")
+    print("\nPlain drifts: scans with a false opening")
+    for k, (name, roadway) in enumerate(PLAIN.items()):
+        r = judge_plain(name, roadway, args.poses, args.seed + 10 + k, lidar)
+        ex = r.pop("_example")
+        out["plain"][name] = r
+        print(f"{name:24s} {100 * r['false_opening_scan_rate']:5.1f}% of {r['poses']} scans")
+        if args.plots and ex is not None:
+            plot_example(f"{name}: a false opening", ex, args.plots / f"false_{name.split(',')[0]}_{k}.png")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=1, default=float))
+    return out
+
+
+if __name__ == "__main__":
+    main()

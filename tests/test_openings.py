@@ -1,0 +1,157 @@
+"""Openings in a scan (detector.find_openings) on analytic junctions with known answers, and the
+generator's ground truth of branch mouths."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from detector import OpeningsConfig, Side, detect, find_openings
+from detector.synthetic import segments_scan
+
+
+def _drift_with_branches(branches: list[tuple[float, float]], w: float = 5.0, bw: float = 5.0, length: float = 40.0):
+    """A 5 m drift along +x from x = -8 (walls y = +-w/2, both ends closed) with 15 m branches whose
+    axes cross the centre line at x = xc at angle a (deg, left +). Returns the segments and, per
+    branch, the true mouth: centre on the drift's wall line, width along it, axis."""
+    segs = [[-8, -w / 2, -8, w / 2], [length, -w / 2, length, w / 2]]
+    walls = {1: [(-8.0, length)], -1: [(-8.0, length)]}
+    truth = []
+    for a_deg, xc in branches:
+        a = math.radians(a_deg)
+        side = 1 if a > 0 else -1
+        u = np.array([math.cos(a), math.sin(a)])
+        x_mid = xc + side * (w / 2) / math.tan(a)
+        half = bw / (2 * abs(math.sin(a)))
+        p, q = np.array([x_mid - half, side * w / 2]), np.array([x_mid + half, side * w / 2])
+        segs += [[*p, *(p + 15 * u)], [*q, *(q + 15 * u)], [*(p + 15 * u), *(q + 15 * u)]]
+        walls[side] = [piece for lo, hi in walls[side] for piece in ((lo, p[0]), (q[0], hi)) if piece[1] > piece[0]]
+        truth.append({"centre": np.array([x_mid, side * w / 2]), "width": 2 * half, "axis": a})
+    for side, pieces in walls.items():
+        segs += [[lo, side * w / 2, hi, side * w / 2] for lo, hi in pieces]
+    return np.array(segs, dtype=float), truth
+
+
+def _match(openings, truth):
+    best = min(openings, key=lambda o: math.dist(o.centre, truth["centre"]))
+    assert math.dist(best.centre, truth["centre"]) < 1.0, f"no opening at the true mouth {truth['centre']}"
+    return best
+
+
+JUNCTIONS = {
+    "T (90 deg left)": [(90.0, 6.0)],
+    "cross": [(90.0, 6.0), (-90.0, 6.0)],
+    "45 deg Y": [(45.0, 4.0)],
+    "135 deg Y": [(135.0, 10.0)],
+}
+
+
+@pytest.mark.parametrize("name", list(JUNCTIONS))
+def test_analytic_junctions_give_their_mouths_and_axes(name: str) -> None:
+    segs, truths = _drift_with_branches(JUNCTIONS[name])
+    ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
+    openings = find_openings(detect(ranges, angles, rng=1))
+    for truth in truths:
+        o = _match(openings, truth)
+        true_bearing = math.atan2(truth["centre"][1], truth["centre"][0])
+        assert abs(o.bearing - true_bearing) < math.radians(3.0)
+        assert o.width == pytest.approx(truth["width"], rel=0.12)
+        assert o.axis_from_walls and abs(o.axis - truth["axis"]) < math.radians(5.0)
+        assert o.axis_sigma < math.radians(5.0)
+        assert o.side is (Side.LEFT if truth["axis"] > 0 else Side.RIGHT)
+
+
+def test_the_drift_going_on_beyond_a_crossing_is_an_opening_ahead() -> None:
+    segs, _ = _drift_with_branches(JUNCTIONS["cross"])
+    ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
+    ahead = [o for o in find_openings(detect(ranges, angles, rng=1)) if o.side is Side.AHEAD]
+    assert ahead and abs(ahead[0].bearing) < math.radians(3.0) and ahead[0].width == pytest.approx(5.0, rel=0.1)
+    assert abs(ahead[0].axis) < math.radians(3.0)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.012, 0.03])
+def test_no_opening_in_a_closed_drift(sigma: float) -> None:
+    segs = np.array([[-8, 2.5, 18, 2.5], [-8, -2.5, 18, -2.5], [18, -2.5, 18, 2.5], [-8, -2.5, -8, 2.5]], float)
+    for seed in range(5):
+        ranges, angles = segments_scan(segs, sigma=sigma, rng=np.random.default_rng(seed))
+        assert find_openings(detect(ranges, angles, rng=seed)) == ()
+
+
+def test_a_stopes_exit_is_found_in_its_far_wall() -> None:
+    # a 16 m wide chamber from x = 2 to x = 14, entered along x; the exit drift (5 m) leaves its far wall
+    segs = np.array(
+        [
+            [-8, 2.5, 2, 2.5], [-8, -2.5, 2, -2.5], [-8, -2.5, -8, 2.5],  # the access drift
+            [2, 2.5, 2, 8], [2, -2.5, 2, -8], [2, 8, 14, 8], [2, -8, 14, -8],  # the chamber
+            [14, 8, 14, 2.5], [14, -8, 14, -2.5],  # its far wall, cut by the exit
+            [14, 2.5, 30, 2.5], [14, -2.5, 30, -2.5], [30, -2.5, 30, 2.5],  # the exit drift
+        ],
+        float,
+    )  # fmt: skip
+    ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
+    openings = find_openings(detect(ranges, angles, rng=1))
+    exit_ = _match(openings, {"centre": np.array([14.0, 0.0])})
+    assert exit_.side is Side.AHEAD and exit_.width == pytest.approx(5.0, rel=0.1)
+    assert abs(exit_.bearing) < math.radians(3.0) and abs(exit_.axis) < math.radians(5.0)
+
+
+def test_openings_config_validates() -> None:
+    with pytest.raises(ValueError, match=r"min_width must be a finite number > 0"):
+        OpeningsConfig(min_width=0.0)
+    with pytest.raises(ValueError, match=r"ahead_angle_deg must lie in \[1.0, 89.0\]"):
+        OpeningsConfig(ahead_angle_deg=95.0)
+    with pytest.raises(ValueError, match="unknown option"):
+        find_openings(detect(np.full(11, 3.0), np.linspace(-1, 1, 11)), {"width": 3})
+
+
+special = st.sampled_from([np.nan, np.inf, -np.inf, 0.0, 20.0, 1e9, -1.0])
+scans = arrays(np.float64, 541, elements=st.one_of(st.floats(0.0, 25.0), special))
+
+
+@given(ranges=scans, seed=st.integers(0, 2**31))
+@settings(max_examples=60, deadline=None)
+def test_arbitrary_scans_give_finite_openings_and_never_raise(ranges: np.ndarray, seed: int) -> None:
+    angles = np.deg2rad(-135.0 + 0.5 * np.arange(541))
+    for o in find_openings(detect(ranges, angles, rng=seed)):
+        values = [o.bearing, o.range, o.width, o.axis, o.axis_sigma, *o.start, *o.end]
+        assert all(math.isfinite(v) for v in values) and o.width >= OpeningsConfig().min_width
+        assert o.support >= 2
+
+
+@pytest.mark.parametrize(
+    "ranges",
+    [np.full(541, np.nan), np.full(541, np.inf), np.zeros(541), np.full(541, 20.0), np.r_[5.0, np.full(540, 20.0)]],
+)
+def test_no_evidence_no_opening(ranges: np.ndarray) -> None:
+    angles = np.deg2rad(-135.0 + 0.5 * np.arange(541))
+    assert find_openings(detect(ranges, angles)) == ()
+
+
+def test_generated_junctions_know_their_mouths_and_the_env_reports_them() -> None:
+    import gymnasium as gym
+
+    import mine_nav_env  # noqa: F401
+    from mine_nav_env import generate
+
+    scenario = generate("irregular_intersection", np.random.default_rng(3))
+    junction = scenario.junctions[0]
+    mouths = scenario.mouths()
+    assert len(mouths) == len(junction.branches) >= 1
+    for branch, mouth in zip(junction.branches, mouths, strict=True):
+        assert mouth.axis == pytest.approx(junction.heading + branch.angle)
+        assert mouth.branch_width == branch.width and mouth.taken == branch.taken
+        assert mouth.width >= branch.width / abs(math.sin(branch.angle)) - 0.3, "the walls' gap holds the branch"
+    env = gym.make("MineNav-v0", scenario=scenario, task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0})
+    _, info = env.reset(seed=0)
+    x, y, th = env.unwrapped._world.sensor_pose()
+    rows = info["true_openings"]
+    assert rows.shape[1] == 6 and len(rows) >= 1
+    for row in rows:
+        mouth = min(mouths, key=lambda m: abs(m.width - row[3]) + abs(m.branch_width - row[4]))
+        dx, dy = mouth.centre[0] - x, mouth.centre[1] - y
+        assert row[1] == pytest.approx(math.hypot(dx, dy))
+        assert row[0] == pytest.approx(math.atan2(dy, dx) - th, abs=1e-9)
+        assert row[5] == float(mouth.taken)
