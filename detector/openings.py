@@ -74,7 +74,7 @@ class OpeningsConfig:
     ahead_angle_deg: float = 20.0
     """An opening whose branch axis (seen in its walls) lies within this angle of the heading is ahead;
     without branch walls in view, one in a wall across the heading is, deg."""
-    axis_min_length: float = 1.5
+    axis_min_length: float = 3.0
     """A branch wall beyond the mouth must span this much to give the branch axis, m (the longest one does)."""
     axis_min_angle_deg: float = 15.0
     """... and lie at least this far from the reference line's direction, deg."""

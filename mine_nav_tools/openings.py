@@ -4,15 +4,16 @@
 
 Junction families: ``--poses`` random sensor poses per family, each on a new roadway, on the route
 from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 deg, LMS111 noise).
-Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader and in the
-lidar's line of sight is judged: detected when a reported opening's centre lies within
+Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader, in the lidar's
+line of sight, and not yet entered (the sensor at least 0.5 m on the drift's side of the mouth's
+line) is judged: detected when a reported opening's centre lies within
 max(1.5 m, a quarter of the mouth's width) of the true centre; then the bearing error of the
 centre and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error.
 
 Plain drifts (straight and turn families, and straight drifts with 0.2 m rough walls):
-``--poses`` random poses each; a scan has a false opening when a reported opening's mouth does
-not lead into the roadway: the point 2 m beyond the mouth's centre along its axis lies outside
-the roadway's area (a curve's continuation ahead is not false; a gap in a solid wall is).
+``--poses`` random poses each; a scan has a false opening when the space just beyond a reported
+mouth is rock (fewer than three of five points 1 m beyond the mouth's line lie in the roadway):
+a curve's continuation ahead is not false; a gap reported in a solid wall is.
 """
 
 from __future__ import annotations
@@ -60,17 +61,34 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
+    """Is the sensor less than 0.5 m on the drift's side of the mouth's line (in it or beyond)?"""
+    c, s = math.cos(junction.heading), math.sin(junction.heading)
+    inward = (
+        -1.0 if (-s * (mouth.centre[0] - junction.centre[0]) + c * (mouth.centre[1] - junction.centre[1])) > 0 else 1.0
+    )
+    depth = inward * (-s * (pose[0] - mouth.centre[0]) + c * (pose[1] - mouth.centre[1]))
+    return depth < 0.5
+
+
 def _area(scenario: Scenario) -> Polygon:
     rings = sorted(scenario.walls, key=lambda w: -Polygon(w).area)
     return Polygon(rings[0], rings[1:])
 
 
 def _false(o: Opening, pose: tuple[float, float, float], area: Polygon) -> bool:
-    cx, cy = o.centre
-    bx, by = cx + 2.0 * math.cos(o.axis), cy + 2.0 * math.sin(o.axis)
+    """Is the space beyond the mouth rock? Five points 1 m beyond the mouth's line (away from the
+    sensor), spread along it: false when fewer than three lie inside the roadway."""
+    (ax, ay), (bx, by) = o.start, o.end
+    length = math.hypot(bx - ax, by - ay)
+    nx, ny = -(by - ay) / length, (bx - ax) / length
+    if nx * (0.5 * (ax + bx)) + ny * (0.5 * (ay + by)) < 0:  # point away from the sensor
+        nx, ny = -nx, -ny
+    f = np.linspace(0.1, 0.9, 5)
+    px, py = ax + f * (bx - ax) + nx, ay + f * (by - ay) + ny
     x, y, th = pose
     c, s = math.cos(th), math.sin(th)
-    return not bool(contains_xy(area, x + c * bx - s * by, y + s * bx + c * by))
+    return int(contains_xy(area, x + c * px - s * py, y + s * px + c * py).sum()) < 3
 
 
 def _scan(scenario: Scenario, segs: np.ndarray, pose, lidar: LidarConfig, rng) -> tuple[np.ndarray, tuple]:
@@ -94,13 +112,14 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         result, openings = _scan(scenario, segs, pose, lidar, rng)
         area = _area(scenario)
         false_scans += any(_false(o, pose, area) for o in openings)
+        junction_of = {m: j for j in scenario.junctions for m in j.mouths()}
         for mouth in scenario.mouths():
             centre = _to_sensor(pose, mouth.centre)
             r = float(np.hypot(*centre))
             bearing = math.atan2(centre[1], centre[0])
             if r > JUDGED_WITHIN or r < 1.0 or mouth.branch_width < MIN_BRANCH:
                 continue
-            if abs(bearing) > math.radians(lidar.fov_deg / 2):
+            if abs(bearing) > math.radians(lidar.fov_deg / 2) or _entered(mouth, junction_of[mouth], pose):
                 continue
             sight = np.array([[pose[0], pose[1], *mouth.centre]])
             # the line of sight to the mouth's centre, stopped 0.3 m short of it
