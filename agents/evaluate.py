@@ -227,7 +227,13 @@ def main(argv: list[str] | None = None) -> dict:
         help="pid | pid-left | pid-right | oracle | ppo:PATH (repeatable)",
     )
     ap.add_argument("--scenarios", help=f"comma-separated families from {list(FAMILIES)}")
-    ap.add_argument("--scenario-file", action="append", default=[], help="a YAML/JSON scenario file (repeatable)")
+    ap.add_argument(
+        "--scenario-file",
+        action="extend",
+        nargs="+",
+        default=[],
+        help="YAML/JSON scenario files (several at once, e.g. scenarios/*.yaml; repeatable)",
+    )
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path)

@@ -240,45 +240,59 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _axis(
-    result: EdgeResult, gap: np.ndarray, nx: float, ny: float, centre: np.ndarray, cfg: OpeningsConfig
-) -> tuple[float, float, bool]:
-    """(axis, sigma, from_walls) of the branch beyond a mouth."""
-    k0, k1 = sorted((int(gap[G_K0]), int(gap[G_K1])))
+@numba.njit(cache=True)
+def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, min_len, min_angle):
+    """(axis, sigma, from_walls) of the branch beyond a mouth through beams k0..k1 of centre (cx, cy).
+
+    The longest region line among the returns beyond the mouth, at least ``min_len`` m long and
+    ``min_angle`` rad off the reference line (n = (nx, ny)), is a branch wall (a bell or a slashed
+    corner gives shorter chords); else the mean direction of the free space seen through the mouth.
+    """
     ref = math.atan2(nx, -ny)  # the reference line's direction
-    best, best_n = None, 0
-    for rec in result.region_records:
+    best, best_len = -1, 0.0
+    for g in range(regions.shape[0]):
+        rec = regions[g]
         if rec[3 + K.L_VALID] <= 0:
             continue
         lo, hi = int(rec[K.R_START]), int(rec[K.R_END])
-        overlap = min(hi, k1) - max(lo, k0) + 1
-        if overlap < 0.6 * (hi - lo + 1):
+        if min(hi, k1) - max(lo, k0) + 1 < 0.6 * (hi - lo + 1):
             continue
         length = math.hypot(rec[3 + K.L_X1] - rec[3 + K.L_X0], rec[3 + K.L_Y1] - rec[3 + K.L_Y0])
-        d = abs(_wrap(2.0 * (rec[3 + K.L_ANGLE] - ref))) / 2.0  # line directions differ mod pi
-        # the longest wall beyond the mouth is the branch's own (a bell or a slashed corner gives short chords)
-        if length >= cfg.axis_min_length and d >= math.radians(cfg.axis_min_angle_deg) and length > best_n:
-            best, best_n = rec, length
-    if best is not None:
-        a = best[3 + K.L_ANGLE]
+        d = 2.0 * (rec[3 + K.L_ANGLE] - ref)
+        d = abs((d + math.pi) % (2.0 * math.pi) - math.pi) / 2.0  # line directions differ mod pi
+        if length >= min_len and d >= min_angle and length > best_len:
+            best, best_len = g, length
+    if best >= 0:
+        a = regions[best, 3 + K.L_ANGLE]
         if math.cos(a) * nx + math.sin(a) * ny < 0:  # point into the branch, away from the sensor's side
             a += math.pi
-        sigma = math.sqrt(max(best[3 + K.L_VAA], 0.0)) + math.radians(1.0)
-        return _wrap(a), sigma, True
-    # no branch wall in view: the direction of the free space seen through the mouth
-    ks = np.arange(k0, k1 + 1)
-    r = np.where(np.isfinite(result.ranges[ks]), result.ranges[ks], result.config.range_max)
-    r = np.minimum(r, result.config.range_max)
-    pts = np.column_stack([r * np.cos(result.angles[ks]), r * np.sin(result.angles[ks])]) - centre
-    dirs = np.arctan2(pts[:, 1], pts[:, 0])
-    mean = math.atan2(float(np.sin(dirs).mean()), float(np.cos(dirs).mean()))
-    spread = float(np.sqrt(np.mean(np.square([_wrap(d - mean) for d in dirs]))))
-    return _wrap(mean), max(spread, math.radians(10.0)), False
+        sigma = math.sqrt(max(regions[best, 3 + K.L_VAA], 0.0)) + math.radians(1.0)
+        return (a + math.pi) % (2.0 * math.pi) - math.pi, sigma, True
+    sx = sy = 0.0
+    m = k1 - k0 + 1
+    dirs = np.empty(m)
+    for q in range(m):
+        k = k0 + q
+        r = ranges[k] if math.isfinite(ranges[k]) else rmax
+        r = min(r, rmax)
+        d = math.atan2(r * sin_a[k] - cy, r * cos_a[k] - cx)
+        dirs[q] = d
+        sx += math.sin(d)
+        sy += math.cos(d)
+    mean = math.atan2(sx, sy)
+    spread = 0.0
+    for q in range(m):
+        e = (dirs[q] - mean + math.pi) % (2.0 * math.pi) - math.pi
+        spread += e * e
+    return mean, max(math.sqrt(spread / m), math.radians(10.0)), False
+
+
+_DEFAULT = OpeningsConfig()
 
 
 def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = None) -> tuple[Opening, ...]:
     """The openings of the scan behind ``result`` (see the module docstring), nearest first."""
-    cfg = build(OpeningsConfig, config, "OpeningsConfig")
+    cfg = _DEFAULT if config is None else build(OpeningsConfig, config, "OpeningsConfig")
     regions = np.ascontiguousarray(result.region_records)
     det = result.config
     reach = min(det.range_max, cfg.max_range + 10.0)
@@ -290,7 +304,9 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     )
     gaps = np.empty((2 * len(regions) + 1, GAP_FIELDS))
     ranges = np.ascontiguousarray(result.ranges, dtype=np.float64)
-    ng = gaps_kernel(ranges, np.cos(result.angles), np.sin(result.angles), regions, len(regions), prm, gaps)
+    cos_a, sin_a = np.cos(result.angles), np.sin(result.angles)
+    ng = gaps_kernel(ranges, cos_a, sin_a, regions, len(regions), prm, gaps)
+    min_angle = math.radians(cfg.axis_min_angle_deg)
     found: list[Opening] = []
     ahead = math.radians(cfg.ahead_angle_deg)
     hc, hs = math.cos(result.heading), math.sin(result.heading)
@@ -303,7 +319,11 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
         rng_ = float(np.hypot(*centre))
         if rng_ > cfg.max_range:
             continue
-        axis, sigma, walls = _axis(result, gap, nx, ny, centre, cfg)
+        k0, k1 = sorted((int(gap[G_K0]), int(gap[G_K1])))
+        axis, sigma, walls = _axis_kernel(
+            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, centre[0], centre[1], det.range_max,
+            cfg.axis_min_length, min_angle,
+        )  # fmt: skip
         if walls:  # where the branch leads
             rel = _wrap(axis - result.heading)
             side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT

@@ -356,12 +356,17 @@ class RoadwayConfig:
     turn_widening: float = 2.0
     """Where the route turns at a junction, the roadway is mined out this much wider on both
     sides along the turn (so that a 10 m loader can make it), m."""
+    exit_widening: float = 0.0
+    """... and that widening goes on this far into the branch beyond the turn, m. The loader's
+    front body (4.6 m ahead of the joint) leaves the turn with some heading error: in a 4 m branch
+    it touches the wall unless the widening continues (6 m is enough; README, drivability). 0 in
+    ``MineNav-v0``, whose roadways stay as they were."""
 
     def __post_init__(self) -> None:
         in_range(self, "width", 4.0, 7.0)
         in_range(self, "roughness", 0.0, 0.3)
         positive(self, "correlation_length", "branch_length")
-        positive(self, "turn_widening", allow_zero=True)
+        positive(self, "turn_widening", "exit_widening", allow_zero=True)
         lo, hi = self.straight_length
         if not (20.0 <= lo <= hi):
             raise ValueError(f"RoadwayConfig.straight_length must satisfy 20 <= lo <= hi, got {self.straight_length}")
@@ -381,6 +386,8 @@ class _Builder:
     """Length of the side branches not taken, m."""
     turn_widening: float = 2.0
     """Extra mined-out width on both sides along a junction turn, m."""
+    exit_widening: float = 0.0
+    """How far that widening goes on into the branch beyond the turn, m."""
     pts: list[tuple[float, float]] = field(default_factory=list)
     heading: float = 0.0
     areas: list[Polygon] = field(default_factory=list)
@@ -464,8 +471,12 @@ class _Builder:
             self._close_piece()
             arc_from = len(self.pts) - 1
             self.arc(radius, taken[0])
-            # intersections are mined out along the turn so that a 10 m loader can make it
-            self.areas.append(LineString(np.asarray(self.pts[arc_from:])).buffer(0.5 * w + self.turn_widening))
+            # intersections are mined out along the turn (and beyond it) so that a 10 m loader can make it
+            swept = np.asarray(self.pts[arc_from:])
+            if self.exit_widening > 0:
+                ahead = np.array([math.cos(self.heading), math.sin(self.heading)])
+                swept = np.vstack([swept, swept[-1] + self.exit_widening * ahead])
+            self.areas.append(LineString(swept).buffer(0.5 * w + self.turn_widening))
             if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
                 self.areas.append(LineString(np.stack([centre - tangent * d, tip])).buffer(w / 2.0, cap_style="flat"))
@@ -671,7 +682,10 @@ def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConf
     cfg = build(RoadwayConfig, config, "RoadwayConfig")
     for _ in range(50):
         width = float(rng.uniform(4.0, 7.0)) if cfg.random_width else cfg.width
-        b = _Builder(rng, width, branch_length=cfg.branch_length, turn_widening=cfg.turn_widening)
+        b = _Builder(
+            rng, width, branch_length=cfg.branch_length, turn_widening=cfg.turn_widening,
+            exit_widening=cfg.exit_widening,
+        )  # fmt: skip
         try:
             LAYOUTS[fam](b, rng, cfg)
             rough = (

@@ -1,0 +1,93 @@
+"""Can the loader take the roadways the generator draws? The ground-truth oracle drives many of them.
+
+    python -m agents.drivability [--episodes 1000] [--seed 7000] [--families a,b] [--roadway JSON]
+        [--workers 2] [--json PATH]
+
+Per family: the share the oracle finishes, and every failure by kind with its seed: a collision at
+the first step (the start pose already touches a wall: start noise, not the layout), a collision
+later, leaving the route, stalling, the time limit. A layout the oracle, which follows the true
+route, cannot finish is one the loader cannot take along the route the generator drew.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+from mine_nav_env import FAMILIES
+
+from .pid import OracleFollower
+
+KINDS = ("collision_at_start", "collision", "off_route", "stalled", "time_limit")
+
+
+def drive(family: str, episodes: int, seed: int, roadway: dict[str, Any]) -> dict[str, Any]:
+    """The oracle on ``episodes`` roadways of a family, seeds ``seed``, ``seed + 1``, ..."""
+    env = gym.make("MineNav-v0", scenario=family, roadway=roadway)
+    oracle = OracleFollower.for_env(env)
+    failures: dict[str, list[int]] = {k: [] for k in KINDS}
+    for i in range(episodes):
+        obs, info = env.reset(seed=seed + i)
+        oracle.reset()
+        steps = 0
+        while True:
+            obs, _, terminated, truncated, info = env.step(oracle.act_info(obs, info))
+            steps += 1
+            if terminated or truncated:
+                break
+        if info["success"]:
+            continue
+        if info["collision"]:
+            kind = "collision_at_start" if steps == 1 else "collision"
+        else:
+            kind = "off_route" if info["off_route"] else "stalled" if info["stalled"] else "time_limit"
+        failures[kind].append(seed + i)
+    env.close()
+    failed = sum(len(v) for v in failures.values())
+    return {"episodes": episodes, "finished": (episodes - failed) / episodes, "failures": failures}
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(prog="python -m agents.drivability", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--episodes", type=int, default=1000, help="roadways per family (default 1000)")
+    ap.add_argument("--seed", type=int, default=7000)
+    ap.add_argument("--families", default=",".join(FAMILIES), help="comma-separated (default: all)")
+    ap.add_argument(
+        "--roadway", type=json.loads, default={}, help="RoadwayConfig fields as JSON, e.g. '{\"exit_widening\": 6}'"
+    )
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+    families = [f for f in args.families.split(",") if f]
+    bad = [f for f in families if f not in FAMILIES]
+    if bad:
+        ap.error(f"unknown families {bad}; valid: {list(FAMILIES)}")
+    if args.episodes < 1:
+        ap.error("--episodes must be >= 1")
+    gym.make("MineNav-v0", roadway=args.roadway)  # one clear error for a bad --roadway before any work
+    with ProcessPoolExecutor(args.workers) as pool:
+        jobs = {f: pool.submit(drive, f, args.episodes, args.seed, args.roadway) for f in families}
+        results = {f: job.result() for f, job in jobs.items()}
+    print(f"oracle, {args.episodes} roadways per family from seed {args.seed}, roadway {args.roadway or 'defaults'}")
+    print(f"{'family':24s} {'finished':>9s} " + " ".join(f"{k:>18s}" for k in KINDS))
+    for f, r in results.items():
+        counts = " ".join(f"{len(r['failures'][k]):18d}" for k in KINDS)
+        print(f"{f:24s} {100 * r['finished']:8.1f}% {counts}")
+    for f, r in results.items():
+        for k in KINDS:
+            if r["failures"][k] and k != "collision_at_start":
+                print(f"  {f} {k}: seeds {r['failures'][k][:20]}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"roadway": args.roadway, "seed": args.seed, "results": results}, indent=1))
+    return results
+
+
+if __name__ == "__main__":
+    main()
