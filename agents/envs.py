@@ -10,8 +10,11 @@ from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv
 
 import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+from mine_nav_env.vector import MineNavVectorEnv
 
 from .pid import OracleFollower
 from .residual import PIDResidual, ResidualConfig
@@ -81,3 +84,68 @@ def make_vec_env(
     if subprocess and n_envs > 1:
         return SubprocVecEnv(fns, start_method="fork" if os.name == "posix" else "spawn")
     return DummyVecEnv(fns)
+
+
+class SB3VecEnv(VecEnv):
+    """stable-baselines3's ``VecEnv`` over a ``MineNavVectorEnv`` in ``SameStep`` mode (N loaders in
+    this process). As SB3's vector envs do, a finished env is reset within the step: its info is
+    the ended episode's last, with ``terminal_observation`` and ``TimeLimit.truncated``, and the
+    new episode's first info is in ``reset_infos``. Wrap in ``VecMonitor`` for episode statistics.
+    """
+
+    def __init__(self, venv: MineNavVectorEnv) -> None:
+        if venv.metadata["autoreset_mode"].value != "SameStep":
+            raise ValueError("SB3VecEnv needs a MineNavVectorEnv with autoreset_mode='SameStep'")
+        self.venv = venv  # before the base class, which reads the sub-envs' render_mode
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> Any:
+        obs, self.reset_infos = self.venv.reset_envs(seed=self._seeds, options=[o or None for o in self._options])
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> tuple[Any, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        obs, rewards, terminated, truncated, infos, reset_infos = self.venv.step_envs(self._actions)
+        dones = terminated | truncated
+        for i in np.flatnonzero(dones):
+            infos[i]["terminal_observation"] = infos[i].pop("final_obs")
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            self.reset_infos[i] = reset_infos[i]
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_images(self) -> list[np.ndarray]:
+        return [env.render() for env in self.venv.envs]
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        return [getattr(self.venv.envs[i], attr_name) for i in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        for i in self._get_indices(indices):
+            setattr(self.venv.envs[i], attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
+        return [
+            getattr(self.venv.envs[i], method_name)(*method_args, **method_kwargs) for i in self._get_indices(indices)
+        ]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return [isinstance(self.venv.envs[i], wrapper_class) for i in self._get_indices(indices)]
+
+
+def make_native_vec_env(scenario: Any, observation: str, n_envs: int, seed: int, **kwargs: Any) -> Any:
+    """``n_envs`` loaders stepped in this process (``MineNavVectorEnv``) as an SB3 ``VecEnv`` with
+    episode statistics (``VecMonitor``: success and collision too); env i seeded ``seed + i``."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = MineNavVectorEnv(n_envs, autoreset_mode="SameStep", scenario=scenario, observation=observation, **kwargs)
+    sb3 = SB3VecEnv(venv)
+    sb3.seed(seed)
+    return VecMonitor(sb3, info_keywords=("success", "collision"))

@@ -172,8 +172,13 @@ class PolicyDriver:
         return self.agent.action(self.policy.act(self.agent.observe(obs)))
 
 
-def load_policy(path: str | Path) -> LoadedPolicy:
-    """Load a policy directory (or its ``model.zip``); a missing or corrupt file raises ``PolicyFileError``."""
+ENV_ID = "MineNav-v0"
+"""The env the policies trained here act in (recorded in each ``meta.json``)."""
+
+
+def load_policy(path: str | Path, env_id: str = ENV_ID) -> LoadedPolicy:
+    """Load a policy directory (or its ``model.zip``) to act in ``env_id``; a missing or corrupt
+    file, or a policy trained on another env ID, raises ``PolicyFileError``."""
     p = Path(path)
     directory = p.parent if p.suffix == ".zip" else p
     model_file = directory / "model.zip"
@@ -185,6 +190,9 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyFileError(f"{model_file}: not a readable stable-baselines3 PPO model ({exc})") from None
     meta_file = directory / "meta.json"
     meta = json.loads(meta_file.read_text()) if meta_file.is_file() else {}
+    trained_on = meta.get("env_id", ENV_ID)  # policies from before env IDs were recorded: v0
+    if trained_on != env_id:
+        raise PolicyFileError(f"{directory}: this policy was trained on {trained_on}, not {env_id}")
     vecnormalize = None
     norm_file = directory / "vecnormalize.pkl"
     if norm_file.is_file():
@@ -348,6 +356,7 @@ def train(
         warmup = _start_at_zero(model, residual)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
+        "env_id": ENV_ID,
         "observation": observation,
         "scenario": scenario,
         "seed": seed,

@@ -7,7 +7,9 @@ Only ``env.step`` and ``env.reset`` are timed, resets included. The headline dri
 episodes: ``agents.OracleFollower`` (pure pursuit of the true route, computed outside the
 timed calls) takes the loader to the goal, about 630 steps an episode. A stress line holds a
 fixed action instead, which crashes about every 150 steps, so resets weigh four times more.
-Last, where a step's time goes (the pieces timed on their own).
+Then the native vector env (``gymnasium.make_vec("MineNav-v0", num_envs=N)``, N loaders in this
+process, next-step autoreset) for N = 1, 4, 16, 64, a slow straight-ahead action (resets
+included). Last, where a step's time goes (the pieces timed on their own).
 
     python benchmarks/bench_env.py [--steps 20000]
 """
@@ -53,6 +55,20 @@ def steps_per_second(env: gym.Env, steps: int, act: Act, on_reset: Callable[[], 
             on_reset()
             resets += 1
     return steps / (in_step + in_reset), steps / in_step, resets
+
+
+def vector_steps_per_second(observation: str, n: int, steps: int) -> float:
+    """Env steps per second (summed over the N loaders) of the native vector env, resets included."""
+    venv = gym.make_vec("MineNav-v0", num_envs=n, scenario="multi_intersection", observation=observation)
+    venv.reset(seed=0)
+    action = np.tile(np.float32([0.0, -0.5]), (n, 1))
+    calls = max(1, steps // n)
+    t = time.perf_counter()
+    for _ in range(calls):
+        venv.step(action)
+    rate = calls * n / (time.perf_counter() - t)
+    venv.close()
+    return rate
 
 
 def breakdown(steps: int) -> None:
@@ -107,6 +123,11 @@ def main() -> None:
                 f"  MineNav-v0 {obs:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
                 f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
             )
+    print("native vector env, N loaders in this process (env steps/s over all N):")
+    for obs in ("edges", "scan"):
+        rates = [vector_steps_per_second(obs, n, min(args.steps, 8000)) for n in (1, 4, 16, 64)]
+        cells = "  ".join(f"N={n}: {r:6.0f}" for n, r in zip((1, 4, 16, 64), rates, strict=True))
+        print(f"  MineNav-v0 {obs:5s} {cells}  ({rates[2] / pend_sps:.3f} x Pendulum-v1 at N=16)")
     print("where a step's time goes (medians):")
     breakdown(min(args.steps, 5000))
 

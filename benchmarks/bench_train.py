@@ -1,8 +1,10 @@
-"""PPO training throughput: 4 envs of MineNav-v0 (edges) against Pendulum-v1, same settings.
+"""PPO training throughput on MineNav-v0 against Pendulum-v1, measured in the same run.
 
-Both use stable-baselines3 PPO with the project's hyperparameters (``agents.ppo.PPOConfig``),
-``SubprocVecEnv`` with 4 workers and ``VecNormalize``, measured in the same run.
-Target (issue 4): MineNav-v0 >= 0.8x Pendulum-v1's steps/s.
+The reference: stable-baselines3 PPO with the project's hyperparameters (``agents.ppo.PPOConfig``)
+on Pendulum-v1 in 4 ``SubprocVecEnv`` workers, with ``VecNormalize``. MineNav-v0 (edges and scan)
+runs the same PPO in 4 ``SubprocVecEnv`` workers (the old set-up) and with the native vector env
+(``agents.envs.make_native_vec_env``: N loaders in the learner's process), n_steps 128 x 16 envs,
+batch 256, 5 epochs. Targets (issue 13): native PPO on MineNav edges and on scan >= 3x Pendulum.
 
     python benchmarks/bench_train.py [--steps 40960]
 """
@@ -17,6 +19,7 @@ import torch
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
 import mine_nav_env  # noqa: F401
+from agents.envs import make_native_vec_env
 from agents.ppo import PPOConfig, make_model
 
 
@@ -28,9 +31,19 @@ def _minenav() -> gym.Env:
     return gym.make("MineNav-v0", scenario="mixed", observation="edges")
 
 
-def steps_per_second(factory, steps: int) -> float:
-    cfg = PPOConfig()
-    venv = VecNormalize(SubprocVecEnv([factory] * 4, start_method="fork"))
+def _scan() -> gym.Env:
+    return gym.make("MineNav-v0", scenario="mixed", observation="scan")
+
+
+def steps_per_second(factory, steps: int, native: str | None = None, n_envs: int = 16) -> float:
+    """PPO's steps/s: ``factory`` in 4 SubprocVecEnv workers, or ``native`` (an observation mode)
+    with ``n_envs`` loaders in this process (n_steps 128, batch 256, 5 epochs)."""
+    if native is None:
+        cfg = PPOConfig()
+        venv = VecNormalize(SubprocVecEnv([factory] * 4, start_method="fork"))
+    else:
+        cfg = PPOConfig(n_steps=128, batch_size=256, n_epochs=5)
+        venv = VecNormalize(make_native_vec_env("mixed", native, n_envs, seed=0))
     model = make_model(venv, cfg, seed=0)
     model.learn(4 * cfg.n_steps)  # warm-up: worker start, numba caches
     t = time.perf_counter()
@@ -46,10 +59,16 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     pend = steps_per_second(_pendulum, args.steps)
-    mine = steps_per_second(_minenav, args.steps)
-    print(f"PPO, 4 SubprocVecEnv workers, {args.steps} steps")
-    print(f"Pendulum-v1          {pend:8.0f} steps/s")
-    print(f"MineNav-v0 (edges)   {mine:8.0f} steps/s   = {mine / pend:.2f}x Pendulum-v1  (target >= 0.8x)")
+    print(f"PPO, {args.steps} steps")
+    print(f"Pendulum-v1, 4 SubprocVecEnv workers         {pend:8.0f} steps/s   (the reference)")
+    for name, factory in (("edges", _minenav), ("scan", _scan)):
+        mine = steps_per_second(factory, args.steps)
+        print(f"MineNav-v0 {name:5s}, 4 SubprocVecEnv workers    {mine:8.0f} steps/s   = {mine / pend:.2f}x")
+    for name in ("edges", "scan"):
+        mine = steps_per_second(None, args.steps, native=name)
+        print(
+            f"MineNav-v0 {name:5s}, native, 16 loaders       {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
+        )
 
 
 if __name__ == "__main__":

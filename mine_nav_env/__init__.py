@@ -1,6 +1,7 @@
 """mine-nav's simulator: an articulated loader in mine roadways, its lidar, and ``MineNav-v0``.
 
-``import mine_nav_env`` registers ``MineNav-v0`` with Gymnasium.
+``import mine_nav_env`` registers ``MineNav-v0`` with Gymnasium; ``gymnasium.make_vec("MineNav-v0",
+num_envs=N)`` gives ``MineNavVectorEnv`` (N loaders in this process).
 """
 
 from gymnasium.envs.registration import register, registry
@@ -29,7 +30,11 @@ from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
 
 if "MineNav-v0" not in registry:
-    register(id="MineNav-v0", entry_point="mine_nav_env.env:MineNavEnv")
+    register(
+        id="MineNav-v0",
+        entry_point="mine_nav_env.env:MineNavEnv",
+        vector_entry_point="mine_nav_env.vector:MineNavVectorEnv",
+    )
 
 __all__ = [
     "EDGE_LAYOUT",

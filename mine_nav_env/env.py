@@ -108,10 +108,11 @@ class MineNavEnv(gym.Env):
         ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
         ``true_left_distance``/``true_left_angle``/``true_right_distance``/
         ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
-        out of range), ``true_openings`` (the roadway's branch mouths within lidar range, sensor frame:
-    an array of rows bearing of the mouth's centre (rad), its range (m), the branch axis (rad),
-    the mouth's width along the wall (m), the branch's width (m), 1 if the route takes it; from the
-    generator's junction geometry, empty for scenario files without it), ``clearance`` (smallest distance from the loader's two rectangles to a wall line, m;
+        out of range), ``true_openings`` (the roadway's 8 nearest branch mouths within lidar range,
+    sensor frame: an (8, 7) array of rows 1 (a mouth), the bearing of the mouth's centre (rad),
+    its range (m), the branch axis (rad), the mouth's width along the wall (m), the branch's width
+    (m), 1 if the route takes it; nearest first, rows of zeros after the last; from the
+    generator's junction geometry, all zeros for scenario files without it), ``clearance`` (smallest distance from the loader's two rectangles to a wall line, m;
         inf when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
         ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
         ``scenario`` (name), ``time`` (s).

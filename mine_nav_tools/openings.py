@@ -34,20 +34,12 @@ from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
 from mine_nav_env.sim.vehicle import VehicleConfig
 
+from .reproduce import pose_on_route
+
 JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersection")
 PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
 JUDGED_WITHIN = 15.0  # m from the sensor
 MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
-
-
-def _pose_on_route(route: np.ndarray, s: float, lateral: float, yaw: float) -> tuple[float, float, float]:
-    seg = np.hypot(*np.diff(route, axis=0).T)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    s = float(np.clip(s, 0.0, cum[-1] - 1e-6))
-    i = int(np.searchsorted(cum, s, side="right") - 1)
-    p = route[i] + (s - cum[i]) / seg[i] * (route[i + 1] - route[i])
-    d = (route[i + 1] - route[i]) / seg[i]
-    return float(p[0] - d[1] * lateral), float(p[1] + d[0] * lateral), math.atan2(d[1], d[0]) + yaw
 
 
 def _to_sensor(pose: tuple[float, float, float], xy: tuple[float, float]) -> np.ndarray:
@@ -107,7 +99,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         scenario = generate(family, rng)
         junction = scenario.junctions[int(rng.integers(len(scenario.junctions)))]
         s = junction.s + float(rng.uniform(-18.0, 3.0))
-        pose = _pose_on_route(scenario.route, s, rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
+        pose = pose_on_route(scenario.route, s, rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
         segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
         result, openings = _scan(scenario, segs, pose, lidar, rng)
         area = _area(scenario)
@@ -157,7 +149,7 @@ def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarCon
     for _ in range(poses):
         scenario = generate(family, rng, RoadwayConfig(**roadway))
         length = float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
-        pose = _pose_on_route(
+        pose = pose_on_route(
             scenario.route, rng.uniform(0, length), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
         )
         result, openings = _scan(scenario, scenario.wall_segments(), pose, lidar, rng)

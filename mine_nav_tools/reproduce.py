@@ -47,7 +47,8 @@ class Frame:
     truth: tuple[float, float, float, float]  # left distance, angle, right distance, angle
 
 
-def _pose_on_route(route: np.ndarray, s: float, lateral: float, yaw: float) -> tuple[float, float, float]:
+def pose_on_route(route: np.ndarray, s: float, lateral: float, yaw: float) -> tuple[float, float, float]:
+    """The pose ``s`` m along a route polyline, ``lateral`` m to its left, yawed ``yaw`` rad off it."""
     seg = np.hypot(*np.diff(route, axis=0).T)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     s = float(np.clip(s, 0.0, cum[-1] - 1e-6))
@@ -102,7 +103,7 @@ def _errors(res, truth) -> list[tuple[float, float]]:
 
 def evaluate_scene(sc: SceneScanner, frames: int, seed: int, step: int = 1, lidar=None, config=None) -> dict:
     """Table 1-3 figures and true-wall errors for one scene at its representative pose."""
-    pose = _pose_on_route(sc.scenario.route, _representative_s(sc.family, sc.scenario), 0.3, math.radians(1.5))
+    pose = pose_on_route(sc.scenario.route, _representative_s(sc.family, sc.scenario), 0.3, math.radians(1.5))
     rng = np.random.default_rng(seed)
     rows, times, errs = [], [], []
     both = 0
@@ -138,7 +139,7 @@ def detection_rate(sc: SceneScanner, poses: int, seed: int) -> dict:
     counts = {"both": 0, "one": 0, "none": 0}
     correct = found = 0
     for _ in range(poses):
-        pose = _pose_on_route(
+        pose = pose_on_route(
             sc.scenario.route, rng.uniform(0, length), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
         )
         f = sc.frame(pose, rng)
@@ -197,7 +198,7 @@ def plot_scene(sc: SceneScanner, path: Path, seed: int) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pose = _pose_on_route(sc.scenario.route, _representative_s(sc.family, sc.scenario), 0.3, math.radians(1.5))
+    pose = pose_on_route(sc.scenario.route, _representative_s(sc.family, sc.scenario), 0.3, math.radians(1.5))
     f = sc.frame(pose, np.random.default_rng(seed))
     res = detect(f.ranges, f.angles, rng=seed)
     pts = res.points

@@ -469,3 +469,10 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
         for field in dataclasses.fields(cls):
             assert f"--{prefix}-{field.name.replace('_', '-')}" in text
             assert " ".join(field_docs(cls)[field.name].split()[:4]) in text, f"{cls.__name__}.{field.name}"
+
+
+def test_a_policy_refuses_another_env_id(tmp_path: Path) -> None:
+    shipped = Path(__file__).parents[1] / "models" / "edges"
+    assert load_policy(shipped).meta["env_id"] == "MineNav-v0"
+    with pytest.raises(PolicyFileError, match="trained on MineNav-v0, not MineNav-v1"):
+        load_policy(shipped, env_id="MineNav-v1")

@@ -260,3 +260,13 @@ def test_tracking_option_validates() -> None:
         gym.make("MineNav-v0", tracking={"gate": "vehicle"})
     with pytest.raises(ValueError, match="valid options"):
         gym.make("MineNav-v0", tracking={"gate": "sensor", "limit": 3})
+
+
+def test_gymnasiums_own_vector_envs_batch_the_info_at_junctions() -> None:
+    venv = gym.make_vec("MineNav-v0", num_envs=3, vectorization_mode="sync", scenario="multi_intersection")
+    _, info = venv.reset(seed=0)
+    assert info["true_openings"].shape == (3, 8, 7)
+    for _ in range(30):
+        _, _, _, _, info = venv.step(np.tile(np.float32([0.0, 0.2]), (3, 1)))
+    assert info["true_openings"].shape == (3, 8, 7) and info["true_openings"][:, :, 0].any()
+    venv.close()

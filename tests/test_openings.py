@@ -148,8 +148,10 @@ def test_generated_junctions_know_their_mouths_and_the_env_reports_them() -> Non
     _, info = env.reset(seed=0)
     x, y, th = env.unwrapped._world.sensor_pose()
     rows = info["true_openings"]
-    assert rows.shape[1] == 6 and len(rows) >= 1
-    for row in rows:
+    assert rows.shape == (8, 7)
+    seen = rows[rows[:, 0] == 1.0][:, 1:]
+    assert len(seen) >= 1 and not rows[len(seen) :].any() and np.all(np.diff(seen[:, 1]) >= 0)
+    for row in seen:
         mouth = min(mouths, key=lambda m: abs(m.width - row[3]) + abs(m.branch_width - row[4]))
         dx, dy = mouth.centre[0] - x, mouth.centre[1] - y
         assert row[1] == pytest.approx(math.hypot(dx, dy))

@@ -102,25 +102,34 @@ def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab,
     return sx, sy, sth, progress, lateral, wrap_angle(af - tangent), ld, la, rd, ra
 
 
+MAX_OPENINGS = 8
+"""Rows of ``World.true_openings`` (fixed, so that vector envs can batch it)."""
+
+
 @numba.njit(cache=True)
-def mouths_in_view(mouths, sx, sy, sth, range_max):
-    """The branch mouths (rows: x, y, axis, mouth width, branch width, taken; world frame) whose
-    centre lies within ``range_max`` of a sensor at (sx, sy, sth), in its frame: rows of bearing
-    (rad), range (m), axis (rad), mouth width (m), branch width (m), taken (1 or 0)."""
+def mouths_in_view(mouths, sx, sy, sth, range_max, out):
+    """Fill ``out`` (k, 7) with the branch mouths (rows: x, y, axis, mouth width, branch width,
+    taken; world frame) whose centre lies within ``range_max`` of a sensor at (sx, sy, sth), in
+    its frame and nearest first: rows of 1 (a mouth), bearing (rad), range (m), axis (rad), mouth
+    width (m), branch width (m), taken (1 or 0); rows of zeros after the last (zeros, not NaN, so
+    that equal infos compare equal)."""
     c, s = math.cos(sth), math.sin(sth)
-    out = np.empty((mouths.shape[0], 6))
-    k = 0
+    ranges = np.empty(mouths.shape[0])
     for i in range(mouths.shape[0]):
+        ranges[i] = math.hypot(mouths[i, 0] - sx, mouths[i, 1] - sy)
+    out[:] = 0.0
+    k = 0
+    for i in np.argsort(ranges):
+        if ranges[i] > range_max or k >= out.shape[0]:
+            break
         dx, dy = mouths[i, 0] - sx, mouths[i, 1] - sy
-        r = math.hypot(dx, dy)
-        if r > range_max:
-            continue
-        out[k, 0] = math.atan2(-s * dx + c * dy, c * dx + s * dy)
-        out[k, 1] = r
-        out[k, 2] = (mouths[i, 2] - sth + math.pi) % (2.0 * math.pi) - math.pi
-        out[k, 3], out[k, 4], out[k, 5] = mouths[i, 3], mouths[i, 4], mouths[i, 5]
+        out[k, 0] = 1.0
+        out[k, 1] = math.atan2(-s * dx + c * dy, c * dx + s * dy)
+        out[k, 2] = ranges[i]
+        out[k, 3] = (mouths[i, 2] - sth + math.pi) % (2.0 * math.pi) - math.pi
+        out[k, 4], out[k, 5], out[k, 6] = mouths[i, 3], mouths[i, 4], mouths[i, 5]
         k += 1
-    return out[:k]
+    return out
 
 
 class Sensed(NamedTuple):
@@ -279,8 +288,10 @@ class World:
         return self._junction_cmd[i] if i < len(self._junction_cmd) else Command.STRAIGHT
 
     def true_openings(self, sensor: tuple[float, float, float]) -> np.ndarray:
-        """The branch mouths within lidar range, in the frame of the sensor at ``sensor`` (see ``mouths_in_view``)."""
-        return mouths_in_view(self.mouths, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max)
+        """The nearest ``MAX_OPENINGS`` branch mouths within lidar range, in the frame of the sensor
+        at ``sensor``, zero-padded to (MAX_OPENINGS, 7) (see ``mouths_in_view``)."""
+        out = np.empty((MAX_OPENINGS, 7))
+        return mouths_in_view(self.mouths, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max, out)
 
     def clearance(self) -> float:
         """Smallest distance from the loader's two rectangles to a wall's centre line, m.
