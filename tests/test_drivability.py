@@ -6,7 +6,6 @@ import gymnasium as gym
 import pytest
 
 import mine_nav_env  # noqa: F401
-from agents import OracleFollower
 from agents.drivability import drive
 from mine_nav_env import load_scenario
 
@@ -38,20 +37,8 @@ def test_there_are_eight_or_more_hand_made_scenarios() -> None:
 def test_the_oracle_drives_each_hand_made_scenario_to_its_goal(path: Path) -> None:
     """Every episode that starts clear of the walls ends at the goal. A start in contact (the
     start noise in a narrow drift) ends at the first step; those are counted apart, not passed."""
-    env = gym.make("MineNav-v0", scenario=str(path))
-    oracle = OracleFollower.for_env(env)
-    clear = 0
-    for seed in range(4):
-        obs, info = env.reset(seed=seed)
-        oracle.reset()
-        steps = 0
-        while True:
-            obs, _, terminated, truncated, info = env.step(oracle.act_info(obs, info))
-            steps += 1
-            if terminated or truncated:
-                break
-        if steps == 1 and info["collision"]:
-            continue
-        clear += 1
-        assert info["success"], f"{path.name}, seed {seed}: {info['collision']=} {info['stalled']=}"
-    assert clear >= 2
+    result = drive(str(path), 4, 0, {})
+    failures = result["failures"]
+    later = {kind: seeds for kind, seeds in failures.items() if kind != "collision_at_start"}
+    assert all(seeds == [] for seeds in later.values()), f"{path.name}: {later}"
+    assert len(failures["collision_at_start"]) <= 2
