@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mine_nav_env import FAMILIES, Command, RoadwayConfig, ScenarioError, generate, load_scenario, save_scenario
 from mine_nav_env.sim.geometry import point_segment_distance, polylines_to_segments, segments_intersect
@@ -139,3 +141,56 @@ def test_roughness_has_the_requested_sigma() -> None:
     mids = 0.5 * (rough[:, :2] + rough[:, 2:])
     off = point_segment_distance(mids, nominal)
     assert 0.1 < np.sqrt(np.mean(off**2)) < 0.3
+
+
+def test_files_that_are_not_text_or_not_there_say_so(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="is a directory, not a scenario file"):
+        load_scenario(tmp_path)
+    with pytest.raises(ScenarioError, match=r"nowhere\.yaml: no such scenario file"):
+        load_scenario(tmp_path / "nowhere.yaml")
+    binary = tmp_path / "plan.yaml"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR")
+    with pytest.raises(ScenarioError, match=r"plan\.yaml: a binary file"):
+        load_scenario(binary)
+    latin = tmp_path / "latin.yaml"
+    latin.write_bytes("name: galería\n".encode("latin-1"))
+    with pytest.raises(ScenarioError, match=r"latin\.yaml: not UTF-8 text \(byte 0xed at offset 11\)"):
+        load_scenario(latin)
+
+
+def test_numbers_in_exponent_form_are_numbers(tmp_path: Path) -> None:
+    p = tmp_path / "exp.yaml"
+    p.write_text("walls:\n  - [[-8, 2.5e0], [6e1, 2.5]]\n  - [[-8, -2.5], [60, -25e-1]]\nroute: [[2, 0], [5.8e1, 0]]\n")
+    s = load_scenario(p)
+    assert s.walls[0][1, 0] == 60.0 and s.walls[1][1, 1] == -2.5 and s.route[1, 0] == 58.0
+    p.write_text("walls:\n  - [[-8, 2.5], [60, .inf]]\n  - [[-8, -2.5], [60, -2.5]]\nroute: [[2, 0], [58, 0]]\n")
+    with pytest.raises(ScenarioError, match=r"walls\[0\]\[1\].*must be finite"):
+        load_scenario(p)
+
+
+json_values = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-(10**30), 10**30)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=6) | st.dictionaries(st.text(max_size=8), inner, max_size=6),
+    max_leaves=40,
+)
+near_miss = st.fixed_dictionaries(
+    {"walls": json_values, "route": json_values},
+    optional={"start": json_values, "junctions": json_values, "roughness": json_values, "width": json_values},
+)
+
+
+@given(doc=st.one_of(json_values, near_miss), as_json=st.booleans())
+@settings(max_examples=150, deadline=2000)
+def test_any_document_gives_a_scenario_or_a_scenario_error_naming_the_file(
+    doc, as_json: bool, tmp_path_factory
+) -> None:
+    path = tmp_path_factory.mktemp("fuzz") / ("doc.json" if as_json else "doc.yaml")
+    path.write_text(json.dumps(doc) if as_json else yaml.safe_dump(doc))
+    try:
+        load_scenario(path)
+    except ScenarioError as exc:
+        assert str(path) in str(exc)

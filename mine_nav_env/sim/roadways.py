@@ -9,11 +9,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numba
 import numpy as np
@@ -239,7 +240,7 @@ def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
 
     if not isinstance(data, Mapping):
         raise ScenarioError(f"{source}: the file must hold a mapping with keys {list(_TOP_KEYS)}")
-    unknown = sorted(set(data) - set(_TOP_KEYS))
+    unknown = sorted(set(data) - set(_TOP_KEYS), key=repr)
     if unknown:
         raise ScenarioError(f"{source}: unknown key(s) {unknown}; valid keys: {list(_TOP_KEYS)}")
     for key in ("walls", "route"):
@@ -288,7 +289,10 @@ def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
         except (TypeError, ValueError) as exc:
             raise fail("roughness", str(exc)) from None
     junctions = []
-    for i, j in enumerate(data.get("junctions") or []):
+    raw_junctions = data.get("junctions") or []
+    if not isinstance(raw_junctions, list):
+        raise fail("junctions", f"must be a list of {{s, command}} mappings, got {raw_junctions!r}")
+    for i, j in enumerate(raw_junctions):
         if not isinstance(j, Mapping) or set(j) != {"s", "command"}:
             raise fail(f"junctions[{i}]", "must be a mapping {s, command}")
         if isinstance(j["s"], bool) or not isinstance(j["s"], (int, float)) or not math.isfinite(j["s"]):
@@ -306,18 +310,47 @@ def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
     return Scenario(walls, route, start, tuple(sorted(junctions, key=lambda j: j.s)), roughness, name, width)
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, with YAML 1.2's floats: ``1e3`` and ``-2.5e-1`` are numbers (YAML 1.1
+    wants a dot, so PyYAML reads them as strings)."""
+
+    # a copy: add_implicit_resolver would otherwise change SafeLoader's own table
+    yaml_implicit_resolvers: ClassVar[dict] = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Load and validate a YAML (safe-loaded) or JSON scenario file."""
+    """Load and validate a YAML (safe-loaded, YAML 1.2 numbers) or JSON scenario file; raise ``ScenarioError``."""
     path = Path(path)
-    if not path.is_file():
+    if path.is_dir():
+        raise ScenarioError(f"{path}: is a directory, not a scenario file")
+    if not path.exists():
         raise ScenarioError(f"{path}: no such scenario file")
-    text = path.read_text()
+    raw = path.read_bytes()
+    if b"\x00" in raw:
+        raise ScenarioError(f"{path}: a binary file, not a YAML or JSON scenario")
     try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise ScenarioError(
-            f"{path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'YAML'}: {exc}"
-        ) from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset {exc.start})") from None
+    kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
+    try:
+        data = json.loads(text) if kind == "JSON" else yaml.load(text, Loader=_Loader)
+    except (json.JSONDecodeError, yaml.YAMLError, RecursionError) as exc:
+        raise ScenarioError(f"{path}: not valid {kind}: {exc}") from None
     return scenario_from_dict(data, str(path))
 
 
