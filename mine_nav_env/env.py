@@ -18,6 +18,7 @@ from .config import EnvConfig, ObservationMode, default_time_limit
 from .observation import DETECTOR_PART, EDGE_LAYOUT
 from .sim.geometry import clamp
 from .sim.roadways import FAMILIES, Command, Scenario, generate, load_scenario
+from .sim.vehicle import VehicleConfig
 from .sim.world import Sensed, World
 
 ScenarioSpec = str | os.PathLike | Scenario
@@ -33,8 +34,10 @@ class Outcome(NamedTuple):
     off_route: bool
 
 
-def _resolve_scenarios(spec: ScenarioSpec | Sequence[ScenarioSpec]) -> list[str | Scenario]:
-    """Family names stay names; file paths are loaded (and validated) once, here."""
+def _resolve_scenarios(
+    spec: ScenarioSpec | Sequence[ScenarioSpec], vehicle: VehicleConfig | None = None
+) -> list[str | Scenario]:
+    """Family names stay names; file paths are loaded (and validated for ``vehicle``) once, here."""
     items = [spec] if isinstance(spec, (str, os.PathLike, Scenario)) else list(spec)
     if not items:
         raise ValueError(f"scenario: the list is empty; give family names {list(FAMILIES)} or scenario files")
@@ -45,7 +48,7 @@ def _resolve_scenarios(spec: ScenarioSpec | Sequence[ScenarioSpec]) -> list[str 
         elif isinstance(item, str) and item in FAMILIES:
             out.append(item)
         elif isinstance(item, (str, os.PathLike)) and Path(item).suffix.lower() in (".yaml", ".yml", ".json"):
-            out.append(load_scenario(item))
+            out.append(load_scenario(item, vehicle))
         else:
             raise ValueError(f"scenario: {item!r} is neither a family {list(FAMILIES)} nor a .yaml/.yml/.json file")
     return out
@@ -156,7 +159,7 @@ class MineNavEnv(gym.Env):
         self.config = cfg = EnvConfig.from_options(merged)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": cfg.physics.control_hz}
-        self._scenarios = _resolve_scenarios(scenario)
+        self._scenarios = _resolve_scenarios(scenario, cfg.vehicle)
 
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         n_beams = cfg.lidar.n_beams
@@ -197,7 +200,7 @@ class MineNavEnv(gym.Env):
         if bad:
             raise ValueError(f"reset options: unknown key(s) {bad}; valid keys: ['scenario']")
         if "scenario" in options:
-            item = _resolve_scenarios(options["scenario"])[0]
+            item = _resolve_scenarios(options["scenario"], self.config.vehicle)[0]
         else:
             item = self._scenarios[int(rng.integers(len(self._scenarios)))]
         scenario = generate(item, rng, self.config.roadway) if isinstance(item, str) else item

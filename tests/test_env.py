@@ -178,8 +178,14 @@ def test_no_tunnelling_at_top_speed(tmp_path: Path) -> None:
         MineNavEnv(scenario=str(p))
     data["route"] = [[0, 0], [29, 0]]  # the goal lies beyond what the front end can reach
     p.write_text(yaml.safe_dump(data))
+    with pytest.raises(mine_nav_env.ScenarioError, match="ends where the loader cannot stop"):
+        MineNavEnv(scenario=str(p))
+    # so drive that roadway as a Scenario, which the env takes without a file's checks
+    unreachable = Scenario(
+        tuple(np.array(w, float) for w in data["walls"]), np.array(data["route"], float), (0.0, 0.0, 0.0)
+    )
     env = MineNavEnv(
-        scenario=str(p), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0, "goal_tolerance": 0.01}
+        scenario=unreachable, task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0, "goal_tolerance": 0.01}
     )
     env.reset(seed=0)
     top = 0.0

@@ -194,3 +194,37 @@ def test_any_document_gives_a_scenario_or_a_scenario_error_naming_the_file(
         load_scenario(path)
     except ScenarioError as exc:
         assert str(path) in str(exc)
+
+
+def test_the_whole_loader_must_fit_at_the_start_and_at_the_goal(tmp_path: Path) -> None:
+    """A start 2 m from a closed end wall: the rear body (5.9 m behind the joint) is in the wall;
+    the error names the file, start, the wall and the move that clears it (4 m: 5.9 + 0.1 - 2)."""
+    closed = {"walls": [[[-2, 2.5], [60, 2.5], [60, -2.5], [-2, -2.5], [-2, 2.5]]], "route": [[0, 0], [50, 0]]}
+    p = tmp_path / "tight.yaml"
+    p.write_text(yaml.safe_dump(closed))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(p)
+    message = str(err.value)
+    assert "tight.yaml: field 'start' puts the loader" in message
+    assert "the wall from (-2, -2.5) to (-2, 2.5)" in message and "move it 4 m forward" in message
+    closed["route"] = [[5, 0], [57, 0]]  # clear at the start; at the goal the front (4.6 m) is 1.6 m into the wall
+    p.write_text(yaml.safe_dump(closed))
+    with pytest.raises(ScenarioError, match=r"'route' ends where the loader cannot stop.*move it 1\.75 m back"):
+        load_scenario(p)
+    closed["route"] = [[5, 0], [55, 0]]
+    p.write_text(yaml.safe_dump(closed))
+    assert load_scenario(p).route[-1, 0] == 55
+    from mine_nav_env import VehicleConfig
+
+    with pytest.raises(ScenarioError, match="start"):  # a longer loader does not fit where this one does
+        load_scenario(p, VehicleConfig(rear_overhang=7.0))
+
+
+def test_a_plan_with_huge_coordinates_loads_without_a_huge_grid(tmp_path: Path) -> None:
+    far = {
+        "walls": [[[-8, 2.5], [60, 2.5]], [[-8, -2.5], [60, -2.5]], [[1e9, 1e9], [1e9 + 1, 1e9]]],
+        "route": [[0, 0], [50, 0]],
+    }
+    p = tmp_path / "far.yaml"
+    p.write_text(yaml.safe_dump(far))
+    assert len(load_scenario(p).walls) == 3

@@ -25,7 +25,9 @@ from shapely.ops import unary_union
 
 from mine_nav_common.options import build, enum_value, in_range, positive
 
+from .contact import ContactModel, segment_box_distance
 from .geometry import cumulative_length, point_segment_distance, polylines_to_segments, resample, segments_intersect
+from .vehicle import VehicleConfig
 
 
 class Command(IntEnum):
@@ -214,6 +216,45 @@ class ScenarioError(ValueError):
 _TOP_KEYS = ("name", "walls", "route", "start", "roughness", "junctions", "width")
 _START_CLEARANCE = 1.0  # m: the start point must be at least this far from every wall
 _START_ON_ROUTE = 1.0  # m: and at most this far from the route
+_FOOTPRINT_CLEARANCE = 0.1  # m: the loader's rectangles at the start and at the goal keep this clear of walls
+
+
+def _footprint_problem(segs: np.ndarray, pose: tuple[float, float, float], vehicle: VehicleConfig) -> str | None:
+    """None when both bodies' rectangles, the joint at ``pose`` and both bodies along its heading,
+    keep ``_FOOTPRINT_CLEARANCE`` from every wall; else which wall they meet and how far to move."""
+    h = vehicle.width / 2.0
+    boxes = np.array([[0.0, vehicle.front_overhang, h], [-vehicle.rear_overhang, 0.0, h]])
+    x, y, th = pose
+    reach = 30.0 + 2.0 * vehicle.length  # the farthest move tried, and the loader's extent
+    lo_x, hi_x = np.minimum(segs[:, 0], segs[:, 2]), np.maximum(segs[:, 0], segs[:, 2])
+    lo_y, hi_y = np.minimum(segs[:, 1], segs[:, 3]), np.maximum(segs[:, 1], segs[:, 3])
+    near = (lo_x <= x + reach) & (hi_x >= x - reach) & (lo_y <= y + reach) & (hi_y >= y - reach)
+    segs = segs[near]  # the contact grid spans only the walls near the pose, however large the plan
+    if len(segs) == 0:
+        return None
+    model = ContactModel(segs, boxes, 2.0 * vehicle.length)
+    c, s = math.cos(th), math.sin(th)
+
+    def clear(shift: float) -> bool:
+        return model.distance(x + shift * c, y + shift * s, th, th) >= _FOOTPRINT_CLEARANCE - 1e-9
+
+    if clear(0.0):
+        return None
+    # the wall nearest the rectangles, in the bodies' frame
+    dx, dy = segs[:, [0, 2]] - x, segs[:, [1, 3]] - y
+    along, across = c * dx + s * dy, -s * dx + c * dy
+    local = np.column_stack([along[:, 0], across[:, 0], along[:, 1], across[:, 1]])
+    gaps = [min(segment_box_distance(*seg, *box) for box in boxes) for seg in local]
+    j = int(np.argmin(gaps))
+    wall = f"the wall from ({segs[j, 0]:g}, {segs[j, 1]:g}) to ({segs[j, 2]:g}, {segs[j, 3]:g})"
+    body = f"the loader ({vehicle.front_overhang:g} m ahead of the joint, {vehicle.rear_overhang:g} m behind it, {vehicle.width:g} m wide)"
+    for k in range(1, 121):
+        for sign, way in ((1.0, "forward"), (-1.0, "back")):
+            if clear(sign * 0.25 * k):
+                return f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}: move it {0.25 * k:g} m {way} along its heading"
+    return (
+        f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}, and no move of up to 30 m along its heading clears it"
+    )
 
 
 def _points(value: Any, where: str, fail: Callable[[str, str], ScenarioError]) -> np.ndarray:
@@ -232,8 +273,12 @@ def _points(value: Any, where: str, fail: Callable[[str, str], ScenarioError]) -
     return np.array(pts)
 
 
-def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
-    """Validate plain data in the file schema and build a ``Scenario``; raise ``ScenarioError``."""
+def scenario_from_dict(data: Any, source: str = "<scenario>", vehicle: VehicleConfig | None = None) -> Scenario:
+    """Validate plain data in the file schema and build a ``Scenario``; raise ``ScenarioError``.
+
+    The ``vehicle``'s two rectangles (default: ``VehicleConfig()``) must keep clear of the walls
+    with the joint at the start and at the route's end (the goal), both bodies along the route.
+    """
 
     def fail(where: str, what: str) -> ScenarioError:
         return ScenarioError(f"{source}: field '{where}' {what}")
@@ -281,6 +326,14 @@ def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
         raise fail("start", f"lies inside or within {_START_CLEARANCE} m of a wall")
     if point_segment_distance(p, route_segs)[0] > _START_ON_ROUTE:
         raise fail("start", f"is off the route (more than {_START_ON_ROUTE} m from it)")
+    vehicle = vehicle or VehicleConfig()
+    problem = _footprint_problem(segs, start, vehicle)
+    if problem:
+        raise fail("start", problem)
+    end_heading = math.atan2(route[-1, 1] - route[-2, 1], route[-1, 0] - route[-2, 0])
+    problem = _footprint_problem(segs, (float(route[-1, 0]), float(route[-1, 1]), end_heading), vehicle)
+    if problem:
+        raise fail("route", f"ends where the loader cannot stop: the goal {problem}")
 
     roughness = None
     if data.get("roughness") is not None:
@@ -332,8 +385,9 @@ _Loader.add_implicit_resolver(
 )
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Load and validate a YAML (safe-loaded, YAML 1.2 numbers) or JSON scenario file; raise ``ScenarioError``."""
+def load_scenario(path: str | Path, vehicle: VehicleConfig | None = None) -> Scenario:
+    """Load and validate a YAML (safe-loaded, YAML 1.2 numbers) or JSON scenario file for
+    ``vehicle`` (default ``VehicleConfig()``; see ``scenario_from_dict``); raise ``ScenarioError``."""
     path = Path(path)
     if path.is_dir():
         raise ScenarioError(f"{path}: is a directory, not a scenario file")
@@ -351,7 +405,7 @@ def load_scenario(path: str | Path) -> Scenario:
         data = json.loads(text) if kind == "JSON" else yaml.load(text, Loader=_Loader)
     except (json.JSONDecodeError, yaml.YAMLError, RecursionError) as exc:
         raise ScenarioError(f"{path}: not valid {kind}: {exc}") from None
-    return scenario_from_dict(data, str(path))
+    return scenario_from_dict(data, str(path), vehicle)
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> Path:
