@@ -1,16 +1,14 @@
 """Exact wall contact: rectangle-segment distance, the grid look-up, and a crashed loader stays put."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, box
 
-from mine_nav_env import MineNavEnv
+from mine_nav_env import MineNavEnv, Scenario
 from mine_nav_env.sim.contact import ContactModel, segment_box_distance
 
 coord = st.floats(-12.0, 12.0, allow_nan=False)
@@ -48,15 +46,12 @@ def test_grid_look_up_equals_brute_force(x: float, y: float, af: float, gamma: f
     assert model.distance(x, y, af, af - gamma) == pytest.approx(expected, abs=1e-9)
 
 
-def test_crashed_loader_stays_where_it_hit(tmp_path: Path) -> None:
-    scenario = {
-        "walls": [[[-8, 2.5], [40, 2.5]], [[-8, -2.5], [40, -2.5]], [[-8, -2.5], [-8, 2.5]], [[20, -3], [20, 3]]],
-        "route": [[0, 0], [16, 0]],  # the goal lies beyond where the front end meets the wall
-    }
-    p = tmp_path / "dead_end.yaml"
-    p.write_text(yaml.safe_dump(scenario))
+def test_crashed_loader_stays_where_it_hit() -> None:
+    walls = [[[-8, 2.5], [40, 2.5]], [[-8, -2.5], [40, -2.5]], [[-8, -2.5], [-8, 2.5]], [[20, -3], [20, 3]]]
+    # the goal lies beyond where the front end meets the wall: a file would be refused, a Scenario is not
+    dead_end = Scenario(tuple(np.array(w, float) for w in walls), np.array([[0.0, 0.0], [16.0, 0.0]]), (0.0, 0.0, 0.0))
     env = MineNavEnv(
-        scenario=str(p), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0, "goal_tolerance": 0.01}
+        scenario=dead_end, task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0, "goal_tolerance": 0.01}
     )
     env.reset(seed=0)
     action = np.array([0.0, 1.0], dtype=np.float32)
