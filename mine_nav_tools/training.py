@@ -1,0 +1,192 @@
+"""Train a PPO navigation policy on MineNav-v0 and compare it with the PID follower.
+
+``python train.py`` (the main job) and ``mine-nav train`` / ``mine-nav compare`` run this module.
+
+    python train.py                      # the main job: edges policy on mixed roadways, then the report
+    python train.py --observation scan --timesteps 200000 --seed 1
+    python train.py --policy dagger      # PPO fine-tunes a DAgger clone of the PID instead
+    python train.py --policy scratch     # plain PPO from a random start
+    python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
+    python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
+
+An ``edges`` policy is by default a correction added to the PID follower's action
+(``--policy residual``, ``agents.residual``): DAgger first fits it to the ground-truth oracle's
+corrections where the PID follows the roadway, then PPO fine-tunes it. A ``scan`` policy (the
+PID cannot read scans) is by default a DAgger clone of the PID fine-tuned by PPO
+(``--policy dagger``); ``compare`` trains both observations that way. Outputs go to ``runs/<name>/``:
+TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``, ``eval_curve.json``
+(``dagger.json`` with DAgger), and ``report.md`` with the comparison table and trajectory plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
+FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
+
+
+def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str | None = None) -> Path:
+    from agents.ppo import train
+
+    policy = policy or args.policy
+    return train(
+        observation=observation,
+        scenario=args.scenarios.split(",") if "," in args.scenarios else args.scenarios,
+        total_timesteps=args.timesteps,
+        n_envs=args.n_envs,
+        seed=seed,
+        out_dir=out,
+        resume=args.resume,
+        eval_freq=args.eval_freq,
+        progress_bar=not args.no_progress,
+        config=args.ppo,
+        pretrain=args.dagger if policy in ("dagger", "residual") else None,
+        residual=args.residual if policy == "residual" else None,
+    )
+
+
+def _report(out: Path, controllers: list[str], args: argparse.Namespace, extra: str = "") -> str:
+    from agents.evaluate import evaluate, markdown_table
+
+    results = evaluate(
+        controllers,
+        args.eval_scenarios.split(","),
+        args.eval_episodes,
+        1_000,
+        out / "plots",
+        progress=not args.no_progress,
+    )
+    table = markdown_table(results)
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    plots = "\n".join(f"![{p.stem}](plots/{p.name})" for p in sorted((out / "plots").glob("*.png")))
+    report = (
+        f"# {out.name}\n\nCommand: `python {' '.join(sys.argv)}`\n\n"
+        f"Evaluation: {args.eval_episodes} episodes per family, seeds 1000+.\n\n{table}\n\n{extra}\n{plots}\n"
+    )
+    (out / "report.md").write_text(report)
+    return table
+
+
+def main_job(args: argparse.Namespace) -> None:
+    name = args.name or f"{args.observation}-s{args.seed}"
+    out = Path(args.out) / name
+    t0 = time.time()
+    policy = _train(args, args.observation, args.seed, out)
+    minutes = (time.time() - t0) / 60
+    print(f"trained {args.timesteps} steps in {minutes:.1f} min -> {policy}")
+    table = _report(
+        out, ["pid", "oracle", f"ppo:{policy}"], args, f"Training: {args.timesteps} steps, {minutes:.1f} min.\n"
+    )
+    print(table)
+    print(f"\nreport: {out / 'report.md'}")
+
+
+def plot_curves(runs: dict[str, list[Path]], path: Path) -> None:
+    """Learning curves (success rate and return against PPO steps), mean and min-max over seeds.
+
+    ``runs`` maps an observation to its runs' directories (each with ``eval_curve.json``).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for (observation, dirs), colour in zip(runs.items(), ("tab:blue", "tab:orange"), strict=False):
+        curves = [json.loads((d / "eval_curve.json").read_text()) for d in dirs]
+        n = min(len(c) for c in curves)
+        steps = np.array([c["steps"] for c in curves[0][:n]])
+        for ax, key in zip(axs, ("success_rate", "mean_return"), strict=True):
+            y = np.array([[c[key] for c in curve[:n]] for curve in curves])
+            ax.plot(steps, y.mean(0), color=colour, label=f"{observation} (mean of {len(dirs)} seeds)")
+            ax.fill_between(steps, y.min(0), y.max(0), color=colour, alpha=0.2)
+    axs[0].set_ylabel("evaluation success rate")
+    axs[1].set_ylabel("evaluation return")
+    for ax in axs:
+        ax.set_xlabel("PPO steps after DAgger (0: the DAgger actor)")
+        ax.legend()
+    fig.suptitle("PPO on MineNav-v0 (mixed roadways): edge features vs raw scan")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def compare(args: argparse.Namespace) -> None:
+    """Edges vs scan over several seeds: learning curves (mean and spread) and the final table."""
+    out = Path(args.out) / (args.name or "compare")
+    seeds = [int(s) for s in args.seeds.split(",")]
+    finals: dict[str, list[Path]] = {"edges": [], "scan": []}
+    for observation in ("edges", "scan"):
+        for seed in seeds:
+            finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}", "dagger"))
+    plot_curves({o: [p.parent for p in paths] for o, paths in finals.items()}, out / "learning_curves.png")
+    controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
+    table = _report(out, controllers, args, "![learning curves](learning_curves.png)\n")
+    print(table)
+    print(f"\nreport: {out / 'report.md'}")
+
+
+def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Namespace:
+    from agents.imitation import DaggerConfig
+    from agents.ppo import PPOConfig
+    from agents.residual import ResidualConfig
+    from mine_nav_common.options import add_config_arguments, config_from_arguments
+
+    ap = argparse.ArgumentParser(
+        prog=prog, description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
+    )
+    ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare"])
+    ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
+    ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
+    ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
+    ap.add_argument("--n-envs", type=int, default=4)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", default="0,1,2", help="compare mode: seeds per observation")
+    ap.add_argument("--out", default="runs")
+    ap.add_argument("--name", help="run name (default: <observation>-s<seed>)")
+    ap.add_argument("--resume", type=Path, help="checkpoint (.zip or policy directory) to continue from")
+    ap.add_argument("--eval-freq", type=int, default=50_000, help="evaluate every this many steps")
+    ap.add_argument("--eval-scenarios", default=FAMILIES6)
+    ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument(
+        "--policy",
+        choices=["residual", "dagger", "scratch"],
+        help="residual (default for edges): PPO fine-tunes a correction to the PID's action, first fitted by "
+        "DAgger to the oracle's; dagger (default for scan): PPO fine-tunes a DAgger clone of the PID follower; "
+        "scratch: plain PPO (compare mode always uses dagger)",
+    )
+    ap.add_argument("--no-progress", action="store_true")
+    configs = {"ppo": PPOConfig, "dagger": DaggerConfig, "residual": ResidualConfig}
+    for prefix, cls in configs.items():
+        add_config_arguments(ap, cls, prefix)
+    args = ap.parse_args(argv)
+    if args.timesteps < 1 or args.n_envs < 1:
+        ap.error("--timesteps and --n-envs must be >= 1")
+    for prefix, cls in configs.items():
+        try:
+            setattr(args, prefix, config_from_arguments(args, cls, prefix))
+        except (TypeError, ValueError) as exc:
+            ap.error(str(exc))
+    if args.policy is None:
+        args.policy = "residual" if args.observation == "edges" else "dagger"
+    if args.mode == "train" and args.policy == "residual" and args.observation != "edges":
+        ap.error("--policy residual needs --observation edges (the PID follower reads the edge features)")
+    return args
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    args = parse(argv, prog)
+    try:
+        (compare if args.mode == "compare" else main_job)(args)
+    except KeyboardInterrupt:
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()
