@@ -36,8 +36,8 @@ from .core import EdgeResult
 # a beam's return relative to a reference line's extension
 _UNKNOWN, _WALL, _SHORT, _THROUGH = 0, 1, 2, 3
 # gap record fields (one row per gap found by the kernel)
-G_REGION, G_DIR, G_TA, G_TB, G_K0, G_K1, G_NTHROUGH, G_BOUNDED = range(8)
-GAP_FIELDS = 8
+G_REGION, G_DIR, G_TA, G_TB, G_K0, G_K1, G_NTHROUGH, G_BOUNDED, G_NX, G_NY, G_C = range(11)
+GAP_FIELDS = 11  # the last three: the reference line n.p = c, n pointing from the sensor towards it
 
 
 class Side(StrEnum):
@@ -224,16 +224,9 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
                 out[ng, G_K1] = k_last
                 out[ng, G_NTHROUGH] = count
                 out[ng, G_BOUNDED] = 1.0 if bounded else 0.0
+                out[ng, G_NX], out[ng, G_NY], out[ng, G_C] = nx, ny, c
                 ng += 1
     return ng
-
-
-def _line_frame(rec: np.ndarray) -> tuple[float, float, float]:
-    """(nx, ny, c) of a region's line with c >= 0 (n points from the sensor towards the line)."""
-    ang = rec[3 + K.L_ANGLE]
-    nx, ny = -math.sin(ang), math.cos(ang)
-    c = nx * rec[3 + K.L_X0] + ny * rec[3 + K.L_Y0]
-    return (-nx, -ny, -c) if c < 0 else (nx, ny, c)
 
 
 def _wrap(a: float) -> float:
@@ -311,7 +304,7 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     ahead = math.radians(cfg.ahead_angle_deg)
     hc, hs = math.cos(result.heading), math.sin(result.heading)
     for gap in gaps[:ng]:
-        nx, ny, c = _line_frame(regions[int(gap[G_REGION])])
+        nx, ny, c = gap[G_NX], gap[G_NY], gap[G_C]
         tx, ty = -ny, nx
         a = np.array([c * nx + gap[G_TA] * tx, c * ny + gap[G_TA] * ty])
         b = np.array([c * nx + gap[G_TB] * tx, c * ny + gap[G_TB] * ty])

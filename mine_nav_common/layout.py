@@ -11,8 +11,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-import numpy as np
-
 
 @dataclass(frozen=True)
 class Field:
@@ -44,27 +42,8 @@ class Layout:
     def __getattr__(self, name: str) -> int | slice:  # only reached for names that are not fields
         raise AttributeError(f"{name!r} is not a field of this layout; fields: {list(self._where)}")
 
-    def __len__(self) -> int:
-        return self.size
-
     def __add__(self, other: Layout) -> Layout:
         return Layout([*self.fields, *other.fields])
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        return tuple(f.name for f in self.fields)
-
-    def where(self, name: str) -> int | slice:
-        """The index or slice of a field, by name."""
-        return getattr(self, name)
-
-    @property
-    def low(self) -> np.ndarray:
-        return np.concatenate([np.full(f.size, f.low) for f in self.fields]).astype(np.float32)
-
-    @property
-    def high(self) -> np.ndarray:
-        return np.concatenate([np.full(f.size, f.high) for f in self.fields]).astype(np.float32)
 
     def table(self, indent: str = "") -> str:
         """The layout as a Num / Name / Min / Max / Description table (reStructuredText grid-free form)."""

@@ -130,11 +130,11 @@ def _json_mapping(text: str) -> dict[str, Any]:
     return value
 
 
-def config_from_arguments(args: Any, cls: type[T], prefix: str, base: T | None = None) -> T:
-    """``cls`` (or ``base`` with the fields replaced) from the options :func:`add_config_arguments` added.
+def config_from_arguments(args: Any, cls: type[T], prefix: str) -> T:
+    """``cls`` from the options :func:`add_config_arguments` added (the defaults where none was given).
 
     Tuples given on the command line become tuples; the dataclass validates the values.
     """
     given = {name.split("__", 1)[1]: value for name, value in vars(args).items() if name.startswith(f"{prefix}__")}
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
-    return dataclasses.replace(base, **given) if base is not None else build(cls, given, cls.__name__)
+    return build(cls, given, cls.__name__)

@@ -57,80 +57,81 @@ def _resolve_scenarios(
 class MineNavEnv(gym.Env):
     """Drive an articulated loader (LHD) along a mine roadway from a 2-D lidar, with no map.
 
-        **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
-        ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``),
-        a YAML/JSON scenario file, a ``Scenario``, or a list mixing these (one is drawn per reset from
-        ``np_random``). Families are generated anew each reset from ``np_random``.
+    **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
+    ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``),
+    a YAML/JSON scenario file, a ``Scenario``, or a list mixing these (one is drawn per reset from
+    ``np_random``). Families are generated anew each reset from ``np_random``.
 
-        **Action space**: ``Box(-1, 1, (2,), float32)``
+    **Action space**: ``Box(-1, 1, (2,), float32)``
 
-        === ========================= === === ==============================================================
-        Num Name                      Min Max Meaning
-        === ========================= === === ==============================================================
-        0   articulation-rate command -1  1   times ``vehicle.max_articulation_rate_deg`` (15 deg/s), left +
-        1   speed command             -1  1   linear to [0, ``vehicle.max_speed``] (0-4 m/s); -1 brakes to a stop
-        === ========================= === === ==============================================================
+    === ========================= === === ==============================================================
+    Num Name                      Min Max Meaning
+    === ========================= === === ==============================================================
+    0   articulation-rate command -1  1   times ``vehicle.max_articulation_rate_deg`` (15 deg/s), left +
+    1   speed command             -1  1   linear to [0, ``vehicle.max_speed``] (0-4 m/s); -1 brakes to a stop
+    === ========================= === === ==============================================================
 
-        A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
-        finite values outside [-1, 1] are clipped.
+    A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
+    finite values outside [-1, 1] are clipped.
 
-        **Observation space** (``observation=``):
+    **Observation space** (``observation=``):
 
-        - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``, laid out as ``mine_nav_env.EDGE_LAYOUT``
-          (read it by name: ``obs[EDGE_LAYOUT.left_distance]``; each value's own range below).
-          s = ``lidar.range_max``; detector angles are relative to the sensor's heading. The
-          detector's heading gate follows the roadway from step to step (``tracking``,
-          ``detector.EdgeTracker``; reset each episode).
+    - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``, laid out as ``mine_nav_env.EDGE_LAYOUT``
+      (read it by name: ``obs[EDGE_LAYOUT.left_distance]``; each value's own range below).
+      s = ``lidar.range_max``; detector angles are relative to the sensor's heading. The
+      detector's heading gate follows the roadway from step to step (``tracking``,
+      ``detector.EdgeTracker``; reset each episode).
 
     {edges_table}
 
-        - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
-          ``scan_beams`` (minimum over each group of beams).
-        - ``"both"``: ``Dict(edges=..., scan=...)``.
+    - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
+      ``scan_beams`` (minimum over each group of beams).
+    - ``"both"``: ``Dict(edges=..., scan=...)``.
 
-        **Step**, a fixed pipeline: action check, physics (``physics.substeps`` pymunk sub-steps at
-        ``physics.control_hz``, 10 Hz), sense (lidar and ground truth), observe, outcome, reward terms,
-        terminated / truncated, info.
+    **Step**, a fixed pipeline: action check, physics (``physics.substeps`` pymunk sub-steps at
+    ``physics.control_hz``, 10 Hz), sense (lidar and ground truth), observe, outcome, reward terms,
+    terminated / truncated, info.
 
-        **Reward**, the sum of named terms times ``reward.*`` weights, each term in
-        ``info["reward_terms"]``: ``progress`` (m along the route this step, +), ``lateral`` (|lateral
-        error| m, -), ``heading`` (|heading error| rad, -), ``effort`` (articulation command squared,
-        -), ``collision`` (1 on wall contact, -), ``off_route`` (1 on leaving the roadway, -),
-        ``goal`` (1 on reaching the goal, +).
+    **Reward**, the sum of named terms times ``reward.*`` weights, each term in
+    ``info["reward_terms"]``: ``progress`` (m along the route this step, +), ``lateral`` (|lateral
+    error| m, -), ``heading`` (|heading error| rad, -), ``effort`` (articulation command squared,
+    -), ``collision`` (1 on wall contact, -), ``off_route`` (1 on leaving the roadway, -),
+    ``goal`` (1 on reaching the goal, +).
 
-        **Termination**: wall contact (``info["collision"]``: either body's rectangle within half of
-        ``physics.wall_thickness`` of a wall line, tested after every sub-step; a crashed loader
-        stays put), goal reached (within ``task.goal_tolerance`` m of the route's end,
-        ``info["success"]``), or left the roadway (the articulation joint over
-        ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
-        **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed), or
-        stalled: less than 1 m of progress in ``task.stall_time`` s (15 s; ``info["stalled"]``).
+    **Termination**: wall contact (``info["collision"]``: either body's rectangle within half of
+    ``physics.wall_thickness`` of a wall line, tested after every sub-step; a crashed loader
+    stays put), goal reached (within ``task.goal_tolerance`` m of the route's end,
+    ``info["success"]``), or left the roadway (the articulation joint over
+    ``task.max_route_deviation`` m from the route, ``info["off_route"]``).
+    **Truncation**: ``task.time_limit`` s (default 20 s + 3 x route length / top speed), or
+    stalled: less than 1 m of progress in ``task.stall_time`` s (15 s; ``info["stalled"]``).
 
-        **Info** (ground truth, SI units): ``lateral_error`` (m, left +), ``heading_error`` (rad),
-        ``progress`` (m), ``distance_to_goal`` (m along the route), ``collision``, ``success``,
-        ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
-        ``true_left_distance``/``true_left_angle``/``true_right_distance``/
-        ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
-        out of range), ``true_openings`` (the roadway's 8 nearest branch mouths within lidar range,
+    **Info** (ground truth, SI units): ``lateral_error`` (m, left +), ``heading_error`` (rad),
+    ``progress`` (m), ``distance_to_goal`` (m along the route), ``collision``, ``success``,
+    ``is_success`` (the same, as stable-baselines3 reads it), ``off_route``, ``stalled``,
+    ``true_left_distance``/``true_left_angle``/``true_right_distance``/
+    ``true_right_angle`` (the nominal walls at +-90 deg in the sensor frame, m and rad, NaN if
+    out of range), ``true_openings`` (the roadway's 8 nearest branch mouths within lidar range,
     sensor frame: an (8, 7) array of rows 1 (a mouth), the bearing of the mouth's centre (rad),
     its range (m), the branch axis (rad), the mouth's width along the wall (m), the branch's width
     (m), 1 if the route takes it; nearest first, rows of zeros after the last; from the
-    generator's junction geometry, all zeros for scenario files without it), ``clearance`` (smallest distance from the loader's two rectangles to a wall line, m;
-        inf when none is within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
-        ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
-        ``scenario`` (name), ``time`` (s).
+    generator's junction geometry, all zeros for scenario files without it), ``clearance``
+    (smallest distance from the loader's two rectangles to a wall line, m; inf when none is
+    within 2 m), ``route_command`` (0 left, 1 straight, 2 right), ``speed`` (m/s),
+    ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
+    ``scenario`` (name), ``time`` (s).
 
-        **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
-        (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
-        ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
-        with the valid ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
+    **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
+    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
+    ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
+    with the valid ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
 
-        All randomness comes from ``np_random``: the same seed gives identical observations,
-        rewards and infos.
+    All randomness comes from ``np_random``: the same seed gives identical observations,
+    rewards and infos.
 
-        **Version history**
+    **Version history**
 
-        - v0: the loader, lidar, detector features (tracked heading gate) and reward described here.
+    - v0: the loader, lidar, detector features (tracked heading gate) and reward described here.
       Later, without a version change (observations, rewards and dynamics unchanged):
       ``info["true_openings"]``.
     """
@@ -397,6 +398,7 @@ class MineNavEnv(gym.Env):
         return state
 
 
-MineNavEnv.__doc__ = (MineNavEnv.__doc__ or "").replace("{edges_table}", EDGE_LAYOUT.table(indent="      "))
+# the placeholder stands at the docstring's own indentation, so that formatters leave the docstring be
+MineNavEnv.__doc__ = (MineNavEnv.__doc__ or "").replace("    {edges_table}", EDGE_LAYOUT.table(indent="      "))
 
 __all__ = ["Command", "MineNavEnv", "Outcome"]

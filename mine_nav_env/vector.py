@@ -144,10 +144,23 @@ class MineNavVectorEnv(VectorEnv):
         return a
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        env_infos, finals = self._advance(actions)
+        infos = self._batch_infos(env_infos)
+        for i, (final_obs, final_info) in finals.items():  # as SyncVectorEnv adds them (rare)
+            infos = self._add_info(infos, {"final_obs": final_obs, "final_info": final_info}, i)
+        if self.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP:
+            self._autoreset = self._terminations | self._truncations
+        return self._copy_obs(), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(), infos
+
+    def _advance(self, actions: Any) -> tuple[list[dict[str, Any]], dict[int, tuple[Any, dict[str, Any]]]]:
+        """Check the actions, then step (or, after an ended episode in NextStep mode, reset) every
+        env, writing observations, rewards and flags. Returns the info that goes with each env's
+        new observation, and for each env whose episode ended and was reset within this step
+        (SameStep) the ended episode's last observation and info."""
         a = self._check_actions(actions)
         same_step = self.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
         env_infos: list[dict[str, Any]] = []
-        finals: dict[int, dict[str, Any]] = {}
+        finals: dict[int, tuple[Any, dict[str, Any]]] = {}
         for i, env in enumerate(self.envs):
             if self._autoreset[i]:  # NEXT_STEP only: the episode ended on the last step
                 obs, info = env.reset()
@@ -155,17 +168,12 @@ class MineNavVectorEnv(VectorEnv):
             else:
                 obs, reward, terminated, truncated, info = env.step(a[i].astype(np.float32))
                 if same_step and (terminated or truncated):
-                    finals[i] = {"final_obs": obs, "final_info": info}
+                    finals[i] = (obs, info)
                     obs, info = env.reset()
             self._write_obs(i, obs)
             self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
             env_infos.append(info)
-        infos = self._batch_infos(env_infos)
-        for i, final in finals.items():  # as SyncVectorEnv adds them (rare: Gymnasium's own batching)
-            infos = self._add_info(infos, final, i)
-        if not same_step:
-            self._autoreset = self._terminations | self._truncations
-        return self._copy_obs(), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(), infos
+        return env_infos, finals
 
     def _batch_infos(self, env_infos: list[dict[str, Any]]) -> dict[str, Any]:
         """Gymnasium's batched info (``VectorEnv._add_info``'s layout, masks included) of one info
@@ -205,17 +213,11 @@ class MineNavVectorEnv(VectorEnv):
         episode's first info (None for the others). Needs ``autoreset_mode="SameStep"``."""
         if self.metadata["autoreset_mode"] is not AutoresetMode.SAME_STEP:
             raise RuntimeError("step_envs needs autoreset_mode='SameStep'")
-        a = self._check_actions(actions)
-        infos: list[dict[str, Any]] = []
-        reset_infos: list[dict[str, Any] | None] = [None] * self.num_envs
-        for i, env in enumerate(self.envs):
-            obs, reward, terminated, truncated, info = env.step(a[i].astype(np.float32))
-            if terminated or truncated:
-                info = {**info, "final_obs": obs}
-                obs, reset_infos[i] = env.reset()
-            self._write_obs(i, obs)
-            self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
-            infos.append(info)
+        env_infos, finals = self._advance(actions)
+        infos = [
+            {**finals[i][1], "final_obs": finals[i][0]} if i in finals else info for i, info in enumerate(env_infos)
+        ]
+        reset_infos = [info if i in finals else None for i, info in enumerate(env_infos)]
         return (
             self._copy_obs(),
             self._rewards.copy(),

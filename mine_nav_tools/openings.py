@@ -28,8 +28,8 @@ import numpy as np
 from shapely import contains_xy
 from shapely.geometry import Polygon
 
-from detector import Opening, OpeningsConfig, detect, find_openings
-from mine_nav_env.sim.geometry import segments_intersect
+from detector import EdgeResult, Opening, OpeningsConfig, detect, find_openings
+from mine_nav_env.sim.geometry import segments_intersect, wrap_angle
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
 from mine_nav_env.sim.vehicle import VehicleConfig
@@ -47,10 +47,6 @@ def _to_sensor(pose: tuple[float, float, float], xy: tuple[float, float]) -> np.
     c, s = math.cos(th), math.sin(th)
     dx, dy = xy[0] - x, xy[1] - y
     return np.array([c * dx + s * dy, -s * dx + c * dy])
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
@@ -83,7 +79,8 @@ def _false(o: Opening, pose: tuple[float, float, float], area: Polygon) -> bool:
     return int(contains_xy(area, x + c * px - s * py, y + s * px + c * py).sum()) < 3
 
 
-def _scan(scenario: Scenario, segs: np.ndarray, pose, lidar: LidarConfig, rng) -> tuple[np.ndarray, tuple]:
+def _scan(segs: np.ndarray, pose, lidar: LidarConfig, rng) -> tuple[EdgeResult, tuple[Opening, ...]]:
+    """The detector's result and openings for a noisy scan of ``segs`` from ``pose``."""
     ranges = scan(segs, pose, lidar, rng)
     result = detect(ranges, lidar.angles, rng=rng)
     return result, find_openings(result)
@@ -101,7 +98,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         s = junction.s + float(rng.uniform(-18.0, 3.0))
         pose = pose_on_route(scenario.route, s, rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
         segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
-        result, openings = _scan(scenario, segs, pose, lidar, rng)
+        result, openings = _scan(segs, pose, lidar, rng)
         area = _area(scenario)
         false_scans += any(_false(o, pose, area) for o in openings)
         junction_of = {m: j for j in scenario.junctions for m in j.mouths()}
@@ -123,10 +120,10 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
             if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
                 continue
             detected += 1
-            bearing_err.append(_wrap(best.bearing - bearing))
+            bearing_err.append(wrap_angle(best.bearing - bearing))
             if best.axis_from_walls:
                 with_walls += 1
-                axis_err.append(_wrap(best.axis - _wrap(mouth.axis - pose[2])))
+                axis_err.append(wrap_angle(best.axis - wrap_angle(mouth.axis - pose[2])))
         if example is None and openings:
             example = (scenario, pose, result, openings)
     return {
@@ -152,7 +149,7 @@ def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarCon
         pose = pose_on_route(
             scenario.route, rng.uniform(0, length), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
         )
-        result, openings = _scan(scenario, scenario.wall_segments(), pose, lidar, rng)
+        result, openings = _scan(scenario.wall_segments(), pose, lidar, rng)
         area = _area(scenario)
         bad = [o for o in openings if _false(o, pose, area)]
         false_scans += bool(bad)

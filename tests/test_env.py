@@ -276,3 +276,13 @@ def test_gymnasiums_own_vector_envs_batch_the_info_at_junctions() -> None:
         _, _, _, _, info = venv.step(np.tile(np.float32([0.0, 0.2]), (3, 1)))
     assert info["true_openings"].shape == (3, 8, 7) and info["true_openings"][:, :, 0].any()
     venv.close()
+
+
+def test_the_docstring_is_the_spec_with_the_generated_layout_table() -> None:
+    import inspect
+
+    doc = inspect.getdoc(MineNavEnv)
+    assert "{edges_table}" not in doc
+    assert "\n  13-15 command          0   1   next junction's command" in doc, "the table sits under its list item"
+    for heading in ("**Action space**", "**Observation space**", "**Reward**", "**Version history**"):
+        assert f"\n{heading}" in doc, f"{heading} starts a paragraph at the docstring's own indentation"

@@ -38,10 +38,6 @@ def _same(a: object, b: object) -> bool:
     return data_equivalence(x, y, exact=True)
 
 
-def _same_info(a: dict, b: dict) -> bool:
-    return _same(a, b)
-
-
 @pytest.mark.parametrize("observation", ["edges", "both"])
 def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str) -> None:
     venv = gym.make_vec("MineNav-v0", num_envs=N, scenario="mixed", observation=observation)
@@ -51,7 +47,7 @@ def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str) -> 
     expected = [env.reset(seed=11 + i) for i, env in enumerate(singles)]
     for i in range(N):
         o = {k: v[i] for k, v in obs.items()} if observation == "both" else obs[i]
-        assert data_equivalence(o, expected[i][0], exact=True) and _same_info(_env_info(infos, i), expected[i][1])
+        assert data_equivalence(o, expected[i][0], exact=True) and _same(_env_info(infos, i), expected[i][1])
     rng = np.random.default_rng(0)
     ended, episodes = np.zeros(N, bool), 0
     for _ in range(250):
@@ -68,7 +64,7 @@ def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str) -> 
             vo = {k: v[i] for k, v in obs.items()} if observation == "both" else obs[i]
             assert data_equivalence(vo, o, exact=True)
             assert (rewards[i], terms[i], truncs[i]) == (r, te, tr)
-            assert _same_info(_env_info(infos, i), info)
+            assert _same(_env_info(infos, i), info)
             ended[i] = te or tr
     assert episodes >= N, "several episodes ended and were reset"
 
@@ -89,7 +85,7 @@ def test_same_step_autoreset_gives_the_last_observation_and_info() -> None:
             if te or tr:
                 finished += 1
                 assert infos["_final_obs"][i] and np.array_equal(infos["final_obs"][i], o)
-                assert _same_info(_env_info(infos["final_info"], i), info)
+                assert _same(_env_info(infos["final_info"], i), info)
                 o, _ = env.reset()
             np.testing.assert_array_equal(obs[i], o)
     assert finished >= N

@@ -73,9 +73,11 @@ class Mouth:
     """Where a branch leaves a drift, in the world frame: the stretch of the drift's wall it cuts out."""
 
     centre: tuple[float, float]
-    """Where the branch axis crosses the drift's wall line, m."""
+    """The middle of the gap in the drift's wall line, m (where the branch axis crosses that line
+    when the gap is not measured, ``Branch.mouth``)."""
     width: float
-    """Length of the mouth along the drift's wall, m (the branch width / |sin| of its angle to the drift)."""
+    """Length of the gap along the drift's wall, m (unmeasured: the branch width / |sin| of its
+    angle to the drift)."""
     axis: float
     """Direction of the branch, away from the drift, rad."""
     branch_width: float
@@ -98,6 +100,15 @@ class Branch:
     """The gap the walls actually leave in the drift's wall line on the branch's side, as distances
     along the drift from the junction's centre, m (bells and widened corners included); None:
     the branch's own width (``Junction.mouths``)."""
+
+    @property
+    def side(self) -> float:
+        """+1 for a branch to the left of the drift, -1 to the right."""
+        return 1.0 if math.sin(self.angle) > 0 else -1.0
+
+    def crossing(self, drift_width: float) -> float:
+        """How far along the drift from the junction's centre its axis meets the drift's wall line, m."""
+        return self.side * 0.5 * drift_width / math.tan(self.angle)
 
 
 @dataclass(frozen=True)
@@ -124,15 +135,10 @@ class Junction:
         for b in self.branches:
             axis = self.heading + b.angle
             if b.mouth is None:  # the branch's own width, centred where its axis meets the wall line
-                along = (
-                    0.5 * self.width / math.tan(b.angle)
-                    if math.sin(b.angle) > 0
-                    else -0.5 * self.width / math.tan(b.angle)
-                )
-                width = b.width / abs(math.sin(b.angle))
+                along, width = b.crossing(self.width), b.width / abs(math.sin(b.angle))
             else:
                 along, width = 0.5 * (b.mouth[0] + b.mouth[1]), b.mouth[1] - b.mouth[0]
-            lateral = math.copysign(0.5 * self.width, math.sin(b.angle))
+            lateral = b.side * 0.5 * self.width
             centre = (self.centre[0] + c * along - s * lateral, self.centre[1] + s * along + c * lateral)
             out.append(Mouth(centre, width, axis, b.width, b.taken))
         return tuple(out)
@@ -634,9 +640,8 @@ def _measure_mouths(junction: Junction, segments: np.ndarray) -> Junction:
     t, n = c * dx + s * dy, -s * dx + c * dy
     branches = []
     for b in junction.branches:
-        side = 1.0 if math.sin(b.angle) > 0 else -1.0
-        probe = side * (0.5 * junction.width + _MOUTH_PROBE)
-        crossing = side * 0.5 * junction.width / math.tan(b.angle)  # where the axis meets the wall line
+        probe = b.side * (0.5 * junction.width + _MOUTH_PROBE)
+        crossing = b.crossing(junction.width)
         n0, n1 = n[:, 0] - probe, n[:, 1] - probe
         hits = (n0 * n1 <= 0.0) & (n0 != n1)
         with np.errstate(divide="ignore", invalid="ignore"):
