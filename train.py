@@ -1,4 +1,4 @@
-"""Train a PPO navigation policy on MineNav-v0 and compare it with the PID follower (the main job).
+"""Train a PPO navigation policy on MineNav and compare it with the PID follower (the main job).
 
     python train.py                      # the main job: edges policy on mixed roadways, then the report
     python train.py --help               # every option (also ``mine-nav train`` / ``mine-nav compare``)

@@ -1,4 +1,4 @@
-"""Controllers for ``MineNav-v0``: a PID roadway follower, PPO policies, and evaluation.
+"""Controllers for ``MineNav``: a PID roadway follower, PPO policies, and evaluation.
 
 Agents use only the environment's public API (observations, actions, ``info``, ``config``).
 """

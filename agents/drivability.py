@@ -19,8 +19,7 @@ from typing import Any
 
 import gymnasium as gym
 
-import mine_nav_env  # noqa: F401  (registers MineNav-v0)
-from mine_nav_env import FAMILIES
+from mine_nav_env import ENV_ID, FAMILIES  # importing mine_nav_env registers the env
 
 from .pid import OracleFollower
 
@@ -29,7 +28,7 @@ KINDS = ("collision_at_start", "collision", "off_route", "stalled", "time_limit"
 
 def drive(family: str, episodes: int, seed: int, roadway: dict[str, Any]) -> dict[str, Any]:
     """The oracle on ``episodes`` roadways of a family, seeds ``seed``, ``seed + 1``, ..."""
-    env = gym.make("MineNav-v0", scenario=family, roadway=roadway)
+    env = gym.make(ENV_ID, scenario=family, roadway=roadway)
     oracle = OracleFollower.for_env(env)
     failures: dict[str, list[int]] = {k: [] for k in KINDS}
     for i in range(episodes):
@@ -70,7 +69,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         ap.error(f"unknown families {bad}; valid: {list(FAMILIES)}")
     if args.episodes < 1:
         ap.error("--episodes must be >= 1")
-    gym.make("MineNav-v0", roadway=args.roadway)  # one clear error for a bad --roadway before any work
+    gym.make(ENV_ID, roadway=args.roadway)  # one clear error for a bad --roadway before any work
     with ProcessPoolExecutor(args.workers) as pool:
         jobs = {f: pool.submit(drive, f, args.episodes, args.seed, args.roadway) for f in families}
         results = {f: job.result() for f, job in jobs.items()}

@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
-import mine_nav_env  # noqa: F401  (registers MineNav-v0)
+from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 from mine_nav_env.vector import MineNavVectorEnv
 
 from .pid import OracleFollower
@@ -55,7 +55,7 @@ def make_env_fn(
     def _init() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
 
-        env = gym.make("MineNav-v0", scenario=scenario, observation=observation, **kwargs)
+        env = gym.make(ENV_ID, scenario=scenario, observation=observation, **kwargs)
         if oracle_look_ahead is not None:
             env = OracleLabels(env, oracle_look_ahead)
         if residual is not None:

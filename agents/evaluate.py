@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 import mine_nav_env
-from mine_nav_env import FAMILIES
+from mine_nav_env import ENV_ID, FAMILIES
 
 from .pid import OracleFollower, PIDFollower
 
@@ -139,10 +139,10 @@ def evaluate(
         first_scenario = None
         for spec in controllers:
             # a PPO policy brings its own observation mode; the others drive the edges env
-            env = None if spec.startswith("ppo:") else gym.make("MineNav-v0", scenario=scenario)
+            env = None if spec.startswith("ppo:") else gym.make(ENV_ID, scenario=scenario)
             ctrl = make_controller(spec, env)
             if env is None:
-                env = gym.make("MineNav-v0", scenario=scenario, observation=ctrl.observation)
+                env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation)
             eps = []
             for i in range(episodes):
                 eps.append(run_episode(env, ctrl, seed + i))

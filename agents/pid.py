@@ -1,6 +1,6 @@
 """A classic PID roadway follower on the edge detector's features, and a ground-truth oracle.
 
-The follower reads only the ``edges`` observation of ``MineNav-v0`` (layout in the env's
+The follower reads only the ``edges`` observation of ``MineNav`` (layout in the env's
 docstring): wall distances and angles per side, own speed and articulation, and the route
 command. A PID on a look-ahead lateral error sets the desired articulation angle; a
 proportional loop turns that into the articulation-rate action. At a junction whose command

@@ -1,4 +1,4 @@
-"""PPO policies (stable-baselines3) for ``MineNav-v0``: hyperparameters, training, save and load.
+"""PPO policies (stable-baselines3) for ``MineNav``: hyperparameters, training, save and load.
 
 A saved policy is a directory (or the zip inside it) holding ``model.zip`` (the SB3 PPO) and
 ``vecnormalize.pkl`` (observation/reward normalisation statistics) plus ``meta.json``.
@@ -20,7 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, Check
 from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
 from mine_nav_common.options import in_range, positive
-from mine_nav_env import EnvConfig  # importing mine_nav_env registers MineNav-v0
+from mine_nav_env import ENV_ID, EnvConfig  # importing mine_nav_env registers the env
 
 from . import imitation
 from .envs import make_vec_env
@@ -151,7 +151,7 @@ class LoadedPolicy:
 
 
 class PolicyDriver:
-    """Drives ``MineNav-v0`` with a loaded policy, adding the PID follower when it is a residual."""
+    """Drives ``MineNav`` with a loaded policy, adding the PID follower when it is a residual."""
 
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
@@ -172,7 +172,6 @@ class PolicyDriver:
         return self.agent.action(self.policy.act(self.agent.observe(obs)))
 
 
-ENV_ID = "MineNav-v0"
 """The env the policies trained here act in (recorded in each ``meta.json``)."""
 
 
@@ -190,7 +189,7 @@ def load_policy(path: str | Path, env_id: str = ENV_ID) -> LoadedPolicy:
         raise PolicyFileError(f"{model_file}: not a readable stable-baselines3 PPO model ({exc})") from None
     meta_file = directory / "meta.json"
     meta = json.loads(meta_file.read_text()) if meta_file.is_file() else {}
-    trained_on = meta.get("env_id", ENV_ID)  # policies from before env IDs were recorded: v0
+    trained_on = meta.get("env_id", "MineNav-v0")  # policies from before env IDs were recorded
     if trained_on != env_id:
         raise PolicyFileError(f"{directory}: this policy was trained on {trained_on}, not {env_id}")
     vecnormalize = None

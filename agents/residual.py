@@ -68,7 +68,7 @@ class ResidualAgent:
 
 
 class PIDResidual(gym.Wrapper):
-    """``MineNav-v0`` (``edges``) seen through the PID follower.
+    """``MineNav`` (``edges``) seen through the PID follower.
 
     Observation: ``Box(-inf, inf, (RESIDUAL_LAYOUT.size,))``, laid out as ``RESIDUAL_LAYOUT``: the
     edges values, the PID's action, then the PID's memory (``PIDFollower.memory``).

@@ -21,7 +21,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import mine_nav_env  # noqa: F401
+from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 from .pid import OracleFollower, PIDFollower, PIDGains
 
@@ -38,7 +38,7 @@ def score(gains: PIDGains, episodes: int, oracle: bool = False) -> dict:
     """Success rate and lateral RMS per family for one set of gains."""
     out = {}
     for fam in FAMILIES:
-        env = gym.make("MineNav-v0", scenario=fam)
+        env = gym.make(ENV_ID, scenario=fam)
         ctrl = (OracleFollower if oracle else PIDFollower).for_env(env, gains)
         wins, lat = 0, []
         for ep in range(episodes):

@@ -7,7 +7,7 @@ Only ``env.step`` and ``env.reset`` are timed, resets included. The headline dri
 episodes: ``agents.OracleFollower`` (pure pursuit of the true route, computed outside the
 timed calls) takes the loader to the goal, about 630 steps an episode. A stress line holds a
 fixed action instead, which crashes about every 150 steps, so resets weigh four times more.
-Then the native vector env (``gymnasium.make_vec("MineNav-v0", num_envs=N)``, N loaders in this
+Then the native vector env (``gymnasium.make_vec("MineNav-v1", num_envs=N)``, N loaders in this
 process, next-step autoreset) for N = 1, 4, 16, 64, a slow straight-ahead action (resets
 included). Last, where a step's time goes (the pieces timed on their own).
 
@@ -24,8 +24,8 @@ import gymnasium as gym
 import numpy as np
 from _timing import pin_one_core
 
-import mine_nav_env  # noqa: F401  (registers MineNav-v0)
 from agents.pid import OracleFollower
+from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 Act = Callable[[object, dict], np.ndarray]
 
@@ -59,7 +59,7 @@ def steps_per_second(env: gym.Env, steps: int, act: Act, on_reset: Callable[[], 
 
 def vector_steps_per_second(observation: str, n: int, steps: int) -> float:
     """Env steps per second (summed over the N loaders) of the native vector env, resets included."""
-    venv = gym.make_vec("MineNav-v0", num_envs=n, scenario="multi_intersection", observation=observation)
+    venv = gym.make_vec(ENV_ID, num_envs=n, scenario="multi_intersection", observation=observation)
     venv.reset(seed=0)
     action = np.tile(np.float32([0.0, -0.5]), (n, 1))
     calls = max(1, steps // n)
@@ -73,7 +73,7 @@ def vector_steps_per_second(observation: str, n: int, steps: int) -> float:
 
 def breakdown(steps: int) -> None:
     """Median time of each stage of a step, on the states of a short drive (us)."""
-    env = gym.make("MineNav-v0", scenario="multi_intersection", observation="edges").unwrapped
+    env = gym.make(ENV_ID, scenario="multi_intersection", observation="edges").unwrapped
     rng = np.random.default_rng(0)
     parts: dict[str, list[float]] = {"physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector": []}
     resets = []
@@ -113,21 +113,21 @@ def main() -> None:
             else "stress: a fixed action, crashing about every 150 steps:"
         )
         for obs in ("scan", "edges"):
-            env = gym.make("MineNav-v0", scenario="multi_intersection", observation=obs)
+            env = gym.make(ENV_ID, scenario="multi_intersection", observation=obs)
             if oracle:
                 follower = OracleFollower(env)  # reads each new route after a reset
                 sps, step_only, resets = steps_per_second(env, args.steps, follower.act_info, follower.reset)
             else:
                 sps, step_only, resets = steps_per_second(env, args.steps, fixed(np.array([0.0, 0.2], np.float32)))
             print(
-                f"  MineNav-v0 {obs:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
+                f"  {ENV_ID} {obs:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
                 f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
             )
     print("native vector env, N loaders in this process (env steps/s over all N):")
     for obs in ("edges", "scan"):
         rates = [vector_steps_per_second(obs, n, min(args.steps, 8000)) for n in (1, 4, 16, 64)]
         cells = "  ".join(f"N={n}: {r:6.0f}" for n, r in zip((1, 4, 16, 64), rates, strict=True))
-        print(f"  MineNav-v0 {obs:5s} {cells}  ({rates[2] / pend_sps:.3f} x Pendulum-v1 at N=16)")
+        print(f"  {ENV_ID} {obs:5s} {cells}  ({rates[2] / pend_sps:.3f} x Pendulum-v1 at N=16)")
     print("where a step's time goes (medians):")
     breakdown(min(args.steps, 5000))
 

@@ -1,7 +1,7 @@
-"""PPO training throughput on MineNav-v0 against Pendulum-v1, measured in the same run.
+"""PPO training throughput on MineNav against Pendulum-v1, measured in the same run.
 
 The reference: stable-baselines3 PPO with the project's hyperparameters (``agents.ppo.PPOConfig``)
-on Pendulum-v1 in 4 ``SubprocVecEnv`` workers, with ``VecNormalize``. MineNav-v0 (edges and scan)
+on Pendulum-v1 in 4 ``SubprocVecEnv`` workers, with ``VecNormalize``. MineNav (edges and scan)
 runs the same PPO in 4 ``SubprocVecEnv`` workers (the old set-up) and with the native vector env
 (``agents.envs.make_native_vec_env``: N loaders in the learner's process), n_steps 128 x 16 envs,
 batch 256, 5 epochs. Targets (issue 13): native PPO on MineNav edges and on scan >= 3x Pendulum.
@@ -18,9 +18,9 @@ import gymnasium as gym
 import torch
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
-import mine_nav_env  # noqa: F401
 from agents.envs import make_native_vec_env
 from agents.ppo import PPOConfig, make_model
+from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 
 def _pendulum() -> gym.Env:
@@ -28,11 +28,11 @@ def _pendulum() -> gym.Env:
 
 
 def _minenav() -> gym.Env:
-    return gym.make("MineNav-v0", scenario="mixed", observation="edges")
+    return gym.make(ENV_ID, scenario="mixed", observation="edges")
 
 
 def _scan() -> gym.Env:
-    return gym.make("MineNav-v0", scenario="mixed", observation="scan")
+    return gym.make(ENV_ID, scenario="mixed", observation="scan")
 
 
 def steps_per_second(factory, steps: int, native: str | None = None, n_envs: int = 16) -> float:
@@ -63,11 +63,11 @@ def main() -> None:
     print(f"Pendulum-v1, 4 SubprocVecEnv workers         {pend:8.0f} steps/s   (the reference)")
     for name, factory in (("edges", _minenav), ("scan", _scan)):
         mine = steps_per_second(factory, args.steps)
-        print(f"MineNav-v0 {name:5s}, 4 SubprocVecEnv workers    {mine:8.0f} steps/s   = {mine / pend:.2f}x")
+        print(f"{ENV_ID} {name:5s}, 4 SubprocVecEnv workers    {mine:8.0f} steps/s   = {mine / pend:.2f}x")
     for name in ("edges", "scan"):
         mine = steps_per_second(None, args.steps, native=name)
         print(
-            f"MineNav-v0 {name:5s}, native, 16 loaders       {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
+            f"{ENV_ID} {name:5s}, native, 16 loaders       {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
         )
 
 

@@ -18,8 +18,7 @@ import traceback
 import gymnasium as gym
 import numpy as np
 
-import mine_nav_env  # noqa: F401  (registers MineNav-v0)
-from mine_nav_env import FAMILIES
+from mine_nav_env import ENV_ID, FAMILIES  # importing mine_nav_env registers the env
 
 
 def rss_mb() -> float:
@@ -44,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     combos = list(itertools.product(FAMILIES, ("edges", "scan", "both")))
-    envs = {c: gym.make("MineNav-v0", scenario=c[0], observation=c[1]) for c in combos}
+    envs = {c: gym.make(ENV_ID, scenario=c[0], observation=c[1]) for c in combos}
     rng = np.random.default_rng(args.seed)
     per_combo = max(1, args.steps // len(combos))
     chunk = max(1, per_combo // 20)  # each env runs in turns of this many steps

@@ -1,12 +1,13 @@
-"""mine-nav's simulator: an articulated loader in mine roadways, its lidar, and ``MineNav-v0``.
+"""mine-nav's simulator: an articulated loader in mine roadways, its lidar, and the ``MineNav`` env.
 
-``import mine_nav_env`` registers ``MineNav-v0`` with Gymnasium; ``gymnasium.make_vec("MineNav-v0",
-num_envs=N)`` gives ``MineNavVectorEnv`` (N loaders in this process).
+``import mine_nav_env`` registers ``MineNav-v1`` (the newest, ``ENV_ID``) and ``MineNav-v0`` with
+Gymnasium; ``gymnasium.make_vec(ENV_ID, num_envs=N)`` gives ``MineNavVectorEnv`` (N loaders in
+this process). The versions are described in ``MineNavEnv``'s docstring.
 """
 
 from gymnasium.envs.registration import register, registry
 
-from .config import EnvConfig, ObservationMode, RewardConfig, TaskConfig
+from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, RewardConfig, StartNoise, TaskConfig, env_id
 from .env import MineNavEnv
 from .observation import EDGE_LAYOUT
 from .sim.lidar import LidarConfig, LidarPreset
@@ -29,15 +30,21 @@ from .sim.roadways import (
 from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
 
-if "MineNav-v0" not in registry:
-    register(
-        id="MineNav-v0",
-        entry_point="mine_nav_env.env:MineNavEnv",
-        vector_entry_point="mine_nav_env.vector:MineNavVectorEnv",
-    )
+ENV_ID = env_id(LATEST_VERSION)
+"""The newest env version's Gymnasium ID."""
+
+for _version in VERSIONS:
+    if env_id(_version) not in registry:
+        register(
+            id=env_id(_version),
+            entry_point="mine_nav_env.env:MineNavEnv",
+            vector_entry_point="mine_nav_env.vector:MineNavVectorEnv",
+            kwargs={"version": _version},
+        )
 
 __all__ = [
     "EDGE_LAYOUT",
+    "ENV_ID",
     "FAMILIES",
     "Branch",
     "Command",
@@ -55,6 +62,7 @@ __all__ = [
     "Roughness",
     "Scenario",
     "ScenarioError",
+    "StartNoise",
     "TaskConfig",
     "VehicleConfig",
     "generate",

@@ -1,4 +1,5 @@
-"""Configuration of ``MineNav-v0``: one frozen dataclass per concern, composed in ``EnvConfig``."""
+"""Configuration of ``MineNav``: one frozen dataclass per concern, composed in ``EnvConfig``, and
+the defaults that each env version changes (``VERSIONS``)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,16 @@ from .sim.lidar import LidarConfig
 from .sim.roadways import RoadwayConfig
 from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
+
+
+class StartNoise(StrEnum):
+    """How ``reset`` perturbs the start pose."""
+
+    UNIFORM = "uniform"
+    """Uniform in +- the configured offsets, whatever the walls (``MineNav-v0``)."""
+    CLEAR = "clear"
+    """The same draw, scaled down until the loader's footprint keeps ``start_clearance`` from
+    every wall (or to the exact start, which scenario validation keeps clear of contact)."""
 
 
 class ObservationMode(StrEnum):
@@ -64,10 +75,18 @@ class TaskConfig:
     """Start pose randomisation: uniform lateral offset in +- this, m (0: exact start)."""
     start_heading_noise_deg: float = 5.0
     """Start pose randomisation: uniform heading offset in +- this, deg."""
+    start_noise: StartNoise = StartNoise.CLEAR
+    """'clear': the start perturbation stays within the footprint's clearance; 'uniform': it
+    ignores the walls (``MineNav-v0``)."""
+    start_clearance: float = 0.2
+    """With ``start_noise='clear'``: the least distance from both bodies' rectangles to a wall line
+    that a perturbed start keeps, m."""
 
     def __post_init__(self) -> None:
         positive(self, "goal_tolerance", "max_route_deviation")
         positive(self, "start_lateral_noise", "start_heading_noise_deg", allow_zero=True)
+        positive(self, "start_clearance")
+        object.__setattr__(self, "start_noise", enum_value(StartNoise, self.start_noise, "TaskConfig.start_noise"))
         if self.time_limit is not None:
             positive(self, "time_limit")
         if self.stall_time is not None:
@@ -76,7 +95,7 @@ class TaskConfig:
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Everything that defines a ``MineNav-v0`` instance."""
+    """Everything that defines a ``MineNav`` instance (the newest version's defaults; see ``VERSIONS``)."""
 
     observation: ObservationMode = ObservationMode.EDGES
     """'edges', 'scan' or 'both'."""
@@ -104,13 +123,21 @@ class EnvConfig:
                 raise ValueError(f"scan_beams must be an integer in [1, {n}] or None, got {self.scan_beams!r}")
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any] | None = None) -> EnvConfig:
-        """Build from a nested mapping: top-level fields, and sub-mappings for each concern."""
+    def from_options(cls, options: Mapping[str, Any] | None = None, version: int | None = None) -> EnvConfig:
+        """Build from a nested mapping: top-level fields, and sub-mappings for each concern.
+
+        ``version``: the env version whose defaults fill what ``options`` leaves out (a concern
+        given as a dataclass is taken whole); None, the newest.
+        """
         options = dict(options or {})
         names = [f.name for f in dataclasses.fields(cls)]
         unknown = sorted(set(options) - set(names))
         if unknown:
-            raise ValueError(f"MineNav-v0: unknown option(s) {unknown}; valid options: {names}")
+            raise ValueError(f"{env_id(version)}: unknown option(s) {unknown}; valid options: {names}")
+        for concern, defaults in VERSIONS[check_version(version)].items():
+            given = options.get(concern, {})
+            if isinstance(given, Mapping):
+                options[concern] = {**defaults, **given}
         kinds = {
             f.name: f.default_factory for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING
         }
@@ -123,3 +150,30 @@ class EnvConfig:
 def default_time_limit(route_length: float, max_speed: float) -> float:
     """20 s plus three times the route length at top speed, s."""
     return 20.0 + 3.0 * route_length / max_speed
+
+
+LATEST_VERSION = 1
+"""The newest env version: ``MineNav-v1``."""
+
+VERSIONS: dict[int, dict[str, dict[str, Any]]] = {
+    0: {
+        "task": {"start_noise": StartNoise.UNIFORM},
+        "roadway": {"exit_widening": 0.0, "design_width_after_junction": False},
+    },
+    1: {},
+}
+"""Each env version's defaults where they differ from the dataclasses' (which are the newest's)."""
+
+
+def check_version(version: int | None) -> int:
+    """``version``, or the newest for None; raises on an unknown one, with the valid ones."""
+    if version is None:
+        return LATEST_VERSION
+    if version not in VERSIONS or isinstance(version, bool):
+        raise ValueError(f"version: {version!r} is not an env version; valid versions: {sorted(VERSIONS)}")
+    return version
+
+
+def env_id(version: int | None = None) -> str:
+    """The Gymnasium ID of an env version (the newest for None), e.g. ``MineNav-v1``."""
+    return f"MineNav-v{check_version(version)}"

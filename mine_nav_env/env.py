@@ -1,4 +1,4 @@
-"""``MineNav-v0``: reactive navigation of an articulated loader along mine roadways."""
+"""``MineNav``: reactive navigation of an articulated loader along mine roadways."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 from detector import EdgeTracker
 
-from .config import EnvConfig, ObservationMode, default_time_limit
+from .config import EnvConfig, ObservationMode, StartNoise, check_version, default_time_limit, env_id
 from .observation import DETECTOR_PART, EDGE_LAYOUT
 from .sim.geometry import clamp
 from .sim.roadways import FAMILIES, Command, Scenario, generate, load_scenario
@@ -121,16 +121,31 @@ class MineNavEnv(gym.Env):
     ``articulation`` (rad), ``pose`` (x, y, heading of the joint), ``reward_terms``,
     ``scenario`` (name), ``time`` (s).
 
+    **Start.** ``reset`` puts the loader at rest at the scenario's start, both bodies in line,
+    offset across the route by up to ``task.start_lateral_noise`` (0.4 m) and turned by up to
+    ``task.start_heading_noise_deg`` (5 deg), drawn uniformly. Since v1
+    (``task.start_noise='clear'``) that draw is scaled down, in steps of a twentieth, until both
+    bodies keep ``task.start_clearance`` (0.2 m) from every wall, down to the exact start: a
+    drivable scenario never starts in contact, however narrow.
+
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
     (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
     ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
-    with the valid ones listed. ``reset(options={"scenario": ...})`` forces the next scenario.
+    with the valid ones listed. ``version=`` (set by the registered ID; default the newest): the
+    env version whose defaults fill the fields not given (``mine_nav_env.config.VERSIONS``).
+    ``reset(options={"scenario": ...})`` forces the next scenario.
 
     All randomness comes from ``np_random``: the same seed gives identical observations,
     rewards and infos.
 
     **Version history**
 
+    - v1: starts within the footprint's clearance (``task.start_noise='clear'``; in v0 the start
+      noise put the rear corner on a wall in about 1 % of episodes); generated junction turns
+      mined out 6 m into the branch (``roadway.exit_widening=6``) and mixed roadways back to
+      their design width after a junction (``roadway.design_width_after_junction``): every
+      generated roadway is drivable by the oracle (README, drivability). Observations, rewards
+      and dynamics as in v0. ``MineNav-v0`` still gives v0.
     - v0: the loader, lidar, detector features (tracked heading gate) and reward described here.
       Later, without a version change (observations, rewards and dynamics unchanged):
       ``info["true_openings"]``.
@@ -145,6 +160,7 @@ class MineNavEnv(gym.Env):
         render_mode: str | None = None,
         scan_beams: int | None = None,
         config: EnvConfig | Mapping[str, Any] | None = None,
+        version: int | None = None,
         **options: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -157,7 +173,9 @@ class MineNavEnv(gym.Env):
             merged["observation"] = observation
         if scan_beams is not None:
             merged["scan_beams"] = scan_beams
-        self.config = cfg = EnvConfig.from_options(merged)
+        self.version = check_version(version)
+        self._id = env_id(self.version)
+        self.config = cfg = EnvConfig.from_options(merged, self.version)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": cfg.physics.control_hz}
         self._scenarios = _resolve_scenarios(scenario, cfg.vehicle)
@@ -209,8 +227,19 @@ class MineNavEnv(gym.Env):
         x, y, h = scenario.start
         lat = float(rng.uniform(-1.0, 1.0)) * task.start_lateral_noise
         dh = math.radians(float(rng.uniform(-1.0, 1.0)) * task.start_heading_noise_deg)
-        start = (x - math.sin(h) * lat, y + math.cos(h) * lat, h + dh)
-        self._world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
+
+        def perturbed(k: float) -> tuple[float, float, float]:
+            return x - math.sin(h) * k * lat, y + math.cos(h) * k * lat, h + k * dh
+
+        start = perturbed(1.0)
+        self._world = world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
+        if task.start_noise is StartNoise.CLEAR and world.clearance() < task.start_clearance:
+            # the largest fraction of the draw that keeps the footprint clear; the exact start at worst
+            k = next(
+                (k for k in np.linspace(0.9, 0.1, 9) if world.clearance_at(*perturbed(k)) >= task.start_clearance), 0.0
+            )
+            start = perturbed(float(k))
+            world.place(start)
         self._time = 0.0
         self._s, _, _ = self._world.route_state(start[0], start[1], start[2], 0.0)
         self._time_limit = task.time_limit or default_time_limit(
@@ -227,7 +256,7 @@ class MineNavEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         if self._world is None:
-            raise RuntimeError("MineNav-v0: call reset() before step()")
+            raise RuntimeError(f"{self._id}: call reset() before step()")
         steer, speed = self._check_action(action)
         s_before = self._s
         self._simulate(steer, speed)
@@ -255,11 +284,11 @@ class MineNavEnv(gym.Env):
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"MineNav-v0: action must be a numeric array of shape (2,), got {action!r}") from None
+            raise ValueError(f"{self._id}: action must be a numeric array of shape (2,), got {action!r}") from None
         if a.shape != (2,):
-            raise ValueError(f"MineNav-v0: action must have shape (2,), got shape {a.shape}")
+            raise ValueError(f"{self._id}: action must have shape (2,), got shape {a.shape}")
         if not np.isfinite(a).all():
-            raise ValueError(f"MineNav-v0: action must be finite, got {a.tolist()}")
+            raise ValueError(f"{self._id}: action must be finite, got {a.tolist()}")
         return float(np.clip(a[0], -1.0, 1.0)), float(np.clip(a[1], -1.0, 1.0))
 
     def _simulate(self, steer: float, speed: float) -> None:

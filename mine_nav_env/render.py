@@ -32,7 +32,7 @@ class Renderer:
         pygame.display.init()
         if human:
             self.window = pygame.display.set_mode((size, size))
-            pygame.display.set_caption("MineNav-v0")
+            pygame.display.set_caption("MineNav")
             self.clock = pygame.time.Clock()
         self.surface = pygame.Surface((size, size))
 

@@ -1,4 +1,4 @@
-"""``MineNavVectorEnv``: N loaders stepped in one process, as ``gymnasium.make_vec("MineNav-v0", num_envs=N)``.
+"""``MineNavVectorEnv``: N loaders stepped in one process, as ``gymnasium.make_vec("MineNav-v1", num_envs=N)``.
 
 Each sub-env is a ``MineNavEnv`` with its own generator; the vector env checks all actions first
 (a bad one raises ``ValueError`` naming its env index, before any env moves), then steps them in

@@ -13,7 +13,7 @@ import sys
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "train": (
         "mine_nav_tools.training",
-        "train a PPO policy on MineNav-v0 and compare it with the PID follower (python train.py)",
+        "train a PPO policy on MineNav and compare it with the PID follower (python train.py)",
         "mine-nav train --observation scan --timesteps 200000 --seed 1",
     ),
     "compare": (

@@ -1,4 +1,4 @@
-"""Train a PPO navigation policy on MineNav-v0 and compare it with the PID follower.
+"""Train a PPO navigation policy on MineNav and compare it with the PID follower.
 
 ``python train.py`` (the main job) and ``mine-nav train`` / ``mine-nav compare`` run this module.
 
@@ -97,6 +97,8 @@ def plot_curves(runs: dict[str, list[Path]], path: Path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
+    from mine_nav_env import ENV_ID
+
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
     for (observation, dirs), colour in zip(runs.items(), ("tab:blue", "tab:orange"), strict=False):
         curves = [json.loads((d / "eval_curve.json").read_text()) for d in dirs]
@@ -111,7 +113,7 @@ def plot_curves(runs: dict[str, list[Path]], path: Path) -> None:
     for ax in axs:
         ax.set_xlabel("PPO steps after DAgger (0: the DAgger actor)")
         ax.legend()
-    fig.suptitle("PPO on MineNav-v0 (mixed roadways): edge features vs raw scan")
+    fig.suptitle(f"PPO on {ENV_ID} (mixed roadways): edge features vs raw scan")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

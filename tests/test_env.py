@@ -286,3 +286,46 @@ def test_the_docstring_is_the_spec_with_the_generated_layout_table() -> None:
     assert "\n  13-15 command          0   1   next junction's command" in doc, "the table sits under its list item"
     for heading in ("**Action space**", "**Observation space**", "**Reward**", "**Version history**"):
         assert f"\n{heading}" in doc, f"{heading} starts a paragraph at the docstring's own indentation"
+
+
+def _drift(width: float) -> Scenario:
+    h = width / 2.0
+    return mine_nav_env.scenario_from_dict(
+        {"name": "tight", "walls": [[[-12, h], [60, h], [60, -h], [-12, -h], [-12, h]]], "route": [[0, 0], [50, 0]]}
+    )
+
+
+def test_v1_starts_within_the_footprints_clearance_in_a_drift_half_a_metre_wider_than_the_loader() -> None:
+    """A 3.2 m drift leaves the 2.7 m loader 0.25 m a side: v0's start noise (+-0.4 m, +-5 deg)
+    puts it on a wall in most episodes, v1 never; where it can, v1 keeps some of the noise."""
+    tight = _drift(mine_nav_env.VehicleConfig().width + 0.5)
+    starts = {}
+    for env_id in ("MineNav-v0", "MineNav-v1"):
+        env = gym.make(env_id, scenario=tight).unwrapped
+        starts[env_id] = [env.reset(seed=s)[1] for s in range(30)]
+    assert sum(info["collision"] for info in starts["MineNav-v0"]) >= 10
+    assert not any(info["collision"] for info in starts["MineNav-v1"])
+    assert all(info["clearance"] >= 0.1 for info in starts["MineNav-v1"])
+    # in a 5 m drift the whole draw fits: v1 starts exactly where v0 does
+    for seed in range(5):
+        v0 = gym.make("MineNav-v0", scenario=_drift(5.0)).reset(seed=seed)[1]["pose"]
+        v1 = gym.make("MineNav-v1", scenario=_drift(5.0)).reset(seed=seed)[1]["pose"]
+        assert v0 == v1
+    lateral = [abs(info["lateral_error"]) for info in starts["MineNav-v1"]]
+    assert max(lateral) < 0.25 and np.mean(lateral) > 0.0
+
+
+def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
+    v0 = gym.make("MineNav-v0", task={"time_limit": 30.0}).unwrapped.config
+    assert v0.task.start_noise is mine_nav_env.StartNoise.UNIFORM and v0.task.time_limit == 30.0
+    assert v0.roadway.exit_widening == 0.0 and not v0.roadway.design_width_after_junction
+    v1 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
+    assert mine_nav_env.ENV_ID == "MineNav-v1" and v1.task.start_noise is mine_nav_env.StartNoise.UNIFORM
+    assert v1.roadway.exit_widening == 6.0
+    assert gym.make_vec("MineNav-v0", num_envs=2).config.roadway.exit_widening == 0.0
+    with pytest.raises(ValueError, match=r"valid versions: \[0, 1\]"):
+        MineNavEnv(version=7)
+    with pytest.raises(ValueError, match="valid options: \\['uniform', 'clear'\\]"):
+        MineNavEnv(task={"start_noise": "wide"})
+    with pytest.raises(RuntimeError, match="MineNav-v0: call reset"):
+        MineNavEnv(version=0).step(np.zeros(2))

@@ -228,8 +228,7 @@ _FOOTPRINT_CLEARANCE = 0.1  # m: the loader's rectangles at the start and at the
 def _footprint_problem(segs: np.ndarray, pose: tuple[float, float, float], vehicle: VehicleConfig) -> str | None:
     """None when both bodies' rectangles, the joint at ``pose`` and both bodies along its heading,
     keep ``_FOOTPRINT_CLEARANCE`` from every wall; else which wall they meet and how far to move."""
-    h = vehicle.width / 2.0
-    boxes = np.array([[0.0, vehicle.front_overhang, h], [-vehicle.rear_overhang, 0.0, h]])
+    boxes = vehicle.boxes
     x, y, th = pose
     reach = 30.0 + 2.0 * vehicle.length  # the farthest move tried, and the loader's extent
     lo_x, hi_x = np.minimum(segs[:, 0], segs[:, 2]), np.maximum(segs[:, 0], segs[:, 2])
@@ -449,11 +448,15 @@ class RoadwayConfig:
     turn_widening: float = 2.0
     """Where the route turns at a junction, the roadway is mined out this much wider on both
     sides along the turn (so that a 10 m loader can make it), m."""
-    exit_widening: float = 0.0
+    exit_widening: float = 6.0
     """... and that widening goes on this far into the branch beyond the turn, m. The loader's
     front body (4.6 m ahead of the joint) leaves the turn with some heading error: in a 4 m branch
     it touches the wall unless the widening continues (6 m is enough; README, drivability). 0 in
-    ``MineNav-v0``, whose roadways stay as they were."""
+    ``MineNav-v0``."""
+    design_width_after_junction: bool = True
+    """In mixed roadways, after a junction into a branch of another width, the roadway goes back to
+    its design width for the pieces that follow (a narrow branch would make their curves too
+    tight for the loader); False in ``MineNav-v0``, where they keep the branch's width."""
 
     def __post_init__(self) -> None:
         in_range(self, "width", 4.0, 7.0)
@@ -523,6 +526,12 @@ class _Builder:
                 LineString(np.asarray(piece)).buffer(self.width / 2.0, cap_style="flat", join_style="round")
             )
         self._piece_start = max(0, len(self.pts) - 2)  # overlap one segment: no sliver between pieces
+
+    def design_width(self, width: float) -> None:
+        """From here on the roadway is ``width`` wide (m), with a step in the walls where it changes."""
+        if width != self.width:
+            self._close_piece()
+            self.width = width
 
     def junction(
         self,
@@ -748,9 +757,12 @@ def _lay_mixed(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> Non
     b.straight(10.0)
     names = list(_MIXED_PIECES)
     weights = [p for p, _ in _MIXED_PIECES.values()]
+    design = b.width
     for _piece in range(int(rng.integers(3, 6))):
         _MIXED_PIECES[str(rng.choice(names, p=weights))][1](b, rng)
         b.straight(5.0)
+        if cfg.design_width_after_junction:
+            b.design_width(design)
 
 
 LayoutFn = Callable[[_Builder, np.random.Generator, RoadwayConfig], None]

@@ -90,6 +90,12 @@ class VehicleConfig:
         return self.front_overhang + self.rear_overhang
 
     @property
+    def boxes(self) -> np.ndarray:
+        """Per body (front, rear): its rectangle's x0, x1 and half width in its frame (origin at the joint), m."""
+        h = self.width / 2.0
+        return np.array([[0.0, self.front_overhang, h], [-self.rear_overhang, 0.0, h]])
+
+    @property
     def max_articulation(self) -> float:
         """Articulation limit, rad."""
         return math.radians(self.max_articulation_deg)
@@ -229,11 +235,6 @@ class ArticulatedVehicle:
     def articulation(self) -> float:
         """Articulation angle gamma = front heading - rear heading, rad."""
         return _cp.cpBodyGetAngle(self._hf) - _cp.cpBodyGetAngle(self._hr)
-
-    def boxes(self) -> np.ndarray:
-        """Per body (front, rear): its rectangle's x0, x1 and half width in its frame (origin at the joint), m."""
-        c = self.config
-        return np.array([[0.0, c.front_overhang, c.width / 2.0], [-c.rear_overhang, 0.0, c.width / 2.0]])
 
     def pose(self) -> tuple[float, float, float, float]:
         """(x, y) of the articulation joint, front heading, rear heading (m, m, rad, rad)."""

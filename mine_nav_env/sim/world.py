@@ -208,14 +208,15 @@ class World:
         )
         self._cos, self._sin = c.direction_table
         self._hit = np.empty(c.n_beams, dtype=np.int64)
-        self._build(start or scenario.start)
+        self._sub_dt = self.physics.dt / self.physics.substeps
+        self._contact_distance = 0.5 * self.physics.wall_thickness
+        self._contact = ContactModel(self.segments, vehicle.boxes, CLEARANCE_RANGE)
+        self.place(start or scenario.start)
 
-    def _build(self, start: tuple[float, float, float]) -> None:
+    def place(self, start: tuple[float, float, float]) -> None:
+        """Put the loader at rest at ``start`` (joint x, y in m, heading in rad; both bodies in line)."""
         self.space = pymunk.Space()
         self.vehicle = ArticulatedVehicle(self.space, self.vehicle_config, *start)
-        self._sub_dt = self.physics.dt / self.physics.substeps
-        self._contact = ContactModel(self.segments, self.vehicle.boxes(), CLEARANCE_RANGE)
-        self._contact_distance = 0.5 * self.physics.wall_thickness
         self.collided = False
         self._update_contact()
         self.speed = self.vehicle.speed  # front axle, m/s, as of the last step
@@ -292,6 +293,10 @@ class World:
         at ``sensor``, zero-padded to (MAX_OPENINGS, 7) (see ``mouths_in_view``)."""
         out = np.empty((MAX_OPENINGS, 7))
         return mouths_in_view(self.mouths, sensor[0], sensor[1], sensor[2], self.lidar_config.range_max, out)
+
+    def clearance_at(self, x: float, y: float, heading: float) -> float:
+        """``clearance()`` of the loader standing in line at the joint pose (x, y, heading), m."""
+        return self._contact.distance(x, y, heading, heading)
 
     def clearance(self) -> float:
         """Smallest distance from the loader's two rectangles to a wall's centre line, m.
