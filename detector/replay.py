@@ -39,6 +39,8 @@ class ReplayResult:
     metrics: np.ndarray
     """(N, 4): parallelism, heading fit, inlier share, reliability."""
     seconds: float
+    labels: list[np.ndarray] | None = None
+    """Per scan, each beam's region (-1: none), when ``run(keep_labels=True)``; what ``video`` draws."""
 
 
 def run(
@@ -47,12 +49,14 @@ def run(
     seed: int = 0,
     progress: bool = True,
     gate: HeadingGate | str = HeadingGate.SENSOR,
+    keep_labels: bool = False,
 ) -> ReplayResult:
     """Detect edges in every scan of a log: in batches with the sensor-fixed gate, or scan by scan
-    with the tracked one (``detector.EdgeTracker``, continued while the beam angles stay the same)."""
+    with the tracked one (``detector.EdgeTracker``, continued while the beam angles stay the same).
+    ``keep_labels`` keeps each beam's region too (for ``video``)."""
     gate = enum_value(HeadingGate, gate, "gate")
     rng = np.random.default_rng(seed)
-    lines, metrics = [], []
+    lines, metrics, labels = [], [], []
     elapsed = 0.0
     tracker: EdgeTracker | None = None
     for batch in tqdm(list(iter_batches(log.scans)), desc="detecting", disable=not progress):
@@ -80,8 +84,11 @@ def run(
         for r in results:
             m = r.metrics
             metrics.append((m.parallelism, m.heading_fit, m.inlier_share, m.reliability))
+            if keep_labels:
+                labels.append(r.labels.astype(np.int16))
     empty = np.zeros((0, 2, K.LINE_FIELDS))
-    return ReplayResult(log, np.concatenate(lines) if lines else empty, np.array(metrics).reshape(-1, 4), elapsed)
+    all_lines = np.concatenate(lines) if lines else empty
+    return ReplayResult(log, all_lines, np.array(metrics).reshape(-1, 4), elapsed, labels if keep_labels else None)
 
 
 def _world_line(rec: np.ndarray, pose: tuple[float, float, float]) -> tuple[np.ndarray, float, np.ndarray]:
@@ -216,37 +223,41 @@ def plot(result: ReplayResult, path: Path, every: int = 1) -> None:
     plt.close(fig)
 
 
-def video(result: ReplayResult, path: Path, config: DetectorConfig, fps: int = 20, limit: int | None = None) -> None:
-    """Per-scan animation: points coloured by region, and the edges (needs imageio-ffmpeg)."""
+def video(result: ReplayResult, path: Path, fps: int = 20, limit: int | None = None) -> None:
+    """Per-scan animation of what ``run`` computed (with ``keep_labels``): the points coloured by
+    region and the edges it found, so the frames agree with the summary (needs imageio-ffmpeg)."""
     import imageio.v2 as imageio
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .core import detect
+    from .core import WallLine
 
+    if result.labels is None:
+        raise ValueError("video: the replay kept no region labels; run(..., keep_labels=True)")
     scans = result.log.scans[:limit] if limit else result.log.scans
     fig, ax = plt.subplots(figsize=(6, 6))
     path.parent.mkdir(parents=True, exist_ok=True)
-    reach = min(config.range_max, max((s.range_max for s in scans), default=20.0), 25.0)
+    reach = min(max((s.range_max for s in scans), default=20.0), 25.0)
     with imageio.get_writer(path, fps=fps, codec="libx264", quality=6, macro_block_size=1) as writer:
         for i, s in enumerate(tqdm(scans, desc="video")):
-            cfg = dataclasses.replace(config, range_max=min(config.range_max, s.range_max))
-            r = detect(s.ranges, s.angles, config=cfg, rng=i)
+            labels = result.labels[i]
             ax.clear()
-            pts = r.points
+            with np.errstate(invalid="ignore"):
+                pts = np.column_stack([s.ranges * np.cos(s.angles), s.ranges * np.sin(s.angles)])
             ax.scatter(
-                pts[:, 0], pts[:, 1], s=3, c=np.where(r.labels >= 0, r.labels % 10, -1), cmap="tab10", vmin=-1, vmax=9
+                pts[:, 0], pts[:, 1], s=3, c=np.where(labels >= 0, labels % 10, -1), cmap="tab10", vmin=-1, vmax=9
             )
-            for line, colour in ((r.left, "tab:green"), (r.right, "tab:red")):
+            for rec, colour in zip(result.lines[i], ("tab:green", "tab:red"), strict=True):
+                line = WallLine._from_record(rec)
                 if line is not None:
                     ax.plot([line.start[0], line.end[0]], [line.start[1], line.end[1]], color=colour, lw=3)
             ax.plot(0, 0, "k^")
             ax.set_xlim(-reach, reach)
             ax.set_ylim(-reach, reach)
             ax.set_aspect("equal")
-            ax.set_title(f"scan {i}: reliability {100 * r.metrics.reliability:.1f} %")
+            ax.set_title(f"scan {i}: reliability {100 * result.metrics[i, 3]:.1f} %")
             fig.canvas.draw()
             writer.append_data(np.asarray(fig.canvas.buffer_rgba())[..., :3])
     plt.close(fig)
@@ -285,7 +296,7 @@ def main(argv: list[str] | None = None) -> dict:
         log = read_log(args.log, args.format, strict=args.strict, topic=args.topic)
     except LogFormatError as exc:
         ap.exit(2, f"error: {exc}\n")
-    result = run(log, config, args.seed, gate=args.gate)
+    result = run(log, config, args.seed, gate=args.gate, keep_labels=args.video is not None)
     summary = summarise(result, args.expect_open) | {"gate": args.gate}
     print(
         f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} corrupt lines skipped, {args.gate} gate"
@@ -316,7 +327,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.plot:
         plot(result, args.plot)
     if args.video:
-        video(result, args.video, config, limit=args.video_scans)
+        video(result, args.video, limit=args.video_scans)
     return summary
 
 

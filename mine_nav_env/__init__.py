@@ -10,6 +10,7 @@ from gymnasium.envs.registration import register, registry
 from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, RewardConfig, StartNoise, TaskConfig, env_id
 from .env import MineNavEnv
 from .observation import EDGE_LAYOUT
+from .sim.dxf import PlanConfig, PlanError, read_plan
 from .sim.lidar import LidarConfig, LidarPreset
 from .sim.roadways import (
     FAMILIES,
@@ -57,6 +58,8 @@ __all__ = [
     "Mouth",
     "ObservationMode",
     "PhysicsConfig",
+    "PlanConfig",
+    "PlanError",
     "RewardConfig",
     "RoadwayConfig",
     "Roughness",
@@ -67,6 +70,7 @@ __all__ = [
     "VehicleConfig",
     "generate",
     "load_scenario",
+    "read_plan",
     "save_scenario",
     "scenario_from_dict",
 ]

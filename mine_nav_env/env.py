@@ -17,7 +17,7 @@ from detector import EdgeTracker
 from .config import EnvConfig, ObservationMode, StartNoise, check_version, default_time_limit, env_id
 from .observation import DETECTOR_PART, EDGE_LAYOUT
 from .sim.geometry import clamp
-from .sim.roadways import FAMILIES, Command, Scenario, generate, load_scenario
+from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, generate, load_scenario
 from .sim.vehicle import VehicleConfig
 from .sim.world import Sensed, World
 
@@ -47,10 +47,12 @@ def _resolve_scenarios(
             out.append(item)
         elif isinstance(item, str) and item in FAMILIES:
             out.append(item)
-        elif isinstance(item, (str, os.PathLike)) and Path(item).suffix.lower() in (".yaml", ".yml", ".json"):
+        elif isinstance(item, (str, os.PathLike)) and Path(item).suffix.lower() in SCENARIO_SUFFIXES:
             out.append(load_scenario(item, vehicle))
         else:
-            raise ValueError(f"scenario: {item!r} is neither a family {list(FAMILIES)} nor a .yaml/.yml/.json file")
+            raise ValueError(
+                f"scenario: {item!r} is neither a family {list(FAMILIES)} nor a {'/'.join(SCENARIO_SUFFIXES)} file"
+            )
     return out
 
 

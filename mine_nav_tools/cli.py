@@ -46,6 +46,11 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "can the loader take the generated roadways? the ground-truth oracle drives many of them",
         "mine-nav drivability --episodes 1000 --roadway '{\"exit_widening\": 6}'",
     ),
+    "show": (
+        "mine_nav_env.show",
+        "draw a scenario file, DXF plan or family (walls, route, commands, start footprint, goal, problems) and drive it",
+        "mine-nav show scenarios/y_left_40.yaml --drive pid --gif y_left_40.gif",
+    ),
     "tune-pid": (
         "agents.tune_pid",
         "the grid search that chose the PID follower's default gains",
@@ -75,9 +80,11 @@ def main(argv: list[str] | None = None) -> None:
     module = importlib.import_module(module_name)
     rest = argv[1:]
     if module_name == "mine_nav_tools.training":
-        module.main([ns.command, *rest], prog=f"mine-nav {ns.command}")
+        status = module.main([ns.command, *rest], prog=f"mine-nav {ns.command}")
     else:
-        module.main(rest)
+        status = module.main(rest)
+    if isinstance(status, int) and status:
+        sys.exit(status)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ import torch
 import yaml
 from stable_baselines3.common.vec_env import VecNormalize
 
-import mine_nav_env  # noqa: F401
 from agents import PIDFollower, PIDGains
 from agents.envs import make_vec_env
 from agents.evaluate import METRICS
@@ -19,10 +18,11 @@ from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, p
 from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, train
 from agents.residual import RESIDUAL_LAYOUT, PIDResidual, ResidualAgent, ResidualConfig
 from mine_nav_env import EDGE_LAYOUT as E
+from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 
 def _drive(family: str, seed: int) -> tuple[dict, list[float]]:
-    env = gym.make("MineNav-v0", scenario=family)
+    env = gym.make(ENV_ID, scenario=family)
     pid = PIDFollower.for_env(env)
     obs, info = env.reset(seed=seed)
     pid.reset()
@@ -104,7 +104,7 @@ def test_short_ppo_run_improves_its_return(trained: Path) -> None:
 def test_saved_policy_loads_and_acts(trained: Path) -> None:
     policy = load_policy(trained / "run" / "final")
     assert policy.observation == "edges" and policy.vecnormalize is not None
-    env = gym.make("MineNav-v0", scenario=str(trained / "drift.yaml"))
+    env = gym.make(ENV_ID, scenario=str(trained / "drift.yaml"))
     obs, _ = env.reset(seed=0)
     rms, vn = policy.vecnormalize.obs_rms, policy.vecnormalize
     expected = np.clip((obs - rms.mean) / np.sqrt(rms.var + vn.epsilon), -vn.clip_obs, vn.clip_obs)
@@ -222,7 +222,7 @@ def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> No
     assert [h["beta"] for h in history] == [1.0, DaggerConfig().beta_decay]
     assert history[-1]["loss"] < 0.01, "the actor fits the PID's actions"
     assert model.policy.log_std.detach().mean().item() == pytest.approx(DaggerConfig().log_std)
-    env = gym.make("MineNav-v0", scenario=scenario, observation="both")
+    env = gym.make(ENV_ID, scenario=scenario, observation="both")
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=5)
     pid.reset()
@@ -267,8 +267,8 @@ def test_imitation_regulariser_pulls_the_actor_to_the_labels_after_the_warm_up()
 
 
 def test_zero_residual_drives_exactly_like_the_pid() -> None:
-    plain = gym.make("MineNav-v0", scenario="intersection")
-    wrapped = PIDResidual(gym.make("MineNav-v0", scenario="intersection"))
+    plain = gym.make(ENV_ID, scenario="intersection")
+    wrapped = PIDResidual(gym.make(ENV_ID, scenario="intersection"))
     pid = PIDFollower.for_env(plain)
     obs, _ = plain.reset(seed=3)
     pid.reset()
@@ -296,12 +296,12 @@ def test_residual_moves_the_pid_action_by_scale_and_clips() -> None:
 
 def test_residual_wrapper_rejects_bad_input() -> None:
     with pytest.raises(ValueError, match="observation='edges'"):
-        PIDResidual(gym.make("MineNav-v0", observation="scan"))
+        PIDResidual(gym.make(ENV_ID, observation="scan"))
     with pytest.raises(ValueError, match="scale"):
         ResidualConfig(scale=0.0)
     with pytest.raises(ValueError, match="log_std"):
         ResidualConfig(log_std=3.0)
-    env = PIDResidual(gym.make("MineNav-v0", scenario="straight"))
+    env = PIDResidual(gym.make(ENV_ID, scenario="straight"))
     env.reset(seed=0)
     pose = env.unwrapped._world.pose
     with pytest.raises(ValueError, match="shape"):
@@ -333,7 +333,7 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
     curve = json.loads((tmp_path / "run" / "eval_curve.json").read_text())
     assert len(curve) == 3 and len({c["mean_return"] for c in curve}) == 1
     driver = load_policy(final).driver()
-    env = gym.make("MineNav-v0", scenario=str(tmp_path / "drift.yaml"))
+    env = gym.make(ENV_ID, scenario=str(tmp_path / "drift.yaml"))
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=1)
     driver.reset()
@@ -354,7 +354,7 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
 def test_pid_memory_flags_the_junction_plan() -> None:
     """Before the junction the memory is the half-width alone; once the commanded side opens
     the plan flag is up and the axle sits behind the planned corner (negative x in its frame)."""
-    env = gym.make("MineNav-v0", scenario="intersection")
+    env = gym.make(ENV_ID, scenario="intersection")
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=3)
     pid.reset()
@@ -379,11 +379,11 @@ def test_oracle_teacher_drives_the_oracle_and_labels_only_roadway_following() ->
     from agents.imitation import _OracleResidualTeacher
 
     cfg = ResidualConfig(scale=0.5)
-    plain = gym.make("MineNav-v0", scenario="intersection")
+    plain = gym.make(ENV_ID, scenario="intersection")
     oracle = OracleFollower.for_env(plain)
     obs, info = plain.reset(seed=3)
     oracle.reset()
-    wrapped = PIDResidual(OracleLabels(gym.make("MineNav-v0", scenario="intersection")), cfg)
+    wrapped = PIDResidual(OracleLabels(gym.make(ENV_ID, scenario="intersection")), cfg)
     wobs, winfo = wrapped.reset(seed=3)
     teacher = _OracleResidualTeacher(cfg.scale)
     labels, planning = [], []
@@ -408,7 +408,7 @@ def test_oracle_teacher_drives_the_oracle_and_labels_only_roadway_following() ->
 @pytest.mark.parametrize("name", ["edges", "scan"])
 def test_shipped_models_drive_a_straight_drift_to_the_goal(name: str) -> None:
     policy = load_policy(Path(__file__).parents[1] / "models" / name)
-    env = gym.make("MineNav-v0", scenario="straight", observation=policy.observation)
+    env = gym.make(ENV_ID, scenario="straight", observation=policy.observation)
     driver = policy.driver()
     obs, _ = env.reset(seed=0)
     driver.reset()
@@ -473,6 +473,6 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
 
 def test_a_policy_refuses_another_env_id(tmp_path: Path) -> None:
     shipped = Path(__file__).parents[1] / "models" / "edges"
-    assert load_policy(shipped).meta["env_id"] == "MineNav-v0"
-    with pytest.raises(PolicyFileError, match="trained on MineNav-v0, not MineNav-v1"):
-        load_policy(shipped, env_id="MineNav-v1")
+    assert load_policy(shipped).meta["env_id"] == "MineNav-v1"
+    with pytest.raises(PolicyFileError, match="trained on MineNav-v1, not MineNav-v0"):
+        load_policy(shipped, env_id="MineNav-v0")

@@ -16,7 +16,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 import mine_nav_env
 from agents import OracleFollower
 from mine_nav_env import EDGE_LAYOUT as E
-from mine_nav_env import FAMILIES, MineNavEnv, Scenario
+from mine_nav_env import ENV_ID, FAMILIES, MineNavEnv, Scenario
 
 STRAIGHT_FILE = {
     "name": "drift",
@@ -36,7 +36,7 @@ def drift_file(tmp_path: Path) -> Path:
 def test_check_env_every_observation_mode_without_warnings(observation: str) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gym.make("MineNav-v0", observation=observation, scan_beams=90)
+        env = gym.make(ENV_ID, observation=observation, scan_beams=90)
         check_env(env.unwrapped)
         sb3_check_env(MineNavEnv(observation=observation, scan_beams=90), warn=True)
 
@@ -86,7 +86,7 @@ def test_pickle_round_trip_continues_the_episode() -> None:
 
 @pytest.mark.slow
 def test_async_vector_env_and_subproc() -> None:
-    venv = gym.make_vec("MineNav-v0", num_envs=2, vectorization_mode="async", scenario="straight")
+    venv = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="async", scenario="straight")
     obs, _ = venv.reset(seed=0)
     assert obs.shape == (2, 16)
     obs, rew, _term, _trunc, info = venv.step(np.zeros((2, 2), np.float32))
@@ -112,7 +112,7 @@ def test_bad_action_raises_and_leaves_state(bad: object) -> None:
 
 
 def test_render_frame_shape_and_not_blank() -> None:
-    env = gym.make("MineNav-v0", scenario="intersection", render_mode="rgb_array")
+    env = gym.make(ENV_ID, scenario="intersection", render_mode="rgb_array")
     env.reset(seed=1)
     env.step(np.array([0.0, 0.5], dtype=np.float32))
     frame = env.render()
@@ -239,7 +239,7 @@ def _tight_turn(radius: float = 8.0, angle_deg: float = 100.0, half: float = 2.5
 def test_tracked_gate_keeps_both_edges_through_a_tight_turn(gate: str) -> None:
     # the oracle drives the same path either way; only what the detector reports differs
     env = gym.make(
-        "MineNav-v0", scenario=_tight_turn(), tracking={"gate": gate},
+        ENV_ID, scenario=_tight_turn(), tracking={"gate": gate},
         task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0},
     )  # fmt: skip
     oracle = OracleFollower.for_env(env)
@@ -263,13 +263,13 @@ def test_tracked_gate_keeps_both_edges_through_a_tight_turn(gate: str) -> None:
 
 def test_tracking_option_validates() -> None:
     with pytest.raises(ValueError, match=r"\['sensor', 'tracked'\]"):
-        gym.make("MineNav-v0", tracking={"gate": "vehicle"})
+        gym.make(ENV_ID, tracking={"gate": "vehicle"})
     with pytest.raises(ValueError, match="valid options"):
-        gym.make("MineNav-v0", tracking={"gate": "sensor", "limit": 3})
+        gym.make(ENV_ID, tracking={"gate": "sensor", "limit": 3})
 
 
 def test_gymnasiums_own_vector_envs_batch_the_info_at_junctions() -> None:
-    venv = gym.make_vec("MineNav-v0", num_envs=3, vectorization_mode="sync", scenario="multi_intersection")
+    venv = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="sync", scenario="multi_intersection")
     _, info = venv.reset(seed=0)
     assert info["true_openings"].shape == (3, 8, 7)
     for _ in range(30):

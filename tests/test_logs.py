@@ -227,3 +227,30 @@ def test_replay_with_the_tracked_gate_follows_a_turning_corridor(tmp_path: Path)
     assert sensor["both_edges"] == 10 and sensor["no_edges"] == 11  # 1 to 19 deg, then nothing
     assert tracked["both_edges"] == 21
     assert tracked["width_m"]["median"] == pytest.approx(4.5, abs=0.05)
+
+
+@pytest.mark.slow
+def test_replay_video_draws_the_replays_own_results(tmp_path: Path) -> None:
+    """The frames show what ``run`` computed (here with the tracked gate): a scan whose edges are
+    removed from the result is drawn with none, where re-detecting it would find both."""
+    import imageio.v3 as iio
+
+    from detector import DetectorConfig
+    from detector.replay import run, video
+
+    r, a = corridor_scan(2.0, 3.0, 0.0)
+    scans = [Scan(r, a, float(i), (0.5 * i, 0.0, 0.0), 20.0) for i in range(3)]
+    log = read_log(write_csv(scans, tmp_path / "s.csv", float(a[0]), float(a[1] - a[0]), 20.0))
+    result = run(log, DetectorConfig(), gate="tracked", progress=False, keep_labels=True)
+    assert result.labels is not None and len(result.labels) == 3
+    result.lines[1] = 0.0  # no edge in scan 1
+    video(result, tmp_path / "v.mp4")
+    frames = iio.imread(tmp_path / "v.mp4").astype(int)
+
+    def green(frame: np.ndarray) -> int:  # tab:green: the left edge (and one region's points)
+        return int((np.abs(frame - np.array([44, 160, 44])).sum(axis=2) < 60).sum())
+
+    drawn, removed = green(frames[0]), green(frames[1])
+    assert drawn == green(frames[2]) and drawn - removed > 300
+    with pytest.raises(ValueError, match="keep_labels=True"):
+        video(run(log, DetectorConfig(), progress=False), tmp_path / "w.mp4")

@@ -133,8 +133,7 @@ def test_no_evidence_no_opening(ranges: np.ndarray) -> None:
 def test_generated_junctions_know_their_mouths_and_the_env_reports_them() -> None:
     import gymnasium as gym
 
-    import mine_nav_env  # noqa: F401
-    from mine_nav_env import generate
+    from mine_nav_env import ENV_ID, generate
 
     scenario = generate("irregular_intersection", np.random.default_rng(3))
     junction = scenario.junctions[0]
@@ -144,7 +143,7 @@ def test_generated_junctions_know_their_mouths_and_the_env_reports_them() -> Non
         assert mouth.axis == pytest.approx(junction.heading + branch.angle)
         assert mouth.branch_width == branch.width and mouth.taken == branch.taken
         assert mouth.width >= branch.width / abs(math.sin(branch.angle)) - 0.3, "the walls' gap holds the branch"
-    env = gym.make("MineNav-v0", scenario=scenario, task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0})
+    env = gym.make(ENV_ID, scenario=scenario, task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0})
     _, info = env.reset(seed=0)
     x, y, th = env.unwrapped._world.sensor_pose()
     rows = info["true_openings"]

@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
-import mine_nav_env  # noqa: F401
 from agents.envs import SB3VecEnv, make_native_vec_env
-from mine_nav_env import MineNavEnv
+from mine_nav_env import (
+    ENV_ID,  # importing mine_nav_env registers the env
+    MineNavEnv,
+)
 from mine_nav_env.vector import MineNavVectorEnv
 
 N = 3
@@ -40,7 +42,7 @@ def _same(a: object, b: object) -> bool:
 
 @pytest.mark.parametrize("observation", ["edges", "both"])
 def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str) -> None:
-    venv = gym.make_vec("MineNav-v0", num_envs=N, scenario="mixed", observation=observation)
+    venv = gym.make_vec(ENV_ID, num_envs=N, scenario="mixed", observation=observation)
     assert isinstance(venv, MineNavVectorEnv) and venv.metadata["autoreset_mode"].value == "NextStep"
     singles = [MineNavEnv(scenario="mixed", observation=observation) for _ in range(N)]
     obs, infos = venv.reset(seed=11)

@@ -26,6 +26,7 @@ from shapely.ops import unary_union
 from mine_nav_common.options import build, enum_value, in_range, positive
 
 from .contact import ContactModel, segment_box_distance
+from .dxf import PlanConfig, PlanError, read_plan
 from .geometry import cumulative_length, point_segment_distance, polylines_to_segments, resample, segments_intersect
 from .vehicle import VehicleConfig
 
@@ -216,18 +217,38 @@ def roughen(walls: tuple[np.ndarray, ...], roughness: Roughness) -> tuple[np.nda
 
 
 class ScenarioError(ValueError):
-    """A scenario file or definition is invalid: names the file, the field and what is wrong."""
+    """A scenario file or definition is invalid: names the file, the field and what is wrong.
+
+    ``field`` is the offending field (None for the file as a whole); for a loader footprint that
+    meets a wall, ``wall`` is that wall segment (x1, y1, x2, y2) and ``pose`` the joint pose
+    (x, y, heading) checked, so that a viewer can draw them.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        field: str | None = None,
+        wall: tuple[float, float, float, float] | None = None,
+        pose: tuple[float, float, float] | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.field, self.wall, self.pose = field, wall, pose
 
 
-_TOP_KEYS = ("name", "walls", "route", "start", "roughness", "junctions", "width")
+SCENARIO_SUFFIXES = (".yaml", ".yml", ".json", ".dxf")
+"""The scenario files ``load_scenario`` reads: YAML, JSON and DXF mine plans."""
+_TOP_KEYS = ("name", "walls", "route", "plan", "start", "roughness", "junctions", "width")
 _START_CLEARANCE = 1.0  # m: the start point must be at least this far from every wall
 _START_ON_ROUTE = 1.0  # m: and at most this far from the route
 _FOOTPRINT_CLEARANCE = 0.1  # m: the loader's rectangles at the start and at the goal keep this clear of walls
 
 
-def _footprint_problem(segs: np.ndarray, pose: tuple[float, float, float], vehicle: VehicleConfig) -> str | None:
+def _footprint_problem(
+    segs: np.ndarray, pose: tuple[float, float, float], vehicle: VehicleConfig
+) -> tuple[str, tuple[float, float, float, float]] | None:
     """None when both bodies' rectangles, the joint at ``pose`` and both bodies along its heading,
-    keep ``_FOOTPRINT_CLEARANCE`` from every wall; else which wall they meet and how far to move."""
+    keep ``_FOOTPRINT_CLEARANCE`` from every wall; else (which wall they meet and how far to move,
+    that wall)."""
     boxes = vehicle.boxes
     x, y, th = pose
     reach = 30.0 + 2.0 * vehicle.length  # the farthest move tried, and the loader's extent
@@ -251,15 +272,40 @@ def _footprint_problem(segs: np.ndarray, pose: tuple[float, float, float], vehic
     local = np.column_stack([along[:, 0], across[:, 0], along[:, 1], across[:, 1]])
     gaps = [min(segment_box_distance(*seg, *box) for box in boxes) for seg in local]
     j = int(np.argmin(gaps))
-    wall = f"the wall from ({segs[j, 0]:g}, {segs[j, 1]:g}) to ({segs[j, 2]:g}, {segs[j, 3]:g})"
+    seg = (float(segs[j, 0]), float(segs[j, 1]), float(segs[j, 2]), float(segs[j, 3]))
+    wall = f"the wall from ({seg[0]:g}, {seg[1]:g}) to ({seg[2]:g}, {seg[3]:g})"
     body = f"the loader ({vehicle.front_overhang:g} m ahead of the joint, {vehicle.rear_overhang:g} m behind it, {vehicle.width:g} m wide)"
     for k in range(1, 121):
         for sign, way in ((1.0, "forward"), (-1.0, "back")):
             if clear(sign * 0.25 * k):
-                return f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}: move it {0.25 * k:g} m {way} along its heading"
+                move = f"move it {0.25 * k:g} m {way} along its heading"
+                return f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}: {move}", seg
     return (
-        f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}, and no move of up to 30 m along its heading clears it"
+        f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}, and no move of up to 30 m along its heading clears it",
+        seg,
     )
+
+
+def _read_plan(data: Mapping, source: str, fail: Callable[..., ScenarioError]) -> dict[str, Any]:
+    """The walls and route of the DXF plan that a scenario's ``plan`` names (its ``file``
+    relative to the scenario file), with the rest of ``plan`` as ``PlanConfig`` fields."""
+    plan = data["plan"]
+    if not isinstance(plan, Mapping) or "file" not in plan:
+        raise fail("plan", "must be a mapping {file, walls_layer, route_layer, units, tolerance} with a 'file'")
+    clash = sorted({"walls", "route"} & set(data))
+    if clash:
+        raise fail("plan", f"gives the walls and the route: remove {clash}")
+    try:
+        config = build(PlanConfig, {k: v for k, v in plan.items() if k != "file"}, "plan")
+    except (TypeError, ValueError) as exc:
+        raise fail("plan", str(exc)) from None
+    path = Path(str(plan["file"]))
+    if not path.is_absolute() and not source.startswith("<"):
+        path = Path(source).parent / path
+    try:
+        return read_plan(path, config)
+    except PlanError as exc:
+        raise fail("plan", f"names a plan that cannot be read: {exc}") from None
 
 
 def _points(value: Any, where: str, fail: Callable[[str, str], ScenarioError]) -> np.ndarray:
@@ -278,24 +324,29 @@ def _points(value: Any, where: str, fail: Callable[[str, str], ScenarioError]) -
     return np.array(pts)
 
 
-def scenario_from_dict(data: Any, source: str = "<scenario>", vehicle: VehicleConfig | None = None) -> Scenario:
+def scenario_from_dict(
+    data: Any, source: str = "<scenario>", vehicle: VehicleConfig | None = None, footprint: bool = True
+) -> Scenario:
     """Validate plain data in the file schema and build a ``Scenario``; raise ``ScenarioError``.
 
     The ``vehicle``'s two rectangles (default: ``VehicleConfig()``) must keep clear of the walls
-    with the joint at the start and at the route's end (the goal), both bodies along the route.
+    with the joint at the start and at the route's end (the goal), both bodies along the route
+    (``footprint=False`` skips that check, to look at a file that fails it).
     """
 
-    def fail(where: str, what: str) -> ScenarioError:
-        return ScenarioError(f"{source}: field '{where}' {what}")
+    def fail(where: str, what: str, **geometry: Any) -> ScenarioError:
+        return ScenarioError(f"{source}: field '{where}' {what}", where, **geometry)
 
     if not isinstance(data, Mapping):
         raise ScenarioError(f"{source}: the file must hold a mapping with keys {list(_TOP_KEYS)}")
     unknown = sorted(set(data) - set(_TOP_KEYS), key=repr)
     if unknown:
         raise ScenarioError(f"{source}: unknown key(s) {unknown}; valid keys: {list(_TOP_KEYS)}")
+    if "plan" in data:
+        data = {**data, **_read_plan(data, source, fail)}
     for key in ("walls", "route"):
         if key not in data:
-            raise fail(key, "is missing (required)")
+            raise fail(key, "is missing (required, or a 'plan')")
     if not isinstance(data["walls"], list) or not data["walls"]:
         raise fail("walls", "must be a non-empty list of polylines")
     walls = tuple(_points(w, f"walls[{i}]", fail) for i, w in enumerate(data["walls"]))
@@ -307,7 +358,8 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", vehicle: VehicleCo
     crossing = segments_intersect(route_segs, segs)
     if crossing.any():
         i, j = np.argwhere(crossing)[0]
-        raise fail("route", f"crosses a wall (route segment {i} crosses wall segment {j})")
+        wall = tuple(float(v) for v in segs[j])
+        raise fail("route", f"crosses a wall (route segment {i} crosses wall segment {j}, {wall})", wall=wall)
 
     start_raw = data.get("start")
     if start_raw is None:
@@ -332,13 +384,12 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", vehicle: VehicleCo
     if point_segment_distance(p, route_segs)[0] > _START_ON_ROUTE:
         raise fail("start", f"is off the route (more than {_START_ON_ROUTE} m from it)")
     vehicle = vehicle or VehicleConfig()
-    problem = _footprint_problem(segs, start, vehicle)
-    if problem:
-        raise fail("start", problem)
     end_heading = math.atan2(route[-1, 1] - route[-2, 1], route[-1, 0] - route[-2, 0])
-    problem = _footprint_problem(segs, (float(route[-1, 0]), float(route[-1, 1]), end_heading), vehicle)
-    if problem:
-        raise fail("route", f"ends where the loader cannot stop: the goal {problem}")
+    goal = (float(route[-1, 0]), float(route[-1, 1]), end_heading)
+    if footprint and (problem := _footprint_problem(segs, start, vehicle)):
+        raise fail("start", problem[0], wall=problem[1], pose=start)
+    if footprint and (problem := _footprint_problem(segs, goal, vehicle)):
+        raise fail("route", f"ends where the loader cannot stop: the goal {problem[0]}", wall=problem[1], pose=goal)
 
     roughness = None
     if data.get("roughness") is not None:
@@ -390,14 +441,34 @@ _Loader.add_implicit_resolver(
 )
 
 
-def load_scenario(path: str | Path, vehicle: VehicleConfig | None = None) -> Scenario:
-    """Load and validate a YAML (safe-loaded, YAML 1.2 numbers) or JSON scenario file for
-    ``vehicle`` (default ``VehicleConfig()``; see ``scenario_from_dict``); raise ``ScenarioError``."""
+def load_scenario(
+    path: str | Path, vehicle: VehicleConfig | None = None, footprint: bool = True, **plan: Any
+) -> Scenario:
+    """Load and validate a scenario file for ``vehicle`` (default ``VehicleConfig()``; see
+    ``scenario_from_dict``); raise ``ScenarioError``.
+
+    A YAML (safe-loaded, YAML 1.2 numbers) or JSON file in the scenario schema, whose ``plan``
+    may take the walls and route from a DXF file; or a DXF mine plan itself, read with ``plan``'s
+    keywords (``PlanConfig``: ``walls_layer``, ``route_layer``, ``units``, ``tolerance``), e.g.
+    ``load_scenario("level-3.dxf", walls_layer="DRIVES", route_layer="CENTRELINE")``.
+    """
     path = Path(path)
     if path.is_dir():
         raise ScenarioError(f"{path}: is a directory, not a scenario file")
     if not path.exists():
         raise ScenarioError(f"{path}: no such scenario file")
+    if path.suffix.lower() == ".dxf":
+        try:
+            config = build(PlanConfig, plan, "plan")
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(f"{path}: {exc}") from None
+        try:
+            data = read_plan(path, config)
+        except PlanError as exc:
+            raise ScenarioError(str(exc)) from None
+        return scenario_from_dict(data, str(path), vehicle, footprint)
+    if plan:
+        raise ScenarioError(f"{path}: {sorted(plan)} apply to DXF plans; in a YAML or JSON file, give them in 'plan'")
     raw = path.read_bytes()
     if b"\x00" in raw:
         raise ScenarioError(f"{path}: a binary file, not a YAML or JSON scenario")
@@ -410,7 +481,7 @@ def load_scenario(path: str | Path, vehicle: VehicleConfig | None = None) -> Sce
         data = json.loads(text) if kind == "JSON" else yaml.load(text, Loader=_Loader)
     except (json.JSONDecodeError, yaml.YAMLError, RecursionError) as exc:
         raise ScenarioError(f"{path}: not valid {kind}: {exc}") from None
-    return scenario_from_dict(data, str(path), vehicle)
+    return scenario_from_dict(data, str(path), vehicle, footprint)
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> Path:

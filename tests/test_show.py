@@ -1,0 +1,85 @@
+"""The scenario viewer: ``python -m mine_nav_env.show``."""
+
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+import yaml
+
+from mine_nav_env import VehicleConfig
+from mine_nav_env.show import footprint, main, make_controller
+
+SCENARIOS = Path(__file__).parents[1] / "scenarios"
+RED = np.array([255, 0, 0])
+
+
+def _red_pixels(path: Path) -> int:
+    img = imageio.imread(path)[:, :, :3].astype(int)
+    return int((np.abs(img - RED).sum(axis=2) < 60).sum())
+
+
+def test_a_file_is_drawn_and_nothing_is_red(tmp_path: Path) -> None:
+    out = tmp_path / "y.png"
+    assert main([str(SCENARIOS / "y_left_40.yaml"), "--out", str(out)], log=lambda _: None) == 0
+    img = imageio.imread(out)
+    assert img.shape[0] > 300 and img.shape[1] > 500 and img[:, :, :3].std() > 10
+    assert _red_pixels(out) == 0
+
+
+def test_a_start_in_the_wall_is_drawn_in_red_and_exits_1(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        yaml.safe_dump(
+            {"walls": [[[-2, 2.5], [60, 2.5], [60, -2.5], [-2, -2.5], [-2, 2.5]]], "route": [[0, 0], [50, 0]]}
+        )
+    )
+    out = tmp_path / "bad.png"
+    assert main([str(bad), "--out", str(out)], log=lambda _: None) == 1
+    assert "move it 4 m forward" in capsys.readouterr().err
+    assert _red_pixels(out) > 500
+
+
+def test_an_unreadable_file_exits_2_with_the_error(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main([str(tmp_path / "none.yaml")])
+    assert stop.value.code == 2
+    with pytest.raises(SystemExit):
+        main(["nowhere.txt"])
+
+
+def test_driving_a_family_writes_the_path_and_an_animation(tmp_path: Path) -> None:
+    lines: list[str] = []
+    gif = tmp_path / "drive.gif"
+    code = main(
+        [
+            "straight",
+            "--seed",
+            "2",
+            "--drive",
+            "oracle",
+            "--gif",
+            str(gif),
+            "--every",
+            "40",
+            "--out",
+            str(tmp_path / "s.png"),
+        ],
+        log=lines.append,
+    )
+    assert code == 0 and lines[0].startswith("oracle: reached the goal")
+    frames = imageio.mimread(gif)
+    assert len(frames) >= 4 and not np.array_equal(frames[0], frames[-1])
+
+
+def test_controllers_come_from_the_entry_points_and_a_wrong_name_lists_them() -> None:
+    with pytest.raises(ValueError, match=r"no controller 'pdi'; installed: \[.*'oracle', 'pid'.*'ppo'\]"):
+        make_controller("pdi", None)
+
+
+def test_the_footprint_is_the_two_bodies_at_the_pose() -> None:
+    v = VehicleConfig()
+    front, rear = footprint((1.0, 2.0, np.pi / 2), v)
+    np.testing.assert_allclose(front[:, 1].max(), 2.0 + v.front_overhang)
+    np.testing.assert_allclose(rear[:, 1].min(), 2.0 - v.rear_overhang)
+    np.testing.assert_allclose(np.ptp(front[:, 0]), v.width)
