@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import pickle
 import zipfile
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -227,9 +228,18 @@ class SeededEvalCallback(EvalCallback):
     compare like with like. It also writes ``curve_path``: success rate and return against steps,
     after ``initial`` (a point measured before the first update, or none)."""
 
-    def __init__(self, *args: Any, eval_seed: int, curve_path: Path, initial: list[dict[str, float]], **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        eval_seed: int,
+        curve_path: Path,
+        initial: list[dict[str, float]],
+        on_evaluation: Callable[[list[dict[str, float]]], None] | None = None,
+        **kwargs: Any,
+    ):
         super().__init__(*args, **kwargs)
         self.eval_seed, self.curve_path, self.curve = eval_seed, curve_path, list(initial)
+        self.on_evaluation = on_evaluation
 
     def _on_step(self) -> bool:
         evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
@@ -246,6 +256,8 @@ class SeededEvalCallback(EvalCallback):
                 }
             )
             self.curve_path.write_text(json.dumps(self.curve, indent=1))
+            if self.on_evaluation is not None:
+                self.on_evaluation(self.curve)
         return keep_going
 
 
@@ -282,9 +294,14 @@ class ActorSchedule(BaseCallback):
             self.regulariser.after_update()
 
 
+def _policy_dir(path: Path) -> Path:
+    """The policy directory of a ``model.zip`` or of a directory."""
+    return Path(path).parent if Path(path).suffix == ".zip" else Path(path)
+
+
 def _resume_model(resume: Path, venv: Any, tensorboard_log: str) -> tuple[Any, Any]:
     """(PPO, VecNormalize) continued from a checkpoint directory or its ``model.zip``."""
-    directory = Path(resume).parent if Path(resume).suffix == ".zip" else Path(resume)
+    directory = _policy_dir(resume)
     if not (directory / "model.zip").is_file():
         raise PolicyFileError(f"{resume}: no checkpoint to resume (expected {directory / 'model.zip'})")
     stats = directory / "vecnormalize.pkl"
@@ -318,8 +335,14 @@ def train(
     subprocess: bool = True,
     pretrain: DaggerConfig | None = None,
     residual: ResidualConfig | None = None,
+    on_evaluation: Callable[[list[dict[str, float]], Callable[[Path], Path]], None] | None = None,
 ) -> Path:
     """Train (or resume) a PPO policy; returns the directory of the final policy.
+
+    ``on_evaluation(curve, save)``, if given, runs after every evaluation with the learning curve
+    so far and ``save(directory)``, which writes the current policy there (as ``final/``, with the
+    curve) for resuming with ``resume=directory``: how a Ray Tune trial reports and checkpoints.
+    Resuming from a directory with an ``eval_curve.json`` continues that curve.
 
     ``pretrain``: first fit the actor by DAgger (``agents.imitation``; not when resuming), then
     let only the critic learn for ``pretrain.critic_warmup_steps``.
@@ -366,6 +389,8 @@ def train(
         "pid_gains": asdict(PIDGains()) if residual is not None else None,
     }
     initial: list[dict[str, float]] = []
+    if resume is not None and (curve_file := _policy_dir(resume) / "eval_curve.json").is_file():
+        initial = json.loads(curve_file.read_text())
     if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update
         sync_envs_normalization(venv, eval_env)
         eval_env.seed(eval_seed)
@@ -382,7 +407,14 @@ def train(
         eval_seed=eval_seed,
         curve_path=out_dir / "eval_curve.json",
         initial=initial,
+        on_evaluation=None if on_evaluation is None else lambda curve: on_evaluation(curve, save),
     )
+
+    def save(directory: Path) -> Path:
+        path = save_policy(model, venv, directory, meta | {"steps": int(model.num_timesteps)})
+        (path / "eval_curve.json").write_text(json.dumps(evaluator.curve, indent=1))
+        return path
+
     checkpoints = CheckpointCallback(
         max(checkpoint_freq // n_envs, 1), str(out_dir / "checkpoints"), name_prefix="ppo", save_vecnormalize=True
     )

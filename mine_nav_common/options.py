@@ -130,11 +130,12 @@ def _json_mapping(text: str) -> dict[str, Any]:
     return value
 
 
-def config_from_arguments(args: Any, cls: type[T], prefix: str) -> T:
-    """``cls`` from the options :func:`add_config_arguments` added (the defaults where none was given).
+def config_from_arguments(args: Any, cls: type[T], prefix: str, defaults: Mapping[str, Any] | None = None) -> T:
+    """``cls`` from the options :func:`add_config_arguments` added, over ``defaults`` (e.g. from a
+    config file) and the dataclass's own defaults where neither was given.
 
     Tuples given on the command line become tuples; the dataclass validates the values.
     """
     given = {name.split("__", 1)[1]: value for name, value in vars(args).items() if name.startswith(f"{prefix}__")}
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
-    return build(cls, given, cls.__name__)
+    return build(cls, {**(defaults or {}), **given}, cls.__name__)

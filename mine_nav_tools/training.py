@@ -30,24 +30,30 @@ DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
+def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str) -> dict:
+    """``agents.ppo.train``'s arguments for one run of the command line's settings."""
+    return {
+        "observation": observation,
+        "scenario": args.scenarios.split(",") if "," in args.scenarios else args.scenarios,
+        "total_timesteps": args.timesteps,
+        "n_envs": args.n_envs,
+        "subprocess": args.n_envs > 1,  # one env needs no worker process
+        "seed": seed,
+        "out_dir": out,
+        "resume": args.resume,
+        "eval_freq": args.eval_freq,
+        "eval_episodes": args.eval_episodes,
+        "progress_bar": not args.no_progress,
+        "config": args.ppo,
+        "pretrain": args.dagger if policy in ("dagger", "residual") else None,
+        "residual": args.residual if policy == "residual" else None,
+    }
+
+
 def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str | None = None) -> Path:
     from agents.ppo import train
 
-    policy = policy or args.policy
-    return train(
-        observation=observation,
-        scenario=args.scenarios.split(",") if "," in args.scenarios else args.scenarios,
-        total_timesteps=args.timesteps,
-        n_envs=args.n_envs,
-        seed=seed,
-        out_dir=out,
-        resume=args.resume,
-        eval_freq=args.eval_freq,
-        progress_bar=not args.no_progress,
-        config=args.ppo,
-        pretrain=args.dagger if policy in ("dagger", "residual") else None,
-        residual=args.residual if policy == "residual" else None,
-    )
+    return train(**train_kwargs(args, observation, seed, out, policy or args.policy))
 
 
 def _report(out: Path, controllers: list[str], args: argparse.Namespace, extra: str = "") -> str:
@@ -124,9 +130,14 @@ def compare(args: argparse.Namespace) -> None:
     out = Path(args.out) / (args.name or "compare")
     seeds = [int(s) for s in args.seeds.split(",")]
     finals: dict[str, list[Path]] = {"edges": [], "scan": []}
-    for observation in ("edges", "scan"):
-        for seed in seeds:
-            finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}", "dagger"))
+    if args.ray:
+        from .experiments import compare as compare_on_ray
+
+        finals = compare_on_ray(args, out, seeds)
+    else:
+        for observation in ("edges", "scan"):
+            for seed in seeds:
+                finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}", "dagger"))
     plot_curves({o: [p.parent for p in paths] for o, paths in finals.items()}, out / "learning_curves.png")
     controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
     table = _report(out, controllers, args, "![learning curves](learning_curves.png)\n")
@@ -143,7 +154,12 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap = argparse.ArgumentParser(
         prog=prog, description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
     )
-    ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare"])
+    ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare", "sweep"])
+    ap.add_argument(
+        "--config",
+        type=Path,
+        help="YAML of config fields per concern ({ppo: {...}, dagger: {...}}), e.g. a sweep's best.yaml",
+    )
     ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
     ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
     ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
@@ -155,7 +171,7 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument("--resume", type=Path, help="checkpoint (.zip or policy directory) to continue from")
     ap.add_argument("--eval-freq", type=int, default=50_000, help="evaluate every this many steps")
     ap.add_argument("--eval-scenarios", default=FAMILIES6)
-    ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument("--eval-episodes", type=int, default=10, help="episodes of each evaluation, in training and after")
     ap.add_argument(
         "--policy",
         choices=["residual", "dagger", "scratch"],
@@ -164,17 +180,52 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         "scratch: plain PPO (compare mode always uses dagger)",
     )
     ap.add_argument("--no-progress", action="store_true")
+    ray = ap.add_argument_group('Ray Tune (compare, sweep; needs pip install ".[ray]")')
+    ray.add_argument("--ray", action="store_true", help="run each (observation, seed) as a Ray Tune trial")
+    ray.add_argument(
+        "--address", help="a Ray cluster to join: auto, HOST:PORT or ray://HOST:PORT (default: a local Ray)"
+    )
+    ray.add_argument("--cpus-per-trial", type=float, default=1.0, help="CPUs Ray reserves for each trial")
+    ray.add_argument("--resume-sweep", type=Path, help="continue the interrupted Ray experiment in this directory")
+    ray.add_argument(
+        "--space", type=Path, help="sweep: the search-space YAML ({ppo: {learning_rate: {loguniform: [1e-5, 1e-3]}}})"
+    )
+    ray.add_argument("--trials", type=int, default=8, help="sweep: how many configurations to try")
     configs = {"ppo": PPOConfig, "dagger": DaggerConfig, "residual": ResidualConfig}
     for prefix, cls in configs.items():
         add_config_arguments(ap, cls, prefix)
     args = ap.parse_args(argv)
     if args.timesteps < 1 or args.n_envs < 1:
         ap.error("--timesteps and --n-envs must be >= 1")
+    from_file = _config_file(args.config, list(configs), ap) if args.config else {}
     for prefix, cls in configs.items():
         try:
-            setattr(args, prefix, config_from_arguments(args, cls, prefix))
+            setattr(args, prefix, config_from_arguments(args, cls, prefix, from_file.get(prefix)))
         except (TypeError, ValueError) as exc:
+            ap.error(f"{args.config}: {exc}" if prefix in from_file else str(exc))
+    if args.mode == "sweep" and not (args.space or args.resume_sweep):
+        ap.error("sweep needs --space FILE.yaml (or --resume-sweep DIR)")
+    if args.ray or args.address or args.resume_sweep or args.mode == "sweep":
+        from .experiments import ExperimentError, require_ray
+
+        if args.mode == "train":
+            ap.error("--ray, --address and --resume-sweep apply to compare and sweep")
+        args.ray = True
+        try:
+            require_ray()
+        except ExperimentError as exc:
             ap.error(str(exc))
+    if args.mode == "sweep" and args.space:
+        from .experiments import load_space
+
+        try:  # the whole file is checked before any trial starts
+            load_space(args.space, {"ppo": args.ppo, "dagger": args.dagger, "residual": args.residual})
+        except ExperimentError as exc:
+            ap.error(str(exc))
+    if args.trials < 1:
+        ap.error("--trials must be >= 1")
+    if args.cpus_per_trial <= 0:
+        ap.error("--cpus-per-trial must be > 0")
     if args.policy is None:
         args.policy = "residual" if args.observation == "edges" else "dagger"
     if args.mode == "train" and args.policy == "residual" and args.observation != "edges":
@@ -182,12 +233,40 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     return args
 
 
+def _config_file(path: Path, concerns: list[str], ap: argparse.ArgumentParser) -> dict:
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        ap.error(f"--config {path}: {exc}")
+    if (
+        not isinstance(data, dict)
+        or not set(data) <= set(concerns)
+        or not all(isinstance(v, dict) for v in data.values())
+    ):
+        ap.error(f"--config {path}: must map concerns {concerns} to their fields")
+    return data
+
+
+def sweep(args: argparse.Namespace) -> None:
+    from .experiments import sweep as sweep_on_ray
+
+    sweep_on_ray(args, Path(args.out) / (args.name or "sweep"))
+
+
 def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     args = parse(argv, prog)
     try:
-        (compare if args.mode == "compare" else main_job)(args)
+        {"compare": compare, "sweep": sweep, "train": main_job}[args.mode](args)
     except KeyboardInterrupt:
         sys.exit(130)
+    except RuntimeError as exc:
+        from .experiments import ExperimentError
+
+        if not isinstance(exc, ExperimentError):
+            raise
+        sys.exit(f"error: {exc}")
 
 
 if __name__ == "__main__":

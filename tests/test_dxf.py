@@ -145,3 +145,26 @@ def test_a_corrupt_dxf_is_a_scenario_error(tmp_path: Path) -> None:
     (tmp_path / "bad.dxf").write_text("0\nSECTION\n2\nNONSENSE\n")
     with pytest.raises(ScenarioError, match=r"bad\.dxf: not a valid DXF file"):
         load_scenario(tmp_path / "bad.dxf")
+
+
+def test_a_chamber_with_a_circle_pillar_a_spline_wall_and_a_2d_polyline(tmp_path: Path) -> None:
+    """Every entity type the reader takes: CIRCLE (a pillar), SPLINE, old-style POLYLINE with a
+    bulge, in centimetres; each comes back as one flattened wall in metres."""
+    path = tmp_path / "chamber.dxf"
+    doc = ezdxf.new("R2010", units=5)  # centimetres
+    msp = doc.modelspace()
+    w = {"layer": "WALLS"}
+    msp.add_circle((2000, 0), 150, dxfattribs=w)
+    msp.add_spline([(0, 500), (1000, 800), (2000, 700), (3000, 500)], dxfattribs=w)
+    msp.add_polyline2d([(0, -500, 0, 0, 0.5), (3000, -500)], format="xyseb", dxfattribs=w)
+    msp.add_line((500, 0), (1500, 0), dxfattribs={"layer": "ROUTE"})
+    doc.saveas(path)
+    plan = read_plan(path, PlanConfig(tolerance=0.01))
+    circle, spline, polyline = (np.array(wall) for wall in plan["walls"])
+    np.testing.assert_allclose(np.hypot(circle[:, 0] - 20.0, circle[:, 1]), 1.5, atol=0.01)
+    np.testing.assert_allclose(circle[0], circle[-1])  # a closed outline
+    np.testing.assert_allclose(spline[[0, -1]], [[0, 5], [30, 5]], atol=1e-6)
+    assert spline[:, 1].max() > 6.5
+    # bulge 0.5 (a 106 deg arc) bows the segment from (0, -5) to (30, -5) to the right of its direction
+    assert polyline[:, 1].min() < -5.0 - 0.2 * 30 and np.allclose(polyline[[0, -1]], [[0, -5], [30, -5]])
+    np.testing.assert_allclose(plan["route"], [[5, 0], [15, 0]])
