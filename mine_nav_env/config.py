@@ -157,6 +157,7 @@ LATEST_VERSION = 1
 
 VERSIONS: dict[int, dict[str, dict[str, Any]]] = {
     0: {
+        "physics": {"exact_placement": False},
         "task": {"start_noise": StartNoise.UNIFORM},
         "roadway": {"exit_widening": 0.0, "design_width_after_junction": False},
     },

@@ -129,13 +129,21 @@ def _box_body(space: pymunk.Space, mass: float, x0: float, x1: float, width: flo
 class ArticulatedVehicle:
     """An articulated loader living in a pymunk space; commands are held between sub-steps."""
 
-    def __init__(self, space: pymunk.Space, config: VehicleConfig, x: float, y: float, heading: float) -> None:
+    def __init__(
+        self, space: pymunk.Space, config: VehicleConfig, x: float, y: float, heading: float, exact: bool = True
+    ) -> None:
+        """Both bodies in line with the joint at (x, y), m, heading ``heading``, rad. ``exact=False``
+        keeps ``MineNav-v0``'s placement (``PhysicsConfig.exact_placement``)."""
         self.config = c = config
         self.front = _box_body(space, c.front_mass, 0.0, c.front_overhang, c.width)
         self.rear = _box_body(space, c.rear_mass, -c.rear_overhang, 0.0, c.width)
         for body in (self.front, self.rear):
-            body.position = (x, y)
-            body.angle = heading
+            if exact:  # Chipmunk turns a body about its centre of mass: the angle first, then the origin
+                body.angle = heading
+                body.position = (x, y)
+            else:
+                body.position = (x, y)
+                body.angle = heading
         self._l1, self._l2 = c.front_axle_to_joint, c.rear_axle_to_joint
         self._mass = c.front_mass + c.rear_mass
         self.steer = pymunk.SimpleMotor(self.front, self.rear, 0.0)  # front.w - rear.w = rate

@@ -30,6 +30,11 @@ class PhysicsConfig:
     """Physics sub-steps per control step."""
     wall_thickness: float = 0.2
     """Thickness of the wall segments for contact, m: contact is a body within half of it of a wall line."""
+    exact_placement: bool = True
+    """The loader is placed with its joint exactly at the start pose. False reproduces ``MineNav-v0``,
+    which turned each body about its centre of mass after placing it, so that at a start heading
+    h the two bodies began apart at the joint (by the loader's length x sin(h/2)) and the joint
+    off the start until the pivot pulled them together."""
 
     def __post_init__(self) -> None:
         positive(self, "control_hz", "wall_thickness")
@@ -216,7 +221,7 @@ class World:
     def place(self, start: tuple[float, float, float]) -> None:
         """Put the loader at rest at ``start`` (joint x, y in m, heading in rad; both bodies in line)."""
         self.space = pymunk.Space()
-        self.vehicle = ArticulatedVehicle(self.space, self.vehicle_config, *start)
+        self.vehicle = ArticulatedVehicle(self.space, self.vehicle_config, *start, exact=self.physics.exact_placement)
         self.collided = False
         self._update_contact()
         self.speed = self.vehicle.speed  # front axle, m/s, as of the last step
