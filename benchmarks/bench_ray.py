@@ -28,6 +28,13 @@ def settings(timesteps: int) -> list[str]:
     ]  # fmt: skip
 
 
+def _train_by_hand(observation: str, seed: int, out: Path, common: list[str]) -> subprocess.Popen:
+    command = [sys.executable, "train.py", "--observation", observation, "--seed", str(seed), "--policy", "dagger"]
+    return subprocess.Popen(
+        [*command, "--out", str(out), *common], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--timesteps", type=int, default=8192)
@@ -38,14 +45,7 @@ def main() -> None:
         out = Path(tmp)
         t0 = time.perf_counter()
         for pair in (runs[:2], runs[2:]):
-            procs = [
-                subprocess.Popen(
-                    [sys.executable, "train.py", "--observation", o, "--seed", str(s), "--policy", "dagger",
-                     "--out", str(out / "hand"), *common],
-                    cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                )  # fmt: skip
-                for o, s in pair
-            ]
+            procs = [_train_by_hand(o, s, out / "hand", common) for o, s in pair]
             if any(p.wait() for p in procs):
                 sys.exit("a training by hand failed")
         by_hand = time.perf_counter() - t0

@@ -142,8 +142,11 @@ class MineNavEnv(gym.Env):
 
     **Version history**
 
-    - v1: starts within the footprint's clearance (``task.start_noise='clear'``; in v0 the start
-      noise put the rear corner on a wall in about 1 % of episodes); generated junction turns
+    - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
+      each body about its centre of mass after placing it, so at any start heading but 0 the
+      joint began off the start and the bodies apart); starts within the footprint's clearance
+      (``task.start_noise='clear'``; in v0 the start noise put the rear corner on a wall in about
+      1 % of episodes); generated junction turns
       mined out 6 m into the branch (``roadway.exit_widening=6``) and mixed roadways back to
       their design width after a junction (``roadway.design_width_after_junction``): every
       generated roadway is drivable by the oracle (README, drivability). Observations, rewards

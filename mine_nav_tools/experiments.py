@@ -12,6 +12,7 @@ trials ran. Needs the ``ray`` extra: ``pip install ".[ray]"``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shutil
@@ -66,8 +67,8 @@ def _namespace(args: argparse.Namespace) -> dict[str, Any]:
     return {k: v for k, v in vars(args).items() if k not in ("mode", "ray", "address", "cpus_per_trial", "func")}
 
 
-def trial(config: dict[str, Any]) -> None:
-    """One Tune trial: train ``config['observation']`` with ``config['seed']`` (and the sweep's
+def _run(config: dict[str, Any]) -> None:
+    """One trial: train ``config['observation']`` with ``config['seed']`` (and the sweep's
     overrides), reporting after each evaluation; resumes from Tune's checkpoint after a failure."""
     from ray import tune
 
@@ -77,7 +78,7 @@ def trial(config: dict[str, Any]) -> None:
 
     args = argparse.Namespace(**config["args"])
     for concern, fields in config.get("overrides", {}).items():  # a sweep's sampled values
-        setattr(args, concern, _replace(getattr(args, concern), fields))
+        setattr(args, concern, dataclasses.replace(getattr(args, concern), **fields))
     work = Path(tune.get_context().get_trial_dir()) / "run"
     (work.parent / "worker.pid").write_text(str(os.getpid()))
     resume, done = None, 0
@@ -114,12 +115,6 @@ def trial(config: dict[str, Any]) -> None:
             )
 
 
-def _replace(config: Any, fields: dict[str, Any]) -> Any:
-    import dataclasses
-
-    return dataclasses.replace(config, **fields)
-
-
 def run_trials(
     args: argparse.Namespace,
     space: dict[str, Any],
@@ -135,7 +130,7 @@ def run_trials(
     as ``out/<dir>/`` (``final/`` and ``eval_curve.json``); returns Tune's results."""
     tune = require_ray()
     connect(args.address, None)
-    trainable = tune.with_resources(_unpack, {"cpu": args.cpus_per_trial})
+    trainable = tune.with_resources(trial, {"cpu": args.cpus_per_trial})
     if args.resume_sweep is not None:
         if not tune.Tuner.can_restore(str(args.resume_sweep)):
             raise ExperimentError(f"--resume-sweep {args.resume_sweep}: no Ray experiment to resume there")
@@ -174,10 +169,10 @@ def _dir(config: dict[str, Any]) -> str:
     return config["trial"]["dir"] + (f"-{values}" if values else "")
 
 
-def _unpack(config: dict[str, Any]) -> None:
-    """Tune's entry: a grid point's ``trial`` spec and the shared ``args`` to ``trial``."""
-    spec = config["trial"]
-    trial({**spec, "args": config["args"], "overrides": config.get("overrides", {})})
+def trial(config: dict[str, Any]) -> None:
+    """A Tune trial (Tune names the trials after it): a grid point's ``trial`` spec, the shared
+    ``args`` and a sweep's ``overrides``."""
+    _run({**config["trial"], "args": config["args"], "overrides": config.get("overrides", {})})
 
 
 def compare(args: argparse.Namespace, out: Path, seeds: list[int]) -> dict[str, list[Path]]:
@@ -202,7 +197,6 @@ def load_space(path: Path, configs: dict[str, Any]) -> dict[str, dict[str, tuple
     concerns of ``configs`` (e.g. ``ppo``: ``PPOConfig``). Raises ``ExperimentError`` naming the
     file and the field for an unknown concern, field or kind, wrong types, an empty range or a
     value the config refuses; nothing is run before the whole file is good."""
-    import dataclasses
     import typing
 
     import yaml
@@ -277,8 +271,6 @@ def sweep(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     """A hyperparameter search over ``args.space``: Optuna samples, ASHA stops the trials whose
     evaluation success rate falls behind; writes ``results.md``, ``trials.png`` and ``best.yaml``
     (the best trial's configs, for ``train.py --config``)."""
-    import dataclasses
-
     import yaml
 
     tune = require_ray()

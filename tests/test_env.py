@@ -306,11 +306,10 @@ def test_v1_starts_within_the_footprints_clearance_in_a_drift_half_a_metre_wider
     assert sum(info["collision"] for info in starts["MineNav-v0"]) >= 10
     assert not any(info["collision"] for info in starts["MineNav-v1"])
     assert all(info["clearance"] >= 0.1 for info in starts["MineNav-v1"])
-    # in a 5 m drift the whole draw fits: v1 starts exactly where v0 does
+    # in a 5 m drift the whole draw fits: the same start as the uniform draw's
     for seed in range(5):
-        v0 = gym.make("MineNav-v0", scenario=_drift(5.0)).reset(seed=seed)[1]["pose"]
-        v1 = gym.make("MineNav-v1", scenario=_drift(5.0)).reset(seed=seed)[1]["pose"]
-        assert v0 == v1
+        uniform = gym.make("MineNav-v1", scenario=_drift(5.0), task={"start_noise": "uniform"}).reset(seed=seed)
+        assert gym.make("MineNav-v1", scenario=_drift(5.0)).reset(seed=seed)[1]["pose"] == uniform[1]["pose"]
     lateral = [abs(info["lateral_error"]) for info in starts["MineNav-v1"]]
     assert max(lateral) < 0.25 and np.mean(lateral) > 0.0
 
@@ -329,3 +328,16 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
         MineNavEnv(task={"start_noise": "wide"})
     with pytest.raises(RuntimeError, match="MineNav-v0: call reset"):
         MineNavEnv(version=0).step(np.zeros(2))
+
+
+def test_v1_places_the_joint_exactly_at_a_turned_start_and_v0_kept_its_offset(tmp_path: Path) -> None:
+    """A drift along y (start heading 90 deg): v1's joint is at the start, v0 put it metres off."""
+    spec = {"walls": [[[2.5, -12], [2.5, 60], [-2.5, 60], [-2.5, -12], [2.5, -12]]], "route": [[0, 0], [0, 50]]}
+    path = tmp_path / "north.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    poses = {}
+    for env_id in ("MineNav-v0", "MineNav-v1"):
+        env = gym.make(env_id, scenario=str(path), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0})
+        poses[env_id] = env.reset(seed=0)[1]["pose"]
+    np.testing.assert_allclose(poses["MineNav-v1"], (0.0, 0.0, math.pi / 2), atol=1e-12)
+    assert math.dist(poses["MineNav-v0"][:2], (0.0, 0.0)) > 1.0

@@ -141,3 +141,32 @@ def test_the_shipped_search_space_is_valid() -> None:
     args = parse([])
     space = load_space(Path(__file__).parents[1] / "hyperparams" / "space_ppo.yaml", {"ppo": args.ppo})
     assert set(space["ppo"]) == {"learning_rate", "n_epochs", "gamma", "ent_coef"}
+
+
+@pytest.mark.slow
+def test_an_interrupted_comparison_resumes_with_resume_sweep(tmp_path: Path) -> None:
+    """Ctrl-C on the driver after a first checkpoint; ``--resume-sweep`` then finishes every trial
+    from where it stood, and the report is written."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).parents[1]
+    command = [sys.executable, "train.py", *TINY, "--ray", "--timesteps", "768", "--eval-scenarios", "straight",
+               "--out", str(tmp_path)]  # fmt: skip
+    driver = subprocess.Popen(command, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    experiment = tmp_path / "compare" / "ray" / "compare"
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(experiment.glob("*/checkpoint_000000")):
+        time.sleep(0.2)
+    assert list(experiment.glob("*/checkpoint_000000")), "no checkpoint within 5 min"
+    driver.send_signal(signal.SIGINT)
+    driver.wait(timeout=120)
+    assert not (tmp_path / "compare" / "report.md").exists(), "interrupted before the end"
+    resumed = subprocess.run(
+        [*command, "--resume-sweep", str(experiment)], cwd=root, capture_output=True, text=True, timeout=600
+    )
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    for run in ("edges-s0", "scan-s0"):
+        curve = json.loads((tmp_path / "compare" / run / "eval_curve.json").read_text())
+        assert [p["steps"] for p in curve] == [0, 256, 512, 768]
+    assert (tmp_path / "compare" / "report.md").is_file()
