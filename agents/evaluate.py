@@ -127,8 +127,11 @@ def evaluate(
     seed: int,
     plots: Path | None = None,
     progress: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, dict[str, dict[str, float]]]:
-    """Results[scenario][controller] = summary; writes one trajectory plot per scenario."""
+    """Results[scenario][controller] = summary; writes one trajectory plot per scenario.
+    ``env_kwargs``: env options for every controller (e.g. ``{"roadway": {"exit_widening": 0}}``)."""
+    env_kwargs = env_kwargs or {}
     results: dict[str, dict[str, dict[str, float]]] = {}
     total = len(scenarios) * len(controllers) * episodes
     bar = tqdm(total=total, desc="evaluating", disable=not progress)
@@ -139,10 +142,10 @@ def evaluate(
         first_scenario = None
         for spec in controllers:
             # a PPO policy brings its own observation mode; the others drive the edges env
-            env = None if spec.startswith("ppo:") else gym.make(ENV_ID, scenario=scenario)
+            env = None if spec.startswith("ppo:") else gym.make(ENV_ID, scenario=scenario, **env_kwargs)
             ctrl = make_controller(spec, env)
             if env is None:
-                env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation)
+                env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation, **env_kwargs)
             eps = []
             for i in range(episodes):
                 eps.append(run_episode(env, ctrl, seed + i))
@@ -238,6 +241,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path)
     ap.add_argument("--plots", type=Path)
+    ap.add_argument(
+        "--env-kwargs",
+        type=json.loads,
+        default={},
+        help='env options as JSON, e.g. \'{"roadway": {"exit_widening": 0}}\'',
+    )
     args = ap.parse_args(argv)
     scenarios = [s for s in (args.scenarios or "").split(",") if s] + list(args.scenario_file)
     if not scenarios:
@@ -249,7 +258,11 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error("--episodes must be >= 1")
     for f in args.scenario_file:
         mine_nav_env.load_scenario(f)  # one clear error before any work
-    results = evaluate(args.controller, scenarios, args.episodes, args.seed, args.plots)
+    try:
+        gym.make(ENV_ID, **args.env_kwargs)
+    except (TypeError, ValueError) as exc:
+        ap.error(f"--env-kwargs: {exc}")
+    results = evaluate(args.controller, scenarios, args.episodes, args.seed, args.plots, env_kwargs=args.env_kwargs)
     print(markdown_table(results))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
