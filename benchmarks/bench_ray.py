@@ -4,7 +4,7 @@ against the same 4 trainings run two at a time by hand (two ``train.py`` process
 measured in the same run. Prints both wall times, their ratio (target <= 1.3) and whether the
 trials' learning curves are equal.
 
-    python benchmarks/bench_ray.py [--timesteps 8192]
+    python benchmarks/bench_ray.py [--timesteps 16384]
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def _train_by_hand(observation: str, seed: int, out: Path, common: list[str]) ->
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--timesteps", type=int, default=8192)
+    ap.add_argument("--timesteps", type=int, default=16384)
     args = ap.parse_args()
     common = settings(args.timesteps)
     runs = [(o, s) for o in ("edges", "scan") for s in (0, 1)]

@@ -61,8 +61,9 @@ class MineNavEnv(gym.Env):
 
     **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
     ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``),
-    a YAML/JSON scenario file, a ``Scenario``, or a list mixing these (one is drawn per reset from
-    ``np_random``). Families are generated anew each reset from ``np_random``.
+    a YAML/JSON scenario file or DXF mine plan (``load_scenario``), a ``Scenario``, or a list
+    mixing these (one is drawn per reset from ``np_random``). Families are generated anew each
+    reset from ``np_random``.
 
     **Action space**: ``Box(-1, 1, (2,), float32)``
 
@@ -146,11 +147,11 @@ class MineNavEnv(gym.Env):
       each body about its centre of mass after placing it, so at any start heading but 0 the
       joint began off the start and the bodies apart); starts within the footprint's clearance
       (``task.start_noise='clear'``; in v0 the start noise put the rear corner on a wall in about
-      1 % of episodes); generated junction turns
-      mined out 6 m into the branch (``roadway.exit_widening=6``) and mixed roadways back to
-      their design width after a junction (``roadway.design_width_after_junction``): every
-      generated roadway is drivable by the oracle (README, drivability). Observations, rewards
-      and dynamics as in v0. ``MineNav-v0`` still gives v0.
+      1 % of episodes); generated junction turns mined out 6 m into the branch
+      (``roadway.exit_widening=6``) and mixed roadways back to their design width after a
+      junction (``roadway.design_width_after_junction``): every generated roadway is drivable
+      by the oracle (README, drivability). Observations, rewards and dynamics as in v0.
+      ``MineNav-v0`` still gives v0.
     - v0: the loader, lidar, detector features (tracked heading gate) and reward described here.
       Later, without a version change (observations, rewards and dynamics unchanged):
       ``info["true_openings"]``.
