@@ -287,7 +287,6 @@ def sweep(args: argparse.Namespace, out: Path) -> dict[str, Any]:
         metric="success_rate",
         mode="max",
         num_samples=args.trials,
-        max_concurrent_trials=None,
     )
     t0 = time.time()
     results = run_trials(
