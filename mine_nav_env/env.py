@@ -12,10 +12,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from detector import EdgeTracker
-
 from .config import EnvConfig, ObservationMode, StartNoise, check_version, default_time_limit, env_id
-from .observation import DETECTOR_PART, EDGE_LAYOUT
+from .observation import DETECTOR_PART, EDGE_LAYOUT, edge_tracker
 from .sim.geometry import clamp
 from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, generate, load_scenario
 from .sim.vehicle import VehicleConfig
@@ -208,9 +206,7 @@ class MineNavEnv(gym.Env):
             if mode is ObservationMode.SCAN
             else spaces.Dict({"edges": edges, "scan": scan})
         )
-        self._detector = EdgeTracker(
-            cfg.lidar.angles, cfg.detector, cfg.tracking, heading=-math.radians(cfg.lidar.mount_heading_deg)
-        )
+        self._detector = edge_tracker(cfg)
         self._world: World | None = None
         self._renderer: Any = None
         self._last_scan: np.ndarray | None = None

@@ -6,8 +6,14 @@ state and the route command. ``obs[EDGE_LAYOUT.left_distance]``, ``obs[EDGE_LAYO
 
 from __future__ import annotations
 
-from detector import FEATURES
+import math
+from typing import TYPE_CHECKING
+
+from detector import FEATURES, EdgeTracker
 from mine_nav_common.layout import Field, Layout
+
+if TYPE_CHECKING:
+    from .config import EnvConfig
 
 EDGE_LAYOUT = FEATURES + Layout(
     [
@@ -21,4 +27,12 @@ EDGE_LAYOUT = FEATURES + Layout(
 DETECTOR_PART = slice(0, FEATURES.size)
 """Where the detector's features lie in the ``edges`` observation."""
 
-__all__ = ["DETECTOR_PART", "EDGE_LAYOUT"]
+
+def edge_tracker(config: EnvConfig) -> EdgeTracker:
+    """The detector as the env runs it: the lidar's beams, the detector and tracking configs, the
+    heading gate starting at the front body's heading in the sensor frame."""
+    lidar = config.lidar
+    return EdgeTracker(lidar.angles, config.detector, config.tracking, heading=-math.radians(lidar.mount_heading_deg))
+
+
+__all__ = ["DETECTOR_PART", "EDGE_LAYOUT", "edge_tracker"]

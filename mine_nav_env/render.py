@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
 
+from .sim.vehicle import body_corners
 from .sim.world import Snapshot
 
 BACKGROUND = (28, 28, 32)
@@ -40,13 +40,6 @@ class Renderer:
         p = (np.asarray(pts, dtype=np.float64) - centre) * self.scale
         return np.column_stack([self.size / 2 + p[:, 0], self.size / 2 - p[:, 1]])
 
-    def _body(self, pose: tuple[float, float, float], x0: float, x1: float, width: float) -> np.ndarray:
-        x, y, th = pose
-        c, s = math.cos(th), math.sin(th)
-        h = width / 2
-        local = np.array([[x0, -h], [x1, -h], [x1, h], [x0, h]])
-        return np.column_stack([x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1]])
-
     def draw(self, snap: Snapshot) -> np.ndarray:
         """Draw one frame; return it as an (H, W, 3) uint8 array (and show it in human mode)."""
         pg = self._pg
@@ -61,14 +54,10 @@ class Renderer:
         visible = ~(((a < 0) & (b < 0)) | ((a > self.size) & (b > self.size))).any(axis=1)
         for p, q in zip(a[visible].tolist(), b[visible].tolist(), strict=False):
             pg.draw.line(surf, ROCK, p, q, 3)
-        v = snap.vehicle
+        front_box, rear_box = snap.vehicle.boxes
         rear_colour = (255, 60, 60) if snap.collision else REAR
-        pg.draw.polygon(
-            surf, rear_colour, self._to_px(self._body(snap.rear, -v.rear_overhang, 0.0, v.width), centre).tolist()
-        )
-        pg.draw.polygon(
-            surf, FRONT, self._to_px(self._body(snap.front, 0.0, v.front_overhang, v.width), centre).tolist()
-        )
+        pg.draw.polygon(surf, rear_colour, self._to_px(body_corners(snap.rear, rear_box), centre).tolist())
+        pg.draw.polygon(surf, FRONT, self._to_px(body_corners(snap.front, front_box), centre).tolist())
         for p in self._to_px(snap.scan_points, centre).astype(int).tolist():
             surf.fill(POINTS, (p[0] - 1, p[1] - 1, 2, 2))
         for line in snap.edge_lines:

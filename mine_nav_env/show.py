@@ -30,14 +30,16 @@ from typing import Any
 
 import numpy as np
 
-from detector import EdgeTracker, find_openings
+from detector import find_openings
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 
 from .config import EnvConfig, ObservationMode
 from .env import MineNavEnv
+from .observation import edge_tracker
 from .sim.dxf import PlanConfig
 from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, ScenarioError, load_scenario
-from .sim.vehicle import VehicleConfig
+from .sim.vehicle import VehicleConfig, body_corners
+from .sim.world import sensor_pose
 
 CONTROLLERS = "mine_nav.controllers"
 """Entry-point group of controller factories ``(spec, env) -> controller`` with ``observation``,
@@ -58,12 +60,8 @@ class Drive:
 def footprint(pose: tuple[float, float, float], vehicle: VehicleConfig, rear_heading: float | None = None) -> list:
     """The two bodies' rectangles (4 x 2 corner arrays, m) with the joint at ``pose``."""
     x, y, th = pose
-    out = []
-    for (x0, x1, h), heading in zip(vehicle.boxes, (th, th if rear_heading is None else rear_heading), strict=True):
-        c, s = math.cos(heading), math.sin(heading)
-        local = np.array([[x0, -h], [x1, -h], [x1, h], [x0, h]])
-        out.append(np.column_stack([x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1]]))
-    return out
+    front, rear = vehicle.boxes
+    return [body_corners(pose, front), body_corners((x, y, th if rear_heading is None else rear_heading), rear)]
 
 
 def resolve(
@@ -102,9 +100,7 @@ def drive(scenario: str | Scenario, spec: str, seed: int, config: EnvConfig, eve
     controller ``spec``, keeping every ``every``-th frame."""
     env = MineNavEnv(scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH))
     ctrl = make_controller(spec, env)
-    tracker = EdgeTracker(
-        config.lidar.angles, config.detector, config.tracking, heading=-math.radians(config.lidar.mount_heading_deg)
-    )
+    tracker = edge_tracker(config)
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)
     ctrl.reset()
@@ -139,9 +135,7 @@ def _frame(info: dict, ranges: np.ndarray, result: Any, config: EnvConfig, path:
     """What one animation frame shows, in the world frame."""
     x, y, th = info["pose"]
     lid = config.lidar
-    c, s = math.cos(th), math.sin(th)
-    sx, sy = x + c * lid.mount_x - s * lid.mount_y, y + s * lid.mount_x + c * lid.mount_y
-    sth = th + math.radians(lid.mount_heading_deg)
+    sx, sy, sth = sensor_pose(x, y, th, lid.mount)
     cs, sn = math.cos(sth), math.sin(sth)
 
     def world(p: np.ndarray) -> np.ndarray:

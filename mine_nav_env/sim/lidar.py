@@ -70,6 +70,11 @@ class LidarConfig:
         if self.range_min >= self.range_max:
             raise ValueError("LidarConfig.range_min must be < range_max")
 
+    @property
+    def mount(self) -> np.ndarray:
+        """(mount_x m, mount_y m, mount heading rad): the sensor's pose on the front body."""
+        return np.array([self.mount_x, self.mount_y, math.radians(self.mount_heading_deg)])
+
     @classmethod
     def preset(cls, name: str | LidarPreset, **overrides: object) -> LidarConfig:
         """A datasheet preset, with optional field overrides."""

@@ -117,6 +117,16 @@ class VehicleConfig:
         return (speed * math.sin(g) + l2 * articulation_rate) / (l1 * math.cos(g) + l2)
 
 
+def body_corners(pose: tuple[float, float, float], box: np.ndarray) -> np.ndarray:
+    """The (4, 2) corners (m) of a body's rectangle ``box`` (x0, x1, half width; a row of
+    ``VehicleConfig.boxes``) with its frame at ``pose`` (x, y in m, heading in rad)."""
+    x, y, th = pose
+    x0, x1, h = box
+    c, s = math.cos(th), math.sin(th)
+    local = np.array([[x0, -h], [x1, -h], [x1, h], [x0, h]])
+    return np.column_stack([x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1]])
+
+
 def _box_body(space: pymunk.Space, mass: float, x0: float, x1: float, width: float) -> pymunk.Body:
     """A uniform rectangular body spanning x0..x1 (m) in its frame; wall contact is ``contact``'s job."""
     length = x1 - x0

@@ -86,7 +86,7 @@ def wall_truth(segs, sx, sy, sth, range_max):
 
 
 @numba.njit(cache=True)
-def _sensor_pose(x, y, heading, mount):
+def sensor_pose(x, y, heading, mount):
     """World pose of a sensor mounted at (mount x, y, heading) on a body at (x, y, heading)."""
     c, s = math.cos(heading), math.sin(heading)
     return x + c * mount[0] - s * mount[1], y + s * mount[0] + c * mount[1], heading + mount[2]
@@ -95,7 +95,7 @@ def _sensor_pose(x, y, heading, mount):
 @numba.njit(cache=True)
 def _sense(segs, nominal, route, route_s, s_hint, x, y, af, mount, lid, cos_tab, sin_tab, seed, ranges, scaled, hit):
     """The lidar scan and the ground truth at a joint pose, in one compiled call (see World.sense)."""
-    sx, sy, sth = _sensor_pose(x, y, af, mount)
+    sx, sy, sth = sensor_pose(x, y, af, mount)
     amin, ainc, rmin, rmax, sigma, dust_p, drop_p = lid[0], lid[1], lid[2], lid[3], lid[4], lid[5], lid[6]
     lidar._raycast(segs, sx, sy, sth, amin, ainc, cos_tab, sin_tab, rmax, ranges, hit)
     if seed >= 0:
@@ -207,7 +207,7 @@ class World:
         ).reshape(-1, 6)
         """The roadway's branch mouths, world frame: x, y (m), axis (rad), mouth width, branch width (m), taken."""
         c = sensor
-        self._mount = np.array([c.mount_x, c.mount_y, math.radians(c.mount_heading_deg)])
+        self._mount = c.mount
         self._lidar_params = np.array(
             [c.angle_min, c.angle_increment, c.range_min, c.range_max, c.range_sigma, c.dust_prob, c.dropout_prob]
         )
@@ -261,7 +261,7 @@ class World:
     def sensor_pose(self, front: tuple[float, float, float] | None = None) -> tuple[float, float, float]:
         """World pose of the lidar on the front body."""
         x, y, th = front or self.poses()[0]
-        return _sensor_pose(x, y, th, self._mount)
+        return sensor_pose(x, y, th, self._mount)
 
     def sense(self, rng: np.random.Generator | None, s_hint: float) -> Sensed:
         """The lidar scan from the current pose (noise drawn from ``rng``; None: noise-free) and the truth.
