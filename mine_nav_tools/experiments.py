@@ -90,14 +90,14 @@ def _run(config: dict[str, Any]) -> None:
             shutil.copytree(directory, resume)
         done = int(json.loads((resume / "meta.json").read_text())["steps"])
 
+    def send(directory: Path, steps: int, point: dict[str, float]) -> None:
+        metrics = {"steps": steps, "success_rate": point["success_rate"], "mean_return": point["mean_return"]}
+        tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(directory))
+
     def report(curve: list[dict[str, float]], save: Any) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             save(Path(tmp))
-            point = curve[-1]
-            tune.report(
-                {"steps": point["steps"], "success_rate": point["success_rate"], "mean_return": point["mean_return"]},
-                checkpoint=tune.Checkpoint.from_directory(tmp),
-            )
+            send(Path(tmp), curve[-1]["steps"], curve[-1])
 
     kwargs = train_kwargs(args, config["observation"], config["seed"], work, config["policy"])
     kwargs.update(resume=resume, total_timesteps=args.timesteps - done, on_evaluation=report, progress_bar=False)
@@ -107,12 +107,8 @@ def _run(config: dict[str, Any]) -> None:
             shutil.copytree(final, tmp, dirs_exist_ok=True)
             shutil.copy(work / "eval_curve.json", Path(tmp) / "eval_curve.json")
             curve = json.loads((work / "eval_curve.json").read_text())
-            last = curve[-1] if curve else {"steps": 0, "success_rate": 0.0, "mean_return": 0.0}
-            meta = json.loads((final / "meta.json").read_text())
-            tune.report(
-                {"steps": meta["steps"], "success_rate": last["success_rate"], "mean_return": last["mean_return"]},
-                checkpoint=tune.Checkpoint.from_directory(tmp),
-            )
+            last = curve[-1] if curve else {"success_rate": 0.0, "mean_return": 0.0}
+            send(Path(tmp), json.loads((final / "meta.json").read_text())["steps"], last)
 
 
 def run_trials(
