@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from mine_nav_common.layout import Field, Layout
-from mine_nav_common.options import enum_value, positive
-from mine_nav_env import EDGE_LAYOUT as E
+from mine_nav_common.options import enum_value, in_range, positive
+from mine_nav_env import EDGE_BRANCH_LAYOUT as E
 
 HALF_PI = 0.5 * math.pi
 MEMORY_LAYOUT = Layout(
@@ -80,6 +80,19 @@ class PIDGains:
     """The planned turn's corner lies this far ahead of the sensor when the commanded side opens, m."""
     pursuit_distance: float = 5.0
     """Look-ahead of the pure pursuit through a junction, m."""
+    branch_freeze: float = 4.0
+    """With the commanded branch observed (v2), a junction plan follows each new sighting of it
+    until the front axle comes this close to the corner (or the mouth ahead), m."""
+    turn_shift: float = 0.5
+    """With the branch's walls in view (v2): the corner moves along the drift by this fraction of
+    the change of the route's arc tangent from a 90 deg turn's (earlier for sharper turns)."""
+    exit_cone_deg: float = 25.0
+    """Straight on, only an opening ahead within this angle of the heading, its axis too, is steered for, deg."""
+    branch_weight: float = 0.3
+    """The least weight of a new sighting in the plan's running average of the branch."""
+    chamber_width: float = 1.5
+    """Straight on, an opening ahead is steered for when the walls are this many design widths
+    apart or not both in view (a stope's exit), times ``default_width``."""
 
     def __post_init__(self) -> None:
         positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
@@ -87,7 +100,10 @@ class PIDGains:
             self, "max_articulation", "clearance", "cruise_speed", "slow_speed", "slow_heading", "slow_articulation"
         )
         positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
-        positive(self, "pursuit_distance")
+        positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
+        positive(self, "turn_shift", allow_zero=True)
+        in_range(self, "exit_cone_deg", 1.0, 90.0)
+        in_range(self, "branch_weight", 0.0, 1.0)
 
 
 def articulation_for_curvature(curvature: float, l1: float, l2: float) -> float:
@@ -229,13 +245,25 @@ class PIDFollower:
         heading = 0.5 * (al + ar) if lv and rv else al if lv else ar if rv else 0.0
         speed = max(o[E.speed], 0.0) * self.max_speed
         self._advance(speed, articulation)
+        # v2 observations carry the commanded branch; without it the turn is planned at 90 deg
+        sighting = self._sighting(o) if o.shape[0] >= E.size and self.mode is FollowMode.CENTRE else None
         if self.plan is not None:
             aligned = lv and rv and abs(heading) < 0.15 and min(ahead_l, ahead_r) > 2.0 * g.mouth_ahead
             if aligned and self._past_corner():
                 self.plan = None
                 self.reset_loop()
             else:
+                if sighting is not None and (command == 1) == self._exit and (command != 1 or self._exit_ahead(o)):
+                    self._refine(command, *sighting)
                 return self._pursue(articulation)
+        if (
+            sighting is not None
+            and command == 1
+            and (not (lv and rv) or dl + dr > g.chamber_width * self.default_width)
+            and self._exit_ahead(o)
+        ):
+            self._plan_exit(*sighting)
+            return self._pursue(articulation)
         mode = self.mode
         if mode is FollowMode.CENTRE and command != 1:
             # at a junction follow the wall on the commanded side through it
@@ -290,7 +318,76 @@ class PIDFollower:
         corner = origin + (self.sensor_ahead - self.l1 + g.turn_delay) * d
         branch = side * n
         self.plan = np.array([origin - 5.0 * d, corner, corner + 30.0 * branch])
-        self._corner = corner
+        self._corner = self._base = corner
+        self._drift, self._axis, self._sightings, self._exit = (origin, d), math.atan2(branch[1], branch[0]), 0, False
+
+    # -------------------------------------------------------------- the observed branch (v2)
+
+    def _sighting(self, o: np.ndarray) -> tuple[np.ndarray, float, bool] | None:
+        """The commanded branch of a v2 observation in the plan frame: (mouth centre, axis, axis from
+        its walls), or None when none is in view. Before a plan, the plan frame is the axle's own."""
+        if o[E.branch_valid] < 0.5:
+            return None
+        bearing, rng = o[E.branch_bearing] * math.pi, o[E.branch_range] * self.range_scale
+        x, y, th = self.pose if self.plan is not None else (0.0, 0.0, 0.0)
+        c, s = math.cos(th), math.sin(th)
+        # the sensor lies sensor_ahead - l1 ahead of the front axle, looking along the front body
+        px, py = self.sensor_ahead - self.l1 + rng * math.cos(bearing), rng * math.sin(bearing)
+        mouth = np.array([x + c * px - s * py, y + s * px + c * py])
+        width = o[E.branch_width] * self.range_scale
+        return mouth, width, th + o[E.branch_axis] * math.pi, bool(o[E.branch_axis_walls] > 0.5)
+
+    def _exit_ahead(self, o: np.ndarray) -> bool:
+        """Is the opening ahead a chamber's exit: within ``exit_cone_deg`` of the heading, its axis
+        too, and about as wide as the drift? (Drawpoints make gaps in walls across the heading.)"""
+        cone = math.radians(self.gains.exit_cone_deg) / math.pi
+        width = o[E.branch_width] * self.range_scale / self.default_width
+        return abs(o[E.branch_bearing]) < cone and abs(o[E.branch_axis]) < cone and 0.6 < width < 2.5
+
+    def _plan_exit(self, mouth: np.ndarray, width: float, axis: float, walls: bool) -> None:
+        """Straight on across a chamber: aim along the axis through the opening ahead."""
+        self.pose = np.zeros(3)
+        self._drift, self._axis, self._sightings, self._exit = (np.zeros(2), np.zeros(2)), axis, 1, True
+        self._corner = mouth
+        self._replan()
+
+    def _refine(self, command: int, mouth: np.ndarray, width: float, axis: float, walls: bool) -> None:
+        """Fold a new sighting into the plan (a running mean, each weighing at least ``branch_weight``)
+        until the front axle is within ``branch_freeze`` m of the corner.
+
+        A turn keeps the corner's timing from the commanded side's opening (the mouth's ends move
+        as it comes into view, and where a turn is mined out its near corner is rounded off) and
+        takes the branch's direction from its walls. The corner moves along the drift as the
+        route's arc does with the turn's angle a: its tangent, a drift width times tan(a/2), is one
+        drift width at 90 deg, to which ``turn_delay`` is tuned (by ``turn_shift`` of the change).
+        """
+        g = self.gains
+        if math.hypot(self.pose[0] - self._corner[0], self.pose[1] - self._corner[1]) < g.branch_freeze:
+            return
+        w = max(1.0 / (self._sightings + 1), g.branch_weight)
+        d = self._drift[1]
+        if self._exit:
+            if walls:
+                self._axis += w * wrap(axis - self._axis)
+            self._corner = self._corner + w * (mouth - self._corner)
+        elif walls and _on_side(d, axis, command):
+            self._axis += w * wrap(axis - self._axis)
+            turn = abs(wrap(self._axis - math.atan2(d[1], d[0])))
+            turn = min(max(turn, math.radians(30.0)), math.radians(150.0))
+            self._corner = self._base - g.turn_shift * 2.0 * self.half_width * (1.0 - math.tan(0.5 * turn)) * d
+        else:
+            return
+        self._sightings += 1
+        self._replan()
+
+    def _replan(self) -> None:
+        a = np.array([math.cos(self._axis), math.sin(self._axis)])
+        c = self._corner
+        if self._exit:
+            self.plan = np.array([self.pose[:2], c - 6.0 * a, c, c + 30.0 * a])
+        else:
+            origin, d = self._drift
+            self.plan = np.array([origin - 5.0 * d, c, c + 30.0 * a])
 
     def _past_corner(self) -> bool:
         x, y, _ = self.pose
@@ -316,6 +413,17 @@ class PIDFollower:
         tx, ty = np.interp(s_t, cum, pts[:, 0]), np.interp(s_t, cum, pts[:, 1])
         steer = pursuit_steer((x, y, th), (tx, ty), articulation, self.l1, self.l2, g)
         return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
+
+
+def wrap(a: float) -> float:
+    """An angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _on_side(d: np.ndarray, axis: float, command: int) -> bool:
+    """Does a branch along ``axis`` turn off a drift along ``d`` to the commanded side, by 20-160 deg?"""
+    cross = d[0] * math.sin(axis) - d[1] * math.cos(axis)  # sin of the turn, left +
+    return cross > math.sin(math.radians(20.0)) if command == 0 else cross < -math.sin(math.radians(20.0))
 
 
 class OracleFollower:

@@ -19,14 +19,19 @@ from gymnasium import spaces
 
 from mine_nav_common.layout import Field, Layout
 from mine_nav_common.options import in_range, positive
-from mine_nav_env import EDGE_LAYOUT
+from mine_nav_env import BRANCH_LAYOUT, EDGE_LAYOUT
 
 from .pid import MEMORY_LAYOUT, PIDFollower
 
 RESIDUAL_LAYOUT = (
     EDGE_LAYOUT + Layout([Field("pid_action", -1, 1, "the PID's action for this observation", size=2)]) + MEMORY_LAYOUT
 )
-"""``PIDResidual``'s observation: the edges observation, the PID's action, the PID's memory."""
+"""``PIDResidual``'s observation: the edges observation, the PID's action, the PID's memory; from
+``MineNav-v2`` on, the commanded branch after them (``RESIDUAL_BRANCH_LAYOUT``), so that the
+other fields keep their places."""
+
+RESIDUAL_BRANCH_LAYOUT = RESIDUAL_LAYOUT + BRANCH_LAYOUT
+"""``PIDResidual``'s observation on an env whose ``edges`` carry the commanded branch (v2)."""
 
 
 @dataclass(frozen=True)
@@ -58,9 +63,11 @@ class ResidualAgent:
         self.pid.reset()
 
     def observe(self, obs: np.ndarray) -> np.ndarray:
-        """The policy's observation: the edges observation, the PID's action for it, the PID's memory."""
+        """The policy's observation: the edges observation's ``EDGE_LAYOUT`` part, the PID's action for
+        it, the PID's memory, then the rest of the observation (the commanded branch, v2)."""
         self._pid_action = self.pid.act(obs)
-        return np.concatenate([obs, self._pid_action, self.pid.memory()]).astype(np.float32)
+        n = EDGE_LAYOUT.size
+        return np.concatenate([obs[:n], self._pid_action, self.pid.memory(), obs[n:]]).astype(np.float32)
 
     def action(self, residual: np.ndarray) -> np.ndarray:
         """The env action for a residual, given the last observation."""
@@ -70,8 +77,9 @@ class ResidualAgent:
 class PIDResidual(gym.Wrapper):
     """``MineNav`` (``edges``) seen through the PID follower.
 
-    Observation: ``Box(-inf, inf, (RESIDUAL_LAYOUT.size,))``, laid out as ``RESIDUAL_LAYOUT``: the
-    edges values, the PID's action, then the PID's memory (``PIDFollower.memory``).
+    Observation: ``Box(-inf, inf, (n,))``, laid out as ``RESIDUAL_LAYOUT`` (v0, v1) or
+    ``RESIDUAL_BRANCH_LAYOUT`` (v2): the edges values, the PID's action, the PID's memory
+    (``PIDFollower.memory``), then the commanded branch (v2).
     Action: ``Box(-1, 1, (2,))``, the residual; the env receives
     ``clip(pid_action + scale * residual, -1, 1)``. A non-finite residual raises ``ValueError``
     from the env, with its state untouched.
@@ -83,7 +91,8 @@ class PIDResidual(gym.Wrapper):
         if cfg.observation.value != "edges":
             raise ValueError(f"PIDResidual needs observation='edges', got {cfg.observation.value!r}")
         self.agent = ResidualAgent(PIDFollower.for_config(cfg), config or ResidualConfig())
-        self.observation_space = spaces.Box(-np.inf, np.inf, (RESIDUAL_LAYOUT.size,), np.float32)
+        layout = RESIDUAL_BRANCH_LAYOUT if cfg.branch else RESIDUAL_LAYOUT
+        self.observation_space = spaces.Box(-np.inf, np.inf, (layout.size,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:

@@ -88,6 +88,11 @@ class EdgeTracker:
         self._advance()
         return result
 
+    @property
+    def last_features(self) -> np.ndarray:
+        """The feature vector of the last scan, as :meth:`features` returns it (also after :meth:`detect`)."""
+        return self._features
+
     def _advance(self) -> np.ndarray:
         out = self._features
         K.features_kernel(self.detector.last_lines, self.heading, self.detector.config.range_max, out)

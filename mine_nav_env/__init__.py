@@ -1,6 +1,6 @@
 """mine-nav's simulator: an articulated loader in mine roadways, its lidar, and the ``MineNav`` env.
 
-``import mine_nav_env`` registers ``MineNav-v1`` (the newest, ``ENV_ID``) and ``MineNav-v0`` with
+``import mine_nav_env`` registers ``MineNav-v2`` (the newest, ``ENV_ID``), ``-v1`` and ``-v0`` with
 Gymnasium; ``gymnasium.make_vec(ENV_ID, num_envs=N)`` gives ``MineNavVectorEnv`` (N loaders in
 this process). The versions are described in ``MineNavEnv``'s docstring.
 """
@@ -9,7 +9,7 @@ from gymnasium.envs.registration import register, registry
 
 from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, RewardConfig, StartNoise, TaskConfig, env_id
 from .env import MineNavEnv
-from .observation import EDGE_LAYOUT
+from .observation import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT, edge_layout
 from .sim.dxf import PlanConfig, PlanError, read_plan
 from .sim.lidar import LidarConfig, LidarPreset
 from .sim.roadways import (
@@ -44,6 +44,8 @@ for _version in VERSIONS:
         )
 
 __all__ = [
+    "BRANCH_LAYOUT",
+    "EDGE_BRANCH_LAYOUT",
     "EDGE_LAYOUT",
     "ENV_ID",
     "FAMILIES",
@@ -68,6 +70,7 @@ __all__ = [
     "StartNoise",
     "TaskConfig",
     "VehicleConfig",
+    "edge_layout",
     "generate",
     "load_scenario",
     "read_plan",

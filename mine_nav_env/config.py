@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from detector import DetectorConfig, TrackingConfig
+from detector import DetectorConfig, OpeningsConfig, TrackingConfig
 from mine_nav_common.options import build, enum_value, positive
 
 from .sim.lidar import LidarConfig
@@ -101,18 +101,24 @@ class EnvConfig:
     """'edges', 'scan' or 'both'."""
     scan_beams: int | None = None
     """Decimate the 'scan' observation to this many beams (min over each group); None: all."""
+    branch: bool = True
+    """The 'edges' observation carries the commanded branch (``BRANCH_LAYOUT``, since v2)."""
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     lidar: LidarConfig = field(default_factory=LidarConfig)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     """How the detector's heading gate follows the roadway from step to step (``edges``)."""
+    openings: OpeningsConfig = field(default_factory=OpeningsConfig)
+    """How the detector finds openings, for the commanded branch (``branch``)."""
     roadway: RoadwayConfig = field(default_factory=RoadwayConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "observation", enum_value(ObservationMode, self.observation, "observation"))
+        if not isinstance(self.branch, bool):
+            raise ValueError(f"branch must be True or False, got {self.branch!r}")
         if self.scan_beams is not None:
             n = self.lidar.n_beams
             if (
@@ -136,7 +142,9 @@ class EnvConfig:
             raise ValueError(f"{env_id(version)}: unknown option(s) {unknown}; valid options: {names}")
         for concern, defaults in VERSIONS[check_version(version)].items():
             given = options.get(concern, {})
-            if isinstance(given, Mapping):
+            if not isinstance(defaults, Mapping):  # a plain field
+                options.setdefault(concern, defaults)
+            elif isinstance(given, Mapping):
                 options[concern] = {**defaults, **given}
         kinds = {
             f.name: f.default_factory for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING
@@ -152,18 +160,21 @@ def default_time_limit(route_length: float, max_speed: float) -> float:
     return 20.0 + 3.0 * route_length / max_speed
 
 
-LATEST_VERSION = 1
-"""The newest env version: ``MineNav-v1``."""
+LATEST_VERSION = 2
+"""The newest env version: ``MineNav-v2``."""
 
-VERSIONS: dict[int, dict[str, dict[str, Any]]] = {
+VERSIONS: dict[int, dict[str, Any]] = {
     0: {
+        "branch": False,
         "physics": {"exact_placement": False},
         "task": {"start_noise": StartNoise.UNIFORM},
         "roadway": {"exit_widening": 0.0, "design_width_after_junction": False},
     },
-    1: {},
+    1: {"branch": False},
+    2: {},
 }
-"""Each env version's defaults where they differ from the dataclasses' (which are the newest's)."""
+"""Each env version's defaults where they differ from the dataclasses' (which are the newest's):
+a field's value, or a concern's mapping of field values."""
 
 
 def check_version(version: int | None) -> int:

@@ -12,8 +12,19 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from detector import find_openings
+
 from .config import EnvConfig, ObservationMode, StartNoise, check_version, default_time_limit, env_id
-from .observation import DETECTOR_PART, EDGE_LAYOUT, edge_tracker
+from .observation import (
+    BRANCH_LAYOUT,
+    BRANCH_PART,
+    DETECTOR_PART,
+    EDGE_LAYOUT,
+    branch_features,
+    commanded_opening,
+    edge_layout,
+    edge_tracker,
+)
 from .sim.geometry import clamp
 from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, generate, load_scenario
 from .sim.vehicle import VehicleConfig
@@ -77,13 +88,22 @@ class MineNavEnv(gym.Env):
 
     **Observation space** (``observation=``):
 
-    - ``"edges"`` (default): ``Box(-1, 1, (16,), float32)``, laid out as ``mine_nav_env.EDGE_LAYOUT``
-      (read it by name: ``obs[EDGE_LAYOUT.left_distance]``; each value's own range below).
-      s = ``lidar.range_max``; detector angles are relative to the sensor's heading. The
-      detector's heading gate follows the roadway from step to step (``tracking``,
-      ``detector.EdgeTracker``; reset each episode).
+    - ``"edges"`` (default): ``Box(-1, 1, (22,), float32)``, laid out as
+      ``mine_nav_env.EDGE_BRANCH_LAYOUT`` (read it by name: ``obs[EDGE_BRANCH_LAYOUT.left_distance]``;
+      each value's own range below); ``(16,)`` without ``branch`` (v0, v1), laid out as
+      ``EDGE_LAYOUT``, its first 16 fields. s = ``lidar.range_max``; detector angles are relative
+      to the sensor's heading. The detector's heading gate follows the roadway from step to step
+      (``tracking``, ``detector.EdgeTracker``; reset each episode).
 
     {edges_table}
+
+      With ``branch`` (since v2), the commanded branch follows: of the openings
+      ``detector.find_openings`` finds in the scan (``openings``), the nearest on the side of the
+      route command (a left or right branch; for straight on, one ahead, as a stope's exit in
+      its far wall); all zeros when there is none. Its axis is the branch's walls' direction when
+      they are in view, else the normal to the mouth (``observation.branch_axis``).
+
+    {branch_table}
 
     - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
       ``scan_beams`` (minimum over each group of beams).
@@ -141,6 +161,8 @@ class MineNavEnv(gym.Env):
 
     **Version history**
 
+    - v2: the ``edges`` observation carries the commanded branch (``branch``, six values after
+      v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the
       joint began off the start and the bodies apart); starts within the footprint's clearance
@@ -196,7 +218,8 @@ class MineNavEnv(gym.Env):
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
         self._max_articulation = cfg.vehicle.max_articulation
-        edges = spaces.Box(-1.0, 1.0, (EDGE_LAYOUT.size,), np.float32)
+        self._n_edges = edge_layout(cfg).size
+        edges = spaces.Box(-1.0, 1.0, (self._n_edges,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
         mode = cfg.observation
         self.observation_space = (
@@ -311,14 +334,21 @@ class MineNavEnv(gym.Env):
         mode = self._mode
         obs: Any
         if mode is not ObservationMode.SCAN:
-            edges = np.empty(EDGE_LAYOUT.size, dtype=np.float32)
-            edges[DETECTOR_PART] = self._detector.features(sensed.ranges, rng=self.np_random)
+            edges = np.empty(self._n_edges, dtype=np.float32)
+            command = world.next_command(self._s)
+            if self.config.branch:
+                result = self._detector.detect(sensed.ranges, rng=self.np_random)
+                edges[DETECTOR_PART] = self._detector.last_features
+                opening = commanded_opening(find_openings(result, self.config.openings), command)
+                branch_features(opening, self._detector.heading, self._range_max, edges[BRANCH_PART])
+            else:
+                edges[DETECTOR_PART] = self._detector.features(sensed.ranges, rng=self.np_random)
             # the detector's features lie in [-1, 1] already; np.clip would be slower than these two clamps
             _, _, heading, rear_heading = world.pose
             edges[_SPEED] = clamp(world.speed / self._max_speed, -1.0, 1.0)
             edges[_ARTICULATION] = clamp((heading - rear_heading) / self._max_articulation, -1.0, 1.0)
             edges[EDGE_LAYOUT.command] = 0.0
-            edges[_COMMAND + world.next_command(self._s)] = 1.0
+            edges[_COMMAND + command] = 1.0
             obs = edges
         if mode is not ObservationMode.EDGES:
             scan = sensed.scaled if self._groups is None else np.minimum.reduceat(sensed.scaled, self._groups)
@@ -430,6 +460,10 @@ class MineNavEnv(gym.Env):
 
 
 # the placeholder stands at the docstring's own indentation, so that formatters leave the docstring be
-MineNavEnv.__doc__ = (MineNavEnv.__doc__ or "").replace("    {edges_table}", EDGE_LAYOUT.table(indent="      "))
+MineNavEnv.__doc__ = (
+    (MineNavEnv.__doc__ or "")
+    .replace("    {edges_table}", EDGE_LAYOUT.table(indent="      "))
+    .replace("    {branch_table}", BRANCH_LAYOUT.table(indent="      "))
+)
 
 __all__ = ["Command", "MineNavEnv", "Outcome"]

@@ -253,7 +253,7 @@ def test_imitation_regulariser_pulls_the_actor_to_the_labels_after_the_warm_up()
     venv = VecNormalize(make_vec_env("straight", "edges", 1, 0, subprocess=False))
     model = make_model(venv, PPOConfig(learning_rate=1e-3), seed=0)
     rng = np.random.default_rng(0)
-    x = rng.uniform(-1, 1, (512, 16)).astype(np.float32)
+    x = rng.uniform(-1, 1, (512, *venv.observation_space.shape)).astype(np.float32)
     y = np.tile(np.array([0.3, -0.2], dtype=np.float32), (512, 1))
     reg = ImitationRegulariser(model, venv, (x, y), DaggerConfig(critic_warmup_steps=10, bc_steps_per_update=20))
     before = model.policy.action_net.weight.detach().clone()
@@ -276,7 +276,8 @@ def test_zero_residual_drives_exactly_like_the_pid() -> None:
     zero = np.zeros(2, dtype=np.float32)
     for _ in range(200):
         action = pid.act(obs)
-        np.testing.assert_array_equal(wobs, np.concatenate([obs, action, pid.memory()]))
+        n = E.size  # the branch (v2) follows the PID's memory
+        np.testing.assert_array_equal(wobs, np.concatenate([obs[:n], action, pid.memory(), obs[n:]]))
         obs, r, term, trunc, info = plain.step(action)
         wobs, wr, wterm, wtrunc, winfo = wrapped.step(zero)
         assert (r, term, trunc) == (wr, wterm, wtrunc) and info["pose"] == winfo["pose"]
@@ -473,6 +474,6 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
 
 def test_a_policy_refuses_another_env_id(tmp_path: Path) -> None:
     shipped = Path(__file__).parents[1] / "models" / "edges"
-    assert load_policy(shipped).meta["env_id"] == "MineNav-v1"
-    with pytest.raises(PolicyFileError, match="trained on MineNav-v1, not MineNav-v0"):
-        load_policy(shipped, env_id="MineNav-v0")
+    assert load_policy(shipped).meta["env_id"] == "MineNav-v2"
+    with pytest.raises(PolicyFileError, match="trained on MineNav-v2, not MineNav-v1"):
+        load_policy(shipped, env_id="MineNav-v1")

@@ -45,7 +45,8 @@ def test_spaces() -> None:
     env = MineNavEnv(observation="scan")
     assert env.observation_space.shape == (541,)
     assert MineNavEnv(observation="scan", scan_beams=60).observation_space.shape == (60,)
-    assert MineNavEnv().observation_space.shape == (16,)
+    assert MineNavEnv().observation_space.shape == (22,)
+    assert MineNavEnv(version=1).observation_space.shape == MineNavEnv(branch=False).observation_space.shape == (16,)
     assert env.action_space.shape == (2,)
 
 
@@ -318,14 +319,21 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
     v0 = gym.make("MineNav-v0", task={"time_limit": 30.0}).unwrapped.config
     assert v0.task.start_noise is mine_nav_env.StartNoise.UNIFORM and v0.task.time_limit == 30.0
     assert v0.roadway.exit_widening == 0.0 and not v0.roadway.design_width_after_junction
-    v1 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
-    assert mine_nav_env.ENV_ID == "MineNav-v1" and v1.task.start_noise is mine_nav_env.StartNoise.UNIFORM
-    assert v1.roadway.exit_widening == 6.0
+    v2 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
+    assert mine_nav_env.ENV_ID == "MineNav-v2" and v2.task.start_noise is mine_nav_env.StartNoise.UNIFORM
+    assert v2.roadway.exit_widening == 6.0 and v2.branch
+    v1 = gym.make("MineNav-v1").unwrapped.config
+    assert v1.roadway.exit_widening == 6.0 and not v1.branch
+    assert gym.make("MineNav-v1", branch=True).unwrapped.config.branch  # a plain field's default gives way too
     assert gym.make_vec("MineNav-v0", num_envs=2).config.roadway.exit_widening == 0.0
-    with pytest.raises(ValueError, match=r"valid versions: \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2\]"):
         MineNavEnv(version=7)
     with pytest.raises(ValueError, match="valid options: \\['uniform', 'clear'\\]"):
         MineNavEnv(task={"start_noise": "wide"})
+    with pytest.raises(ValueError, match="branch must be True or False"):
+        MineNavEnv(branch="yes")
+    with pytest.raises(ValueError, match="OpeningsConfig.ahead_angle_deg must lie in"):
+        MineNavEnv(openings={"ahead_angle_deg": 95.0})
     with pytest.raises(RuntimeError, match="MineNav-v0: call reset"):
         MineNavEnv(version=0).step(np.zeros(2))
 
