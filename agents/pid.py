@@ -83,6 +83,9 @@ class PIDGains:
     branch_freeze: float = 4.0
     """With the commanded branch observed (v2), a junction plan follows each new sighting of it
     until the front axle comes this close to the corner (or the mouth ahead), m."""
+    mouth_slack: float = 0.5
+    """With the commanded branch observed (v2): the commanded side counts as open only when the
+    observed mouth's near end also lies within ``mouth_ahead`` plus this of the sensor, m."""
     turn_shift: float = 0.5
     """With the branch's walls in view (v2): the corner moves along the drift by this fraction of
     the change of the route's arc tangent from a 90 deg turn's (earlier for sharper turns)."""
@@ -271,6 +274,12 @@ class PIDFollower:
             open_l = not lv or ahead_l < g.mouth_ahead
             open_r = not rv or ahead_r < g.mouth_ahead
             is_open = open_l if mode is FollowMode.LEFT else open_r
+            if (
+                is_open
+                and sighting is not None
+                and self._mouth_ahead(sighting, heading) > g.mouth_ahead + g.mouth_slack
+            ):
+                is_open = False  # the wall's end was lost early: the observed mouth begins farther on
             if is_open and self.plan is None and (lv or rv):
                 # the commanded side opens: lay a virtual centre line that turns 90 deg into the
                 # branch turn_delay m ahead, and pursue it (dead reckoning) until the branch is seen
@@ -336,6 +345,12 @@ class PIDFollower:
         mouth = np.array([x + c * px - s * py, y + s * px + c * py])
         width = o[E.branch_width] * self.range_scale
         return mouth, width, th + o[E.branch_axis] * math.pi, bool(o[E.branch_axis_walls] > 0.5)
+
+    def _mouth_ahead(self, sighting: tuple[np.ndarray, float, float, bool], road_heading: float) -> float:
+        """How far ahead of the sensor, along the drift, the observed mouth's near end lies, m (before a plan)."""
+        mouth, width = sighting[0], sighting[1]
+        d = np.array([math.cos(road_heading), math.sin(road_heading)])
+        return float(mouth @ d) - 0.5 * width - (self.sensor_ahead - self.l1)
 
     def _exit_ahead(self, o: np.ndarray) -> bool:
         """Is the opening ahead a chamber's exit: within ``exit_cone_deg`` of the heading, its axis
