@@ -88,7 +88,11 @@ class PIDGains:
     observed mouth's near end also lies within ``mouth_ahead`` plus this of the sensor, m."""
     turn_shift: float = 0.5
     """With the branch's walls in view (v2): the corner moves along the drift by this fraction of
-    the change of the route's arc tangent from a 90 deg turn's (earlier for sharper turns)."""
+    the change of the route's arc tangent from a 90 deg turn's (earlier for shallower turns)."""
+    line_lead: float = 4.0
+    """With the branch's centre line placed from its wall in view (v2): when that line crosses the
+    drift at least this far before the timed corner, the turn's corner moves there, m (a sharp
+    mouth, as at a Y, opens later than a mined-out one)."""
     exit_cone_deg: float = 25.0
     """Straight on, only an opening ahead within this angle of the heading, its axis too, is steered for, deg."""
     branch_weight: float = 0.3
@@ -104,7 +108,7 @@ class PIDGains:
         )
         positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
-        positive(self, "turn_shift", allow_zero=True)
+        positive(self, "turn_shift", "line_lead", allow_zero=True)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
 
@@ -328,6 +332,7 @@ class PIDFollower:
         branch = side * n
         self.plan = np.array([origin - 5.0 * d, corner, corner + 30.0 * branch])
         self._corner = self._base = corner
+        self._line_t: float | None = None
         self._drift, self._axis, self._sightings, self._exit = (origin, d), math.atan2(branch[1], branch[0]), 0, False
 
     # -------------------------------------------------------------- the observed branch (v2)
@@ -344,7 +349,10 @@ class PIDFollower:
         px, py = self.sensor_ahead - self.l1 + rng * math.cos(bearing), rng * math.sin(bearing)
         mouth = np.array([x + c * px - s * py, y + s * px + c * py])
         width = o[E.branch_width] * self.range_scale
-        return mouth, width, th + o[E.branch_axis] * math.pi, bool(o[E.branch_axis_walls] > 0.5)
+        bearing, rng = o[E.branch_line_bearing] * math.pi, o[E.branch_line_range] * self.range_scale
+        px, py = self.sensor_ahead - self.l1 + rng * math.cos(bearing), rng * math.sin(bearing)
+        line = np.array([x + c * px - s * py, y + s * px + c * py])
+        return mouth, width, th + o[E.branch_axis] * math.pi, bool(o[E.branch_axis_walls] > 0.5), line
 
     def _mouth_ahead(self, sighting: tuple[np.ndarray, float, float, bool], road_heading: float) -> float:
         """How far ahead of the sensor, along the drift, the observed mouth's near end lies, m (before a plan)."""
@@ -359,14 +367,16 @@ class PIDFollower:
         width = o[E.branch_width] * self.range_scale / self.default_width
         return abs(o[E.branch_bearing]) < cone and abs(o[E.branch_axis]) < cone and 0.6 < width < 2.5
 
-    def _plan_exit(self, mouth: np.ndarray, width: float, axis: float, walls: bool) -> None:
+    def _plan_exit(self, mouth: np.ndarray, width: float, axis: float, walls: bool, line: np.ndarray) -> None:
         """Straight on across a chamber: aim along the axis through the opening ahead."""
         self.pose = np.zeros(3)
         self._drift, self._axis, self._sightings, self._exit = (np.zeros(2), np.zeros(2)), axis, 1, True
         self._corner = mouth
         self._replan()
 
-    def _refine(self, command: int, mouth: np.ndarray, width: float, axis: float, walls: bool) -> None:
+    def _refine(
+        self, command: int, mouth: np.ndarray, width: float, axis: float, walls: bool, line: np.ndarray
+    ) -> None:
         """Fold a new sighting into the plan (a running mean, each weighing at least ``branch_weight``)
         until the front axle is within ``branch_freeze`` m of the corner.
 
@@ -375,6 +385,9 @@ class PIDFollower:
         takes the branch's direction from its walls. The corner moves along the drift as the
         route's arc does with the turn's angle a: its tangent, a drift width times tan(a/2), is one
         drift width at 90 deg, to which ``turn_delay`` is tuned (by ``turn_shift`` of the change).
+        Where the branch's centre line, placed from its wall, crosses the drift ``line_lead`` m or
+        more before that corner (a sharp mouth opens later than a mined-out one), the corner moves
+        there. A stope's exit plan follows the mouth and its axis.
         """
         g = self.gains
         if math.hypot(self.pose[0] - self._corner[0], self.pose[1] - self._corner[1]) < g.branch_freeze:
@@ -387,13 +400,30 @@ class PIDFollower:
             self._corner = self._corner + w * (mouth - self._corner)
         elif walls and _on_side(d, axis, command):
             self._axis += w * wrap(axis - self._axis)
-            turn = abs(wrap(self._axis - math.atan2(d[1], d[0])))
-            turn = min(max(turn, math.radians(30.0)), math.radians(150.0))
-            self._corner = self._base - g.turn_shift * 2.0 * self.half_width * (1.0 - math.tan(0.5 * turn)) * d
+            # where the branch's centre line (placed from its wall) crosses the drift, along it
+            origin = self._drift[0]
+            a = np.array([math.cos(self._axis), math.sin(self._axis)])
+            den = d[0] * a[1] - d[1] * a[0]
+            if abs(den) > 0.34:  # more than 20 deg off the drift
+                t = float(((line - origin) @ np.array([a[1], -a[0]])) / den)
+                self._line_t = t if self._line_t is None else self._line_t + w * (t - self._line_t)
+            self._shift_corner()
         else:
             return
         self._sightings += 1
         self._replan()
+
+    def _shift_corner(self) -> None:
+        """The turn's corner for the planned branch direction (see :meth:`_refine`)."""
+        d = self._drift[1]
+        turn = abs(wrap(self._axis - math.atan2(d[1], d[0])))
+        turn = min(max(turn, math.radians(30.0)), math.radians(150.0))
+        shift = self.gains.turn_shift * 2.0 * self.half_width * (1.0 - math.tan(0.5 * turn))
+        self._corner = self._base - shift * d
+        if self._line_t is not None:
+            along = float((self._corner - self._drift[0]) @ d)
+            if self._line_t < along - self.gains.line_lead:
+                self._corner = self._drift[0] + self._line_t * d
 
     def _replan(self) -> None:
         a = np.array([math.cos(self._axis), math.sin(self._axis)])

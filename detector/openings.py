@@ -78,10 +78,12 @@ class OpeningsConfig:
     """A branch wall beyond the mouth must span this much to give the branch axis, m (the longest one does)."""
     axis_min_angle_deg: float = 15.0
     """... and lie at least this far from the reference line's direction, deg."""
+    branch_width: float = 5.0
+    """The width taken for a branch of which one wall is in view, to place its centre line, m."""
 
     def __post_init__(self) -> None:
         positive(self, "min_width", "through_margin", "min_line_length", "min_line_distance", "max_range")
-        positive(self, "axis_min_length")
+        positive(self, "axis_min_length", "branch_width")
         positive(self, "corner_slack", "merge_distance", allow_zero=True)
         in_range(self, "ahead_angle_deg", 1.0, 89.0)
         in_range(self, "axis_min_angle_deg", 0.0, 89.0)
@@ -113,6 +115,12 @@ class Opening:
     the mouth is at least ``width`` wide."""
     support: int
     """Beams through the mouth."""
+    axis_crossing: tuple[float, float]
+    """Where the branch's centre line crosses the mouth's line, m: half ``branch_width`` from the
+    branch wall in view, on the sensor's side of it (from before the mouth a branch's near wall
+    faces away, so the wall in view is its far one); the mouth's centre without branch walls in
+    view. Where a junction is mined out, its walls stand back from the branch's and this errs
+    late by as much; the mouth's near end then lies far back, and its centre early."""
 
     @property
     def centre(self) -> tuple[float, float]:
@@ -235,7 +243,8 @@ def _wrap(a: float) -> float:
 
 @numba.njit(cache=True)
 def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, min_len, min_angle):
-    """(axis, sigma, from_walls) of the branch beyond a mouth through beams k0..k1 of centre (cx, cy).
+    """(axis, sigma, wall) of the branch beyond a mouth through beams k0..k1 of centre (cx, cy);
+    ``wall`` is the region whose line gave the axis, -1 when the free space did.
 
     The longest region line among the returns beyond the mouth, at least ``min_len`` m long and
     ``min_angle`` rad off the reference line (n = (nx, ny)), is a branch wall (a bell or a slashed
@@ -260,7 +269,7 @@ def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, mi
         if math.cos(a) * nx + math.sin(a) * ny < 0:  # point into the branch, away from the sensor's side
             a += math.pi
         sigma = math.sqrt(max(regions[best, 3 + K.L_VAA], 0.0)) + math.radians(1.0)
-        return (a + math.pi) % (2.0 * math.pi) - math.pi, sigma, True
+        return (a + math.pi) % (2.0 * math.pi) - math.pi, sigma, best
     sx = sy = 0.0
     m = k1 - k0 + 1
     dirs = np.empty(m)
@@ -277,7 +286,25 @@ def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, mi
     for q in range(m):
         e = (dirs[q] - mean + math.pi) % (2.0 * math.pi) - math.pi
         spread += e * e
-    return mean, max(math.sqrt(spread / m), math.radians(10.0)), False
+    return mean, max(math.sqrt(spread / m), math.radians(10.0)), -1
+
+
+def _axis_crossing(
+    wall: np.ndarray, axis: float, nx: float, ny: float, c: float, branch_width: float
+) -> tuple[float, float] | None:
+    """Where the branch's centre line, half ``branch_width`` from the ``wall`` region's line on the
+    sensor's side, crosses the mouth's line n.p = c (None when they are within 12 deg of parallel)."""
+    x0, y0 = wall[3 + K.L_X0], wall[3 + K.L_Y0]
+    ax, ay = math.cos(axis), math.sin(axis)
+    mx, my = -ay, ax
+    if mx * x0 + my * y0 > 0.0:  # the normal towards the sensor, at the origin
+        mx, my = -mx, -my
+    px, py = x0 + 0.5 * branch_width * mx, y0 + 0.5 * branch_width * my
+    den = nx * ax + ny * ay
+    if abs(den) < 0.2:
+        return None
+    t = (c - nx * px - ny * py) / den
+    return float(px + t * ax), float(py + t * ay)
 
 
 _DEFAULT = OpeningsConfig()
@@ -313,10 +340,14 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
         if rng_ > cfg.max_range:
             continue
         k0, k1 = sorted((int(gap[G_K0]), int(gap[G_K1])))
-        axis, sigma, walls = _axis_kernel(
+        axis, sigma, wall = _axis_kernel(
             ranges, cos_a, sin_a, regions, k0, k1, nx, ny, centre[0], centre[1], det.range_max,
             cfg.axis_min_length, min_angle,
         )  # fmt: skip
+        walls = wall >= 0
+        crossing = (float(centre[0]), float(centre[1]))
+        if walls:
+            crossing = _axis_crossing(regions[wall], axis, nx, ny, c, cfg.branch_width) or crossing
         if walls:  # where the branch leads
             rel = _wrap(axis - result.heading)
             side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT
@@ -336,6 +367,7 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
                 (float(b[0]), float(b[1])),
                 bool(gap[G_BOUNDED]),
                 int(gap[G_NTHROUGH]),
+                crossing,
             )
         )
     merged: list[Opening] = []

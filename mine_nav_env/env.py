@@ -88,7 +88,7 @@ class MineNavEnv(gym.Env):
 
     **Observation space** (``observation=``):
 
-    - ``"edges"`` (default): ``Box(-1, 1, (22,), float32)``, laid out as
+    - ``"edges"`` (default): ``Box(-1, 1, (24,), float32)``, laid out as
       ``mine_nav_env.EDGE_BRANCH_LAYOUT`` (read it by name: ``obs[EDGE_BRANCH_LAYOUT.left_distance]``;
       each value's own range below); ``(16,)`` without ``branch`` (v0, v1), laid out as
       ``EDGE_LAYOUT``, its first 16 fields. s = ``lidar.range_max``; detector angles are relative
@@ -161,7 +161,7 @@ class MineNavEnv(gym.Env):
 
     **Version history**
 
-    - v2: the ``edges`` observation carries the commanded branch (``branch``, six values after
+    - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the

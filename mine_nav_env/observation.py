@@ -39,6 +39,8 @@ BRANCH_LAYOUT = Layout(
         Field("branch_axis", -1, 1, "direction of the branch beyond the mouth / pi"),
         Field("branch_width", 0, 1, "the mouth's width along its wall / s"),
         Field("branch_axis_walls", 0, 1, "1: the axis is the branch's walls'; 0: the mouth's normal"),
+        Field("branch_line_bearing", -1, 1, "bearing of where the branch's centre line crosses the mouth / pi"),
+        Field("branch_line_range", 0, 1, "range of that point / s (both the mouth's centre's when axis_walls is 0)"),
     ]
 )
 """The commanded branch (``detector.find_openings``), relative to the sensor's heading."""
@@ -106,6 +108,9 @@ def branch_features(opening: Opening | None, heading: float, range_scale: float,
     out[3] = wrap_angle(axis - heading) / math.pi
     out[4] = min(opening.width / range_scale, 1.0)
     out[5] = 1.0 if walls else 0.0
+    x, y = opening.axis_crossing
+    out[6] = wrap_angle(math.atan2(y, x) - heading) / math.pi
+    out[7] = min(math.hypot(x, y) / range_scale, 1.0)
 
 
 __all__ = [

@@ -45,7 +45,7 @@ def test_spaces() -> None:
     env = MineNavEnv(observation="scan")
     assert env.observation_space.shape == (541,)
     assert MineNavEnv(observation="scan", scan_beams=60).observation_space.shape == (60,)
-    assert MineNavEnv().observation_space.shape == (22,)
+    assert MineNavEnv().observation_space.shape == (24,)
     assert MineNavEnv(version=1).observation_space.shape == MineNavEnv(branch=False).observation_space.shape == (16,)
     assert env.action_space.shape == (2,)
 

@@ -62,6 +62,8 @@ def test_analytic_junctions_give_their_mouths_and_axes(name: str) -> None:
         assert o.axis_from_walls and abs(o.axis - truth["axis"]) < math.radians(5.0)
         assert o.axis_sigma < math.radians(5.0)
         assert o.side is (Side.LEFT if truth["axis"] > 0 else Side.RIGHT)
+        # the branch is as wide as OpeningsConfig.branch_width: its centre line from its far wall
+        assert math.dist(o.axis_crossing, truth["centre"]) < 0.5
 
 
 def test_the_drift_going_on_beyond_a_crossing_is_an_opening_ahead() -> None:

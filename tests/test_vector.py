@@ -122,14 +122,14 @@ def test_sb3_adapter_keeps_the_vec_env_contract() -> None:
     obs = sb3.reset()
     single = MineNavEnv(scenario="straight")
     np.testing.assert_array_equal(obs[1], single.reset(seed=4)[0])
-    assert obs.shape == (N, 22) and len(sb3.reset_infos) == N and "pose" in sb3.reset_infos[0]
+    assert obs.shape == (N, 24) and len(sb3.reset_infos) == N and "pose" in sb3.reset_infos[0]
     finished = 0
     for _ in range(150):
         obs, rewards, dones, infos = sb3.step(np.tile(np.float32([0.6, 1.0]), (N, 1)))
         assert rewards.dtype == np.float32 and dones.dtype == np.bool_ and len(infos) == N
         for i in np.flatnonzero(dones):
             finished += 1
-            assert infos[i]["terminal_observation"].shape == (22,) and infos[i]["collision"]
+            assert infos[i]["terminal_observation"].shape == (24,) and infos[i]["collision"]
             assert infos[i]["TimeLimit.truncated"] is False
     assert finished >= N
     assert sb3.get_attr("render_mode") == [None] * N and sb3.env_is_wrapped(gym.Wrapper) == [False] * N

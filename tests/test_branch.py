@@ -1,0 +1,152 @@
+"""The commanded branch in the ``edges`` observation (MineNav-v2) and the PID that plans along it."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import mine_nav_env
+from agents import PIDFollower, PIDGains
+from detector import Opening, Side, detect, find_openings
+from mine_nav_env import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT
+from mine_nav_env.observation import BRANCH_PART, branch_axis, branch_features, commanded_opening
+
+B = EDGE_BRANCH_LAYOUT
+
+
+def _drive(env: gym.Env, seed: int, actions: list[np.ndarray] | None = None) -> tuple[list, list]:
+    """Observations and actions of a drive: the given actions, or the PID's."""
+    pid = PIDFollower.for_env(env)
+    obs, _ = env.reset(seed=seed)
+    pid.reset()
+    seen, done, taken = [obs], [], []
+    for k in range(len(actions) if actions is not None else 2000):
+        action = pid.act(obs) if actions is None else actions[k]
+        obs, _, term, trunc, _ = env.step(action)
+        seen.append(obs)
+        taken.append(action)
+        if term or trunc:
+            break
+    return seen, taken
+
+
+def test_v2_observation_is_v1s_with_the_branch_after_it() -> None:
+    v2, actions = _drive(gym.make("MineNav-v2", scenario="intersection"), 5)
+    v1, _ = _drive(gym.make("MineNav-v1", scenario="intersection"), 5, actions)
+    assert len(v1) == len(v2) > 100 and any(o[B.branch_valid] for o in v2)
+    np.testing.assert_array_equal(np.array(v1), np.array(v2)[:, : EDGE_LAYOUT.size])
+    space = gym.make("MineNav-v2").observation_space
+    assert space.shape == (EDGE_LAYOUT.size + BRANCH_LAYOUT.size,) and all(space.contains(o) for o in v2)
+
+
+def test_the_commanded_branch_is_seen_at_a_left_turn_and_never_in_a_straight_drift() -> None:
+    env = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
+    pid = PIDFollower.for_env(env)
+    seen = []
+    for seed in range(3000, 3040):  # left turns at a 90 deg branch
+        obs, info = env.reset(seed=seed)
+        if env.unwrapped.scenario.junctions[0].command != mine_nav_env.Command.LEFT:
+            continue
+        pid.reset()
+        for _ in range(60):  # the approach: the mouth is 12-20 m ahead
+            obs, *_, info = env.step(pid.act(obs))
+        if obs[B.branch_valid] > 0.5:
+            truth = next(r for r in info["true_openings"] if r[0] > 0 and r[6] > 0)
+            # the bearing of the mouth's centre: the true mouth is rounded off where the turn is mined out
+            seen.append((obs[B.branch_axis] * math.pi - truth[3], obs[B.branch_bearing] * math.pi - truth[1]))
+    assert len(seen) >= 8
+    axis_error, bearing_error = np.abs(np.array(seen)).T
+    assert np.median(axis_error) < math.radians(3.0) and np.median(bearing_error) < math.radians(10.0)
+    straight = gym.make(mine_nav_env.ENV_ID, scenario="straight")
+    for seed in range(3):
+        assert all(o[B.branch_valid] == 0.0 for o in _drive(straight, seed)[0])
+
+
+def _opening(start: tuple[float, float], end: tuple[float, float], axis: float, walls: bool, crossing=None) -> Opening:
+    centre = (0.5 * (start[0] + end[0]), 0.5 * (start[1] + end[1]))
+    return Opening(
+        math.atan2(centre[1], centre[0]), math.hypot(*centre), math.dist(start, end), Side.LEFT,
+        axis, 0.1, walls, start, end, True, 20, crossing or centre,
+    )  # fmt: skip
+
+
+def test_branch_features_known_answers() -> None:
+    out = np.full(BRANCH_LAYOUT.size, 7.0, dtype=np.float32)
+    branch_features(None, 0.0, 20.0, out)
+    assert np.all(out == 0.0)
+    # a mouth 4 m to the left, from x = 6 to x = 11; the free-space axis stands in as the mouth's normal
+    free = _opening((6.0, 4.0), (11.0, 4.0), 1.2, walls=False)
+    assert branch_axis(free) == pytest.approx((math.pi / 2, False))
+    branch_features(free, 0.1, 20.0, out)  # the sensor looks 0.1 rad left of its scan frame's x axis
+    expected = [1.0, (math.atan2(4.0, 8.5) - 0.1) / math.pi, math.hypot(8.5, 4.0) / 20, (math.pi / 2 - 0.1) / math.pi]
+    np.testing.assert_allclose(out, [*expected, 5.0 / 20, 0.0, expected[1], expected[2]], rtol=1e-6)
+    walls = _opening((6.0, 4.0), (11.0, 4.0), 0.7, walls=True, crossing=(10.0, 4.0))
+    assert branch_axis(walls) == (0.7, True)
+    branch_features(walls, 0.0, 20.0, out)
+    np.testing.assert_allclose(
+        out[[3, 5, 6, 7]], [0.7 / math.pi, 1.0, math.atan2(4, 10) / math.pi, math.hypot(4, 10) / 20]
+    )
+    assert commanded_opening((free,), 0) is free and commanded_opening((free,), 2) is None
+    assert commanded_opening((free,), 1) is None
+
+
+special = st.sampled_from([np.nan, np.inf, -np.inf, 0.0, 20.0, 1e9, -1.0])
+scans = arrays(np.float64, 541, elements=st.one_of(st.floats(0.0, 25.0), special))
+
+
+@given(ranges=scans, seed=st.integers(0, 2**31), command=st.integers(0, 2))
+@settings(max_examples=60, deadline=None)
+def test_arbitrary_scans_give_branch_features_inside_the_space(ranges: np.ndarray, seed: int, command: int) -> None:
+    angles = np.deg2rad(-135.0 + 0.5 * np.arange(541))
+    out = np.empty(BRANCH_LAYOUT.size, dtype=np.float32)
+    branch_features(commanded_opening(find_openings(detect(ranges, angles, rng=seed)), command), 0.0, 20.0, out)
+    low = np.array([f.low for f in BRANCH_LAYOUT.fields], dtype=np.float32)
+    high = np.array([f.high for f in BRANCH_LAYOUT.fields], dtype=np.float32)
+    assert np.all(np.isfinite(out)) and np.all(out >= low) and np.all(out <= high)
+    assert out[0] in (0.0, 1.0) and (out[0] == 1.0 or np.all(out == 0.0))
+
+
+def test_pid_gains_validate() -> None:
+    with pytest.raises(ValueError, match=r"exit_cone_deg must lie in \[1.0, 90.0\]"):
+        PIDGains(exit_cone_deg=0.0)
+    with pytest.raises(ValueError, match=r"branch_weight must lie in \[0.0, 1.0\]"):
+        PIDGains(branch_weight=1.5)
+    with pytest.raises(ValueError, match="turn_shift"):
+        PIDGains(turn_shift=-1.0)
+
+
+def _successes(env_id: str, family: str, seeds: range) -> int:
+    env = gym.make(env_id, scenario=family)
+    pid = PIDFollower.for_env(env)
+    wins = 0
+    for seed in seeds:
+        obs, info = env.reset(seed=seed)
+        pid.reset()
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(pid.act(obs))
+            done = term or trunc
+        wins += info["success"]
+    return wins
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("family", "v1_at_most", "v2_at_least"), [("irregular_intersection", 14, 18), ("stope", 14, 18)]
+)
+def test_the_pid_takes_oblique_branches_and_crosses_stopes_with_the_branch_in_view(
+    family: str, v1_at_most: int, v2_at_least: int
+) -> None:
+    """Seeds 3000-3019 (tuning seeds): on v1's observation the PID plans a 90 deg turn and drives
+    a chamber blind; with v2's commanded branch it turns along the branch and aims at the exit."""
+    seeds = range(3000, 3020)
+    assert _successes("MineNav-v1", family, seeds) <= v1_at_most
+    assert _successes("MineNav-v2", family, seeds) >= v2_at_least
+
+
+def test_the_branch_part_follows_the_v1_fields() -> None:
+    assert BRANCH_PART == slice(EDGE_LAYOUT.size, B.size) and B.branch_valid == EDGE_LAYOUT.size
