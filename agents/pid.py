@@ -1,13 +1,20 @@
 """A classic PID roadway follower on the edge detector's features, and a ground-truth oracle.
 
 The follower reads only the ``edges`` observation of ``MineNav`` (layout in the env's
-docstring): wall distances and angles per side, own speed and articulation, and the route
-command. A PID on a look-ahead lateral error sets the desired articulation angle; a
-proportional loop turns that into the articulation-rate action. At a junction whose command
-is left or right, the follower holds the wall on that side. When that wall opens into the
-mouth, it lays a virtual centre line turning 90 deg into the branch and pursues it, tracking its
-own front-axle pose by dead reckoning (speed and articulation through the articulated
-kinematics), until both walls of the branch are seen aligned ahead.
+docstring): wall distances and angles per side, own speed and articulation, the route command
+and, since ``MineNav-v2``, the commanded branch. A PID on a look-ahead lateral error sets the
+desired articulation angle; a proportional loop turns that into the articulation-rate action. At
+a junction whose command is left or right, the follower holds the wall on that side. When that
+wall opens into the mouth, it lays a virtual centre line turning into the branch and pursues it,
+tracking its own front-axle pose by dead reckoning (speed and articulation through the
+articulated kinematics), until both walls of the branch are seen aligned ahead.
+
+On a v1 observation the turn is 90 deg, its corner ``turn_delay`` m past the opening. On a v2
+observation the branch in view sets it: the side counts as open only once the observed mouth
+begins there (a wall lost early no longer starts the turn), the branch's walls give the turn's
+direction and move its corner with the angle, and a sharp mouth's centre line moves the corner
+back to where the branch leaves. Straight on, where the walls stand wider than the drift (a
+stope) or out of view, it aims along the axis of the opening ahead.
 """
 
 from __future__ import annotations
@@ -15,10 +22,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from mine_nav_common.angles import wrap_angle
 from mine_nav_common.layout import Field, Layout
 from mine_nav_common.options import enum_value, in_range, positive
 from mine_nav_env import EDGE_BRANCH_LAYOUT as E
@@ -34,6 +42,21 @@ MEMORY_LAYOUT = Layout(
     ]
 )
 """``PIDFollower.memory()``."""
+
+
+class Sighting(NamedTuple):
+    """The commanded branch of a v2 observation, in the follower's plan frame (m, rad)."""
+
+    mouth: np.ndarray
+    """The mouth's centre."""
+    width: float
+    """The mouth's width along its wall."""
+    axis: float
+    """The branch's direction."""
+    walls: bool
+    """The direction is the branch's walls' (else the mouth's normal)."""
+    line: np.ndarray
+    """Where the branch's centre line crosses the mouth (the mouth's centre without walls in view)."""
 
 
 class FollowMode(StrEnum):
@@ -238,7 +261,7 @@ class PIDFollower:
         return steer, 2.0 * speed / self.max_speed - 1.0
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Action for one ``edges`` observation (``mine_nav_env.EDGE_LAYOUT``)."""
+        """Action for one ``edges`` observation (``mine_nav_env.EDGE_LAYOUT``, or ``EDGE_BRANCH_LAYOUT`` from v2)."""
         o = np.asarray(obs, dtype=np.float64)
         g = self.gains
         lv, rv = o[E.left_valid] > 0.5, o[E.right_valid] > 0.5
@@ -261,7 +284,7 @@ class PIDFollower:
                 self.reset_loop()
             else:
                 if sighting is not None and (command == 1) == self._exit and (command != 1 or self._exit_ahead(o)):
-                    self._refine(command, *sighting)
+                    self._refine(command, sighting)
                 return self._pursue(articulation)
         if (
             sighting is not None
@@ -269,7 +292,7 @@ class PIDFollower:
             and (not (lv and rv) or dl + dr > g.chamber_width * self.default_width)
             and self._exit_ahead(o)
         ):
-            self._plan_exit(*sighting)
+            self._plan_exit(sighting)
             return self._pursue(articulation)
         mode = self.mode
         if mode is FollowMode.CENTRE and command != 1:
@@ -337,28 +360,32 @@ class PIDFollower:
 
     # -------------------------------------------------------------- the observed branch (v2)
 
-    def _sighting(self, o: np.ndarray) -> tuple[np.ndarray, float, bool] | None:
-        """The commanded branch of a v2 observation in the plan frame: (mouth centre, axis, axis from
-        its walls), or None when none is in view. Before a plan, the plan frame is the axle's own."""
+    def _sighting(self, o: np.ndarray) -> Sighting | None:
+        """The commanded branch of a v2 observation in the plan frame, or None when none is in view.
+        Before a plan, the plan frame is the front axle's own."""
         if o[E.branch_valid] < 0.5:
             return None
-        bearing, rng = o[E.branch_bearing] * math.pi, o[E.branch_range] * self.range_scale
         x, y, th = self.pose if self.plan is not None else (0.0, 0.0, 0.0)
         c, s = math.cos(th), math.sin(th)
-        # the sensor lies sensor_ahead - l1 ahead of the front axle, looking along the front body
-        px, py = self.sensor_ahead - self.l1 + rng * math.cos(bearing), rng * math.sin(bearing)
-        mouth = np.array([x + c * px - s * py, y + s * px + c * py])
-        width = o[E.branch_width] * self.range_scale
-        bearing, rng = o[E.branch_line_bearing] * math.pi, o[E.branch_line_range] * self.range_scale
-        px, py = self.sensor_ahead - self.l1 + rng * math.cos(bearing), rng * math.sin(bearing)
-        line = np.array([x + c * px - s * py, y + s * px + c * py])
-        return mouth, width, th + o[E.branch_axis] * math.pi, bool(o[E.branch_axis_walls] > 0.5), line
 
-    def _mouth_ahead(self, sighting: tuple[np.ndarray, float, float, bool], road_heading: float) -> float:
+        def point(bearing: float, rng: float) -> np.ndarray:
+            # the sensor lies sensor_ahead - l1 ahead of the front axle, looking along the front body
+            px, py = self.sensor_ahead - self.l1 + rng * math.cos(bearing), rng * math.sin(bearing)
+            return np.array([x + c * px - s * py, y + s * px + c * py])
+
+        scale = self.range_scale
+        return Sighting(
+            point(o[E.branch_bearing] * math.pi, o[E.branch_range] * scale),
+            o[E.branch_width] * scale,
+            th + o[E.branch_axis] * math.pi,
+            bool(o[E.branch_axis_walls] > 0.5),
+            point(o[E.branch_line_bearing] * math.pi, o[E.branch_line_range] * scale),
+        )
+
+    def _mouth_ahead(self, sighting: Sighting, road_heading: float) -> float:
         """How far ahead of the sensor, along the drift, the observed mouth's near end lies, m (before a plan)."""
-        mouth, width = sighting[0], sighting[1]
         d = np.array([math.cos(road_heading), math.sin(road_heading)])
-        return float(mouth @ d) - 0.5 * width - (self.sensor_ahead - self.l1)
+        return float(sighting.mouth @ d) - 0.5 * sighting.width - (self.sensor_ahead - self.l1)
 
     def _exit_ahead(self, o: np.ndarray) -> bool:
         """Is the opening ahead a chamber's exit: within ``exit_cone_deg`` of the heading, its axis
@@ -367,16 +394,14 @@ class PIDFollower:
         width = o[E.branch_width] * self.range_scale / self.default_width
         return abs(o[E.branch_bearing]) < cone and abs(o[E.branch_axis]) < cone and 0.6 < width < 2.5
 
-    def _plan_exit(self, mouth: np.ndarray, width: float, axis: float, walls: bool, line: np.ndarray) -> None:
+    def _plan_exit(self, sighting: Sighting) -> None:
         """Straight on across a chamber: aim along the axis through the opening ahead."""
         self.pose = np.zeros(3)
-        self._drift, self._axis, self._sightings, self._exit = (np.zeros(2), np.zeros(2)), axis, 1, True
-        self._corner = mouth
+        self._drift, self._axis, self._sightings, self._exit = (np.zeros(2), np.zeros(2)), sighting.axis, 1, True
+        self._corner = sighting.mouth
         self._replan()
 
-    def _refine(
-        self, command: int, mouth: np.ndarray, width: float, axis: float, walls: bool, line: np.ndarray
-    ) -> None:
+    def _refine(self, command: int, sighting: Sighting) -> None:
         """Fold a new sighting into the plan (a running mean, each weighing at least ``branch_weight``)
         until the front axle is within ``branch_freeze`` m of the corner.
 
@@ -392,14 +417,15 @@ class PIDFollower:
         g = self.gains
         if math.hypot(self.pose[0] - self._corner[0], self.pose[1] - self._corner[1]) < g.branch_freeze:
             return
+        mouth, _, axis, walls, line = sighting
         w = max(1.0 / (self._sightings + 1), g.branch_weight)
         d = self._drift[1]
         if self._exit:
             if walls:
-                self._axis += w * wrap(axis - self._axis)
+                self._axis += w * wrap_angle(axis - self._axis)
             self._corner = self._corner + w * (mouth - self._corner)
         elif walls and _on_side(d, axis, command):
-            self._axis += w * wrap(axis - self._axis)
+            self._axis += w * wrap_angle(axis - self._axis)
             # where the branch's centre line (placed from its wall) crosses the drift, along it
             origin = self._drift[0]
             a = np.array([math.cos(self._axis), math.sin(self._axis)])
@@ -416,7 +442,7 @@ class PIDFollower:
     def _shift_corner(self) -> None:
         """The turn's corner for the planned branch direction (see :meth:`_refine`)."""
         d = self._drift[1]
-        turn = abs(wrap(self._axis - math.atan2(d[1], d[0])))
+        turn = abs(wrap_angle(self._axis - math.atan2(d[1], d[0])))
         turn = min(max(turn, math.radians(30.0)), math.radians(150.0))
         shift = self.gains.turn_shift * 2.0 * self.half_width * (1.0 - math.tan(0.5 * turn))
         self._corner = self._base - shift * d
@@ -458,11 +484,6 @@ class PIDFollower:
         tx, ty = np.interp(s_t, cum, pts[:, 0]), np.interp(s_t, cum, pts[:, 1])
         steer = pursuit_steer((x, y, th), (tx, ty), articulation, self.l1, self.l2, g)
         return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
-
-
-def wrap(a: float) -> float:
-    """An angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _on_side(d: np.ndarray, axis: float, command: int) -> bool:

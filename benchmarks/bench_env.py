@@ -7,7 +7,8 @@ Only ``env.step`` and ``env.reset`` are timed, resets included. The headline dri
 episodes: ``agents.OracleFollower`` (pure pursuit of the true route, computed outside the
 timed calls) takes the loader to the goal, about 630 steps an episode. A stress line holds a
 fixed action instead, which crashes about every 150 steps, so resets weigh four times more.
-Then the native vector env (``gymnasium.make_vec("MineNav-v1", num_envs=N)``, N loaders in this
+A third line gives ``edges`` without the commanded branch (``branch=False``, v1's observation).
+Then the native vector env (``gymnasium.make_vec("MineNav-v2", num_envs=N)``, N loaders in this
 process, next-step autoreset) for N = 1, 4, 16, 64, a slow straight-ahead action (resets
 included). Last, where a step's time goes (the pieces timed on their own).
 
@@ -25,6 +26,7 @@ import numpy as np
 from _timing import pin_one_core
 
 from agents.pid import OracleFollower
+from detector import find_openings
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 Act = Callable[[object, dict], np.ndarray]
@@ -75,7 +77,10 @@ def breakdown(steps: int) -> None:
     """Median time of each stage of a step, on the states of a short drive (us)."""
     env = gym.make(ENV_ID, scenario="multi_intersection", observation="edges").unwrapped
     rng = np.random.default_rng(0)
-    parts: dict[str, list[float]] = {"physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector": []}
+    parts: dict[str, list[float]] = {
+        "physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector (features)": [],
+        "detector + openings (v2's branch)": [],
+    }  # fmt: skip
     resets = []
     env.reset(seed=0)
     for _ in range(steps):
@@ -87,7 +92,9 @@ def breakdown(steps: int) -> None:
         t2 = time.perf_counter()
         env._detector.features(sensed.ranges, rng=rng)
         t3 = time.perf_counter()
-        for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+        find_openings(env._detector.detect(sensed.ranges, rng=rng))
+        t4 = time.perf_counter()
+        for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
             parts[key].append(dt)
         if world.collided or sensed.progress > world.route_length - 5.0:
             r = time.perf_counter()
@@ -112,15 +119,16 @@ def main() -> None:
             if oracle
             else "stress: a fixed action, crashing about every 150 steps:"
         )
-        for obs in ("scan", "edges"):
-            env = gym.make(ENV_ID, scenario="multi_intersection", observation=obs)
+        for obs, branch in (("scan", True), ("edges", True), ("edges", False)):
+            env = gym.make(ENV_ID, scenario="multi_intersection", observation=obs, branch=branch)
             if oracle:
                 follower = OracleFollower(env)  # reads each new route after a reset
                 sps, step_only, resets = steps_per_second(env, args.steps, follower.act_info, follower.reset)
             else:
                 sps, step_only, resets = steps_per_second(env, args.steps, fixed(np.array([0.0, 0.2], np.float32)))
+            label = obs if branch or obs == "scan" else "edges without the branch (v1's)"
             print(
-                f"  {ENV_ID} {obs:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
+                f"  {ENV_ID} {label:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
                 f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
             )
     print("native vector env, N loaders in this process (env steps/s over all N):")

@@ -28,6 +28,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import build, in_range, positive
 
 from . import _kernel as K
@@ -237,10 +238,6 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
     return ng
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @numba.njit(cache=True)
 def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, min_len, min_angle):
     """(axis, sigma, wall) of the branch beyond a mouth through beams k0..k1 of centre (cx, cy);
@@ -349,7 +346,7 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
         if walls:
             crossing = _axis_crossing(regions[wall], axis, nx, ny, c, cfg.branch_width) or crossing
         if walls:  # where the branch leads
-            rel = _wrap(axis - result.heading)
+            rel = wrap_angle(axis - result.heading)
             side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT
         else:  # which wall it is a gap in
             across = abs(tx * hc + ty * hs) < math.cos(ahead)

@@ -1,10 +1,10 @@
 # rl-zoo3 hyperparameters for MineNav (the same PPO settings as agents.ppo.PPOConfig; plain PPO
 # from a random start, as `train.py --policy scratch`):
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v1 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v2 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
 # Tuning with Optuna, several processes sharing one study:
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v1 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v2 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
 #       -optimize --n-trials 20 --n-jobs 1 --study-name minenav --storage sqlite:///minenav.db
-MineNav-v1:
+MineNav-v2:
   n_envs: 4
   n_timesteps: !!float 3e6
   policy: 'MlpPolicy'

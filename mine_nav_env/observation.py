@@ -15,9 +15,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from detector import FEATURES, EdgeTracker, Opening, Side
+from mine_nav_common.angles import wrap_angle
 from mine_nav_common.layout import Field, Layout
-
-from .sim.geometry import wrap_angle
 
 if TYPE_CHECKING:
     from .config import EnvConfig

@@ -29,7 +29,8 @@ from shapely import contains_xy
 from shapely.geometry import Polygon
 
 from detector import EdgeResult, Opening, OpeningsConfig, detect, find_openings
-from mine_nav_env.sim.geometry import segments_intersect, wrap_angle
+from mine_nav_common.angles import wrap_angle
+from mine_nav_env.sim.geometry import segments_intersect
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
 from mine_nav_env.sim.vehicle import VehicleConfig

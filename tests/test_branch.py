@@ -23,7 +23,7 @@ def _drive(env: gym.Env, seed: int, actions: list[np.ndarray] | None = None) -> 
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=seed)
     pid.reset()
-    seen, done, taken = [obs], [], []
+    seen, taken = [obs], []
     for k in range(len(actions) if actions is not None else 2000):
         action = pid.act(obs) if actions is None else actions[k]
         obs, _, term, trunc, _ = env.step(action)

@@ -332,7 +332,7 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
         MineNavEnv(task={"start_noise": "wide"})
     with pytest.raises(ValueError, match="branch must be True or False"):
         MineNavEnv(branch="yes")
-    with pytest.raises(ValueError, match="OpeningsConfig.ahead_angle_deg must lie in"):
+    with pytest.raises(ValueError, match=r"OpeningsConfig\.ahead_angle_deg must lie in"):
         MineNavEnv(openings={"ahead_angle_deg": 95.0})
     with pytest.raises(RuntimeError, match="MineNav-v0: call reset"):
         MineNavEnv(version=0).step(np.zeros(2))

@@ -62,12 +62,6 @@ def resample(polyline: np.ndarray, spacing: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@numba.njit(cache=True)
 def project_on_route(px: float, py: float, route: np.ndarray, cum_s: np.ndarray, s_hint: float, window: float):
     """Project a point on the route within [s_hint - window, s_hint + window].
 

@@ -11,11 +11,12 @@ import numba
 import numpy as np
 import pymunk
 
+from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import positive
 
 from . import lidar
 from .contact import ContactModel
-from .geometry import cumulative_length, project_on_route, wrap_angle
+from .geometry import cumulative_length, project_on_route
 from .roadways import Command, Scenario
 from .vehicle import ArticulatedVehicle, VehicleConfig
 
