@@ -16,9 +16,9 @@ from detector import find_openings
 
 from .config import EnvConfig, ObservationMode, StartNoise, check_version, default_time_limit, env_id
 from .observation import (
-    BRANCH_LAYOUT,
     BRANCH_PART,
     DETECTOR_PART,
+    EDGE_BRANCH_LAYOUT,
     EDGE_LAYOUT,
     branch_features,
     commanded_opening,
@@ -97,13 +97,12 @@ class MineNavEnv(gym.Env):
 
     {edges_table}
 
-      With ``branch`` (since v2), the commanded branch follows: of the openings
+      With ``branch`` (since v2), the commanded branch follows (16-23): of the openings
       ``detector.find_openings`` finds in the scan (``openings``), the nearest on the side of the
       route command (a left or right branch; for straight on, one ahead, as a stope's exit in
       its far wall); all zeros when there is none. Its axis is the branch's walls' direction when
-      they are in view, else the normal to the mouth (``observation.branch_axis``).
-
-    {branch_table}
+      they are in view, else the normal to the mouth (``observation.branch_axis``); its centre
+      line is placed half ``openings.branch_width`` from the branch wall in view.
 
     - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
       ``scan_beams`` (minimum over each group of beams).
@@ -150,8 +149,8 @@ class MineNavEnv(gym.Env):
     drivable scenario never starts in contact, however narrow.
 
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
-    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``roadway``, ``reward``,
-    ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``); unknown names raise
+    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``openings``, ``roadway``,
+    ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``; ``branch``); unknown names raise
     with the valid ones listed. ``version=`` (set by the registered ID; default the newest): the
     env version whose defaults fill the fields not given (``mine_nav_env.config.VERSIONS``).
     ``reset(options={"scenario": ...})`` forces the next scenario.
@@ -460,10 +459,6 @@ class MineNavEnv(gym.Env):
 
 
 # the placeholder stands at the docstring's own indentation, so that formatters leave the docstring be
-MineNavEnv.__doc__ = (
-    (MineNavEnv.__doc__ or "")
-    .replace("    {edges_table}", EDGE_LAYOUT.table(indent="      "))
-    .replace("    {branch_table}", BRANCH_LAYOUT.table(indent="      "))
-)
+MineNavEnv.__doc__ = (MineNavEnv.__doc__ or "").replace("    {edges_table}", EDGE_BRANCH_LAYOUT.table(indent="      "))
 
 __all__ = ["Command", "MineNavEnv", "Outcome"]

@@ -16,7 +16,7 @@ from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
 from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
 from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, train
-from agents.residual import RESIDUAL_LAYOUT, PIDResidual, ResidualAgent, ResidualConfig
+from agents.residual import RESIDUAL_BRANCH_LAYOUT, RESIDUAL_LAYOUT, PIDResidual, ResidualAgent, ResidualConfig
 from mine_nav_env import EDGE_LAYOUT as E
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
@@ -205,7 +205,7 @@ def test_residual_dagger_fits_the_oracles_steering_corrections() -> None:
     model = make_model(venv, PPOConfig(), seed=0)
     config = DaggerConfig(iterations=2, steps_per_iteration=2000, epochs=20)
     history, (x, y) = pretrain(model, venv, "turn", "edges", config, 0, False, residual)
-    assert x.shape == (4000, RESIDUAL_LAYOUT.size) and np.all(y[:, 1] == 0.0) and np.abs(y[:, 0]).max() > 0.1
+    assert x.shape == (4000, RESIDUAL_BRANCH_LAYOUT.size) and np.all(y[:, 1] == 0.0) and np.abs(y[:, 0]).max() > 0.1
     assert history[-1]["loss"] < 0.2 * np.mean(y**2), "the fit explains most of the corrections"
     assert model.policy.log_std.detach().mean().item() == pytest.approx(residual.log_std)
 

@@ -89,14 +89,14 @@ def test_pickle_round_trip_continues_the_episode() -> None:
 def test_async_vector_env_and_subproc() -> None:
     venv = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="async", scenario="straight")
     obs, _ = venv.reset(seed=0)
-    assert obs.shape == (2, 16)
+    assert obs.shape == (2, 24)
     obs, rew, _term, _trunc, info = venv.step(np.zeros((2, 2), np.float32))
     assert np.isfinite(rew).all() and "lateral_error" in info
     venv.close()
     sub = SubprocVecEnv([lambda: MineNavEnv(scenario="straight") for _ in range(2)])
     obs = sub.reset()
     obs, rew, _done, infos = sub.step(np.zeros((2, 2), np.float32))
-    assert obs.shape == (2, 16) and len(infos) == 2
+    assert obs.shape == (2, 24) and len(infos) == 2
     sub.close()
 
 
