@@ -284,7 +284,8 @@ def test_the_docstring_is_the_spec_with_the_generated_layout_table() -> None:
 
     doc = inspect.getdoc(MineNavEnv)
     assert "{edges_table}" not in doc
-    assert "\n  13-15 command          0   1   next junction's command" in doc, "the table sits under its list item"
+    assert "\n  13-15 command             0   1   next junction's command" in doc, "the table sits under its list item"
+    assert "\n  16    branch_valid        0   1   1: an opening on the commanded side" in doc, "v2's fields follow"
     for heading in ("**Action space**", "**Observation space**", "**Reward**", "**Version history**"):
         assert f"\n{heading}" in doc, f"{heading} starts a paragraph at the docstring's own indentation"
 
