@@ -8,7 +8,9 @@ Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader
 line of sight, and not yet entered (the sensor at least 0.5 m on the drift's side of the mouth's
 line) is judged: detected when a reported opening's centre lies within
 max(1.5 m, a quarter of the mouth's width) of the true centre; then the bearing error of the
-centre and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error.
+centre and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error and
+the distance of ``Opening.axis_crossing`` from where the true branch axis crosses the drift's
+wall line.
 
 Plain drifts (straight and turn families, and straight drifts with 0.2 m rough walls):
 ``--poses`` random poses each; a scan has a false opening when the space just beyond a reported
@@ -60,6 +62,13 @@ def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
     return depth < 0.5
 
 
+def _axis_on_wall(junction, branch) -> tuple[float, float]:
+    """Where the branch's axis crosses the drift's wall line on its side (world frame)."""
+    c, s = math.cos(junction.heading), math.sin(junction.heading)
+    t, n = branch.crossing(junction.width), branch.side * 0.5 * junction.width
+    return junction.centre[0] + c * t - s * n, junction.centre[1] + s * t + c * n
+
+
 def _area(scenario: Scenario) -> Polygon:
     rings = sorted(scenario.walls, key=lambda w: -Polygon(w).area)
     return Polygon(rings[0], rings[1:])
@@ -91,7 +100,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
     """Detection rate, bearing and axis errors of the branch mouths near random poses."""
     rng = np.random.default_rng(seed)
     judged = detected = 0
-    bearing_err, axis_err, false_scans, with_walls = [], [], 0, 0
+    bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
     example = None
     for _ in range(poses):
         scenario = generate(family, rng)
@@ -103,6 +112,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         area = _area(scenario)
         false_scans += any(_false(o, pose, area) for o in openings)
         junction_of = {m: j for j in scenario.junctions for m in j.mouths()}
+        branch_of = {m: b for j in scenario.junctions for m, b in zip(j.mouths(), j.branches, strict=True)}
         for mouth in scenario.mouths():
             centre = _to_sensor(pose, mouth.centre)
             r = float(np.hypot(*centre))
@@ -125,6 +135,9 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
             if best.axis_from_walls:
                 with_walls += 1
                 axis_err.append(wrap_angle(best.axis - wrap_angle(mouth.axis - pose[2])))
+                crossing_err.append(
+                    math.dist(best.axis_crossing, _to_sensor(pose, _axis_on_wall(junction_of[mouth], branch_of[mouth])))
+                )
         if example is None and openings:
             example = (scenario, pose, result, openings)
     return {
@@ -134,6 +147,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         "bearing_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(bearing_err))))) if bearing_err else math.nan,
         "axis_from_walls_rate": with_walls / detected if detected else math.nan,
         "axis_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(axis_err))))) if axis_err else math.nan,
+        "centre_line_median_m": float(np.median(crossing_err)) if crossing_err else math.nan,
         "false_opening_scan_rate": false_scans / poses,
         "_example": example,
     }
@@ -179,7 +193,8 @@ def main(argv: list[str] | None = None) -> dict:
     out: dict = {"config": asdict(OpeningsConfig()), "junctions": {}, "plain": {}}
     print(f"Branch mouths within {JUDGED_WITHIN:g} m, at least {MIN_BRANCH:.1f} m wide, in line of sight")
     print(
-        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'bearing RMS':>12s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s}"
+        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'bearing RMS':>12s} {'axis RMS':>9s} {'walls':>6s}"
+        f" {'false':>6s} {'centre line':>12s}"
     )
     for k, family in enumerate(JUNCTION_FAMILIES):
         r = judge_junctions(family, args.poses, args.seed + k, lidar)
@@ -188,6 +203,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(
             f"{family:24s} {r['branches_judged']:8d} {100 * r['detected_rate']:8.1f}% {r['bearing_rms_deg']:10.2f} deg"
             f" {r['axis_rms_deg']:5.2f} deg {100 * r['axis_from_walls_rate']:5.0f}% {100 * r['false_opening_scan_rate']:5.1f}%"
+            f" {r['centre_line_median_m']:8.2f} m"
         )
         if args.plots and ex is not None:
             args.plots.mkdir(parents=True, exist_ok=True)
