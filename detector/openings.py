@@ -32,7 +32,7 @@ from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import build, in_range, positive
 
 from . import _kernel as K
-from .core import EdgeResult
+from .core import EdgeResult, _trig
 
 # a beam's return relative to a reference line's extension
 _UNKNOWN, _WALL, _SHORT, _THROUGH = 0, 1, 2, 3
@@ -321,28 +321,27 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     )
     gaps = np.empty((2 * len(regions) + 1, GAP_FIELDS))
     ranges = np.ascontiguousarray(result.ranges, dtype=np.float64)
-    cos_a, sin_a = np.cos(result.angles), np.sin(result.angles)
+    cos_a, sin_a = _trig(result.angles)
     ng = gaps_kernel(ranges, cos_a, sin_a, regions, len(regions), prm, gaps)
     min_angle = math.radians(cfg.axis_min_angle_deg)
     found: list[Opening] = []
     ahead = math.radians(cfg.ahead_angle_deg)
     hc, hs = math.cos(result.heading), math.sin(result.heading)
-    for gap in gaps[:ng]:
+    for gap in gaps[:ng].tolist():  # Python floats: the same arithmetic, without numpy's per-scalar cost
         nx, ny, c = gap[G_NX], gap[G_NY], gap[G_C]
         tx, ty = -ny, nx
-        a = np.array([c * nx + gap[G_TA] * tx, c * ny + gap[G_TA] * ty])
-        b = np.array([c * nx + gap[G_TB] * tx, c * ny + gap[G_TB] * ty])
-        centre = 0.5 * (a + b)
-        rng_ = float(np.hypot(*centre))
+        ax, ay = c * nx + gap[G_TA] * tx, c * ny + gap[G_TA] * ty
+        bx, by = c * nx + gap[G_TB] * tx, c * ny + gap[G_TB] * ty
+        cx, cy = 0.5 * (ax + bx), 0.5 * (ay + by)
+        rng_ = float(np.hypot(cx, cy))
         if rng_ > cfg.max_range:
             continue
         k0, k1 = sorted((int(gap[G_K0]), int(gap[G_K1])))
         axis, sigma, wall = _axis_kernel(
-            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, centre[0], centre[1], det.range_max,
-            cfg.axis_min_length, min_angle,
-        )  # fmt: skip
+            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, det.range_max, cfg.axis_min_length, min_angle
+        )
         walls = wall >= 0
-        crossing = (float(centre[0]), float(centre[1]))
+        crossing = (cx, cy)
         if walls:
             crossing = _axis_crossing(regions[wall], axis, nx, ny, c, cfg.branch_width) or crossing
         if walls:  # where the branch leads
@@ -350,23 +349,12 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
             side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT
         else:  # which wall it is a gap in
             across = abs(tx * hc + ty * hs) < math.cos(ahead)
-            side = Side.AHEAD if across else Side.LEFT if -hs * centre[0] + hc * centre[1] > 0 else Side.RIGHT
-        found.append(
-            Opening(
-                float(math.atan2(centre[1], centre[0])),
-                rng_,
-                float(abs(gap[G_TB] - gap[G_TA])),
-                side,
-                axis,
-                sigma,
-                walls,
-                (float(a[0]), float(a[1])),
-                (float(b[0]), float(b[1])),
-                bool(gap[G_BOUNDED]),
-                int(gap[G_NTHROUGH]),
-                crossing,
-            )
-        )
+            side = Side.AHEAD if across else Side.LEFT if -hs * cx + hc * cy > 0 else Side.RIGHT
+        opening = Opening(
+            math.atan2(cy, cx), rng_, abs(gap[G_TB] - gap[G_TA]), side, axis, sigma, walls,
+            (ax, ay), (bx, by), bool(gap[G_BOUNDED]), int(gap[G_NTHROUGH]), crossing,
+        )  # fmt: skip
+        found.append(opening)
     merged: list[Opening] = []
     for o in sorted(found, key=lambda o: -o.support):  # the best-supported of near duplicates stays
         if all(math.dist(o.centre, m.centre) > cfg.merge_distance for m in merged):
