@@ -342,9 +342,8 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
         )
         walls = wall >= 0
         crossing = (cx, cy)
-        if walls:
+        if walls:  # where the branch leads, and its centre line from the wall in view
             crossing = _axis_crossing(regions[wall], axis, nx, ny, c, cfg.branch_width) or crossing
-        if walls:  # where the branch leads
             rel = wrap_angle(axis - result.heading)
             side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT
         else:  # which wall it is a gap in

@@ -11,6 +11,7 @@ from hypothesis.extra.numpy import arrays
 
 import mine_nav_env
 from agents import PIDFollower, PIDGains
+from agents.evaluate import make_controller, run_episode
 from detector import Opening, Side, detect, find_openings
 from mine_nav_env import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT
 from mine_nav_env.observation import BRANCH_PART, branch_axis, branch_features, commanded_opening
@@ -121,17 +122,8 @@ def test_pid_gains_validate() -> None:
 
 def _successes(env_id: str, family: str, seeds: range) -> int:
     env = gym.make(env_id, scenario=family)
-    pid = PIDFollower.for_env(env)
-    wins = 0
-    for seed in seeds:
-        obs, info = env.reset(seed=seed)
-        pid.reset()
-        done = False
-        while not done:
-            obs, _, term, trunc, info = env.step(pid.act(obs))
-            done = term or trunc
-        wins += info["success"]
-    return wins
+    pid = make_controller("pid", env)
+    return sum(run_episode(env, pid, seed)["success"] for seed in seeds)
 
 
 @pytest.mark.slow
