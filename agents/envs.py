@@ -5,8 +5,10 @@ Used by ``agents.ppo`` (PPO) and ``agents.imitation`` (DAgger), so neither impor
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Callable
+from enum import StrEnum
 from typing import Any
 
 import gymnasium as gym
@@ -40,6 +42,31 @@ class OracleLabels(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
+class VecEnvKind(StrEnum):
+    """How training steps its envs."""
+
+    NATIVE = "native"
+    """``MineNavVectorEnv`` (``make_native_vec_env``): the loaders in this process, or split over
+    ``workers`` processes; bare envs only (no per-env wrapper)."""
+    SUBPROCESS = "subprocess"
+    """SB3's ``SubprocVecEnv``: one process per env, each wrapped as ``make_env_fn`` says."""
+    IN_PROCESS = "in_process"
+    """SB3's ``DummyVecEnv``: the wrapped envs in this process, one after another."""
+
+
+def wrap_for_training(
+    env: gym.Env, residual: ResidualConfig | None = None, oracle_look_ahead: float | None = None
+) -> gym.Env:
+    """``env`` with the training wrappers: ``oracle_look_ahead``: the oracle's action in every info
+    (``OracleLabels``); ``residual``: the PID follower's action plus a learned correction
+    (``PIDResidual``)."""
+    if oracle_look_ahead is not None:
+        env = OracleLabels(env, oracle_look_ahead)
+    if residual is not None:
+        env = PIDResidual(env, residual)
+    return env
+
+
 def make_env_fn(
     scenario: Any,
     observation: str,
@@ -49,18 +76,13 @@ def make_env_fn(
     oracle_look_ahead: float | None = None,
     **kwargs: Any,
 ) -> Callable[[], gym.Env]:
-    """A picklable env factory for SB3's vector envs (``residual``: wrapped in ``PIDResidual``;
-    ``oracle_look_ahead``: the oracle's action in every info, ``OracleLabels``)."""
+    """A picklable env factory for SB3's vector envs: ``wrap_for_training`` then ``Monitor``."""
 
     def _init() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
 
         env = gym.make(ENV_ID, scenario=scenario, observation=observation, **kwargs)
-        if oracle_look_ahead is not None:
-            env = OracleLabels(env, oracle_look_ahead)
-        if residual is not None:
-            env = PIDResidual(env, residual)
-        env = Monitor(env, info_keywords=("success", "collision"))
+        env = Monitor(wrap_for_training(env, residual, oracle_look_ahead), info_keywords=("success", "collision"))
         env.reset(seed=seed + rank)
         return env
 
@@ -122,30 +144,55 @@ class SB3VecEnv(VecEnv):
         self.venv.close()
 
     def get_images(self) -> list[np.ndarray]:
-        return [env.render() for env in self.venv.envs]
+        return list(self.venv.call("render"))
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-        return [getattr(self.venv.envs[i], attr_name) for i in self._get_indices(indices)]
+        values = self.venv.get_attr(attr_name)
+        return [values[i] for i in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        values = list(self.venv.get_attr(attr_name))
         for i in self._get_indices(indices):
-            setattr(self.venv.envs[i], attr_name, value)
+            values[i] = value
+        self.venv.set_attr(attr_name, values)
 
     def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
-        return [
-            getattr(self.venv.envs[i], method_name)(*method_args, **method_kwargs) for i in self._get_indices(indices)
-        ]
+        return self.venv.call_envs(list(self._get_indices(indices)), method_name, *method_args, **method_kwargs)
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-        return [isinstance(self.venv.envs[i], wrapper_class) for i in self._get_indices(indices)]
+        from stable_baselines3.common.env_util import is_wrapped
+
+        wrapped = is_wrapped(self.venv.envs[0], wrapper_class)  # every sub-env is wrapped alike
+        return [wrapped for _ in self._get_indices(indices)]
 
 
-def make_native_vec_env(scenario: Any, observation: str, n_envs: int, seed: int, **kwargs: Any) -> Any:
-    """``n_envs`` loaders stepped in this process (``MineNavVectorEnv``) as an SB3 ``VecEnv`` with
-    episode statistics (``VecMonitor``: success and collision too); env i seeded ``seed + i``."""
+def make_native_vec_env(
+    scenario: Any,
+    observation: str,
+    n_envs: int,
+    seed: int,
+    workers: int = 1,
+    residual: ResidualConfig | None = None,
+    oracle_look_ahead: float | None = None,
+    **kwargs: Any,
+) -> Any:
+    """``n_envs`` loaders (``MineNavVectorEnv``, split over ``workers`` processes, this one the
+    first), each through ``wrap_for_training``, as an SB3 ``VecEnv`` with episode statistics
+    (``VecMonitor``: success and collision too); env i seeded ``seed + i``."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    venv = MineNavVectorEnv(n_envs, autoreset_mode="SameStep", scenario=scenario, observation=observation, **kwargs)
+    wrapper = None
+    if residual is not None or oracle_look_ahead is not None:
+        wrapper = functools.partial(wrap_for_training, residual=residual, oracle_look_ahead=oracle_look_ahead)
+    venv = MineNavVectorEnv(
+        n_envs,
+        workers=workers,
+        env_wrapper=wrapper,
+        autoreset_mode="SameStep",
+        scenario=scenario,
+        observation=observation,
+        **kwargs,
+    )
     sb3 = SB3VecEnv(venv)
     sb3.seed(seed)
     return VecMonitor(sb3, info_keywords=("success", "collision"))

@@ -22,7 +22,7 @@ import torch
 from mine_nav_common.options import positive
 from mine_nav_env import EnvConfig
 
-from .envs import make_vec_env
+from .envs import VecEnvKind, make_native_vec_env, make_vec_env
 from .pid import PIDFollower
 from .residual import RESIDUAL_LAYOUT as R
 from .residual import ResidualConfig
@@ -102,7 +102,7 @@ class _OracleResidualTeacher:
         self.scale = scale
 
     def start(self, obs: np.ndarray, venv: Any) -> None:
-        self.oracle = np.stack([i["oracle_action"] for i in venv.reset_infos]).astype(np.float32)
+        self.oracle = np.stack([i["oracle_action"] for i in venv.unwrapped.reset_infos]).astype(np.float32)
 
     def label(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         pid = obs[:, R.pid_action]
@@ -113,7 +113,10 @@ class _OracleResidualTeacher:
         return obs, label, exact
 
     def after_step(self, dones: np.ndarray, infos: Any, venv: Any) -> None:
-        fresh = [venv.reset_infos[i] if done else info for i, (done, info) in enumerate(zip(dones, infos, strict=True))]
+        fresh = [
+            venv.unwrapped.reset_infos[i] if done else info
+            for i, (done, info) in enumerate(zip(dones, infos, strict=True))
+        ]
         self.oracle = np.stack([i["oracle_action"] for i in fresh]).astype(np.float32)
 
 
@@ -193,6 +196,7 @@ def pretrain(
     seed: int,
     progress: bool = True,
     residual: ResidualConfig | None = None,
+    vec_env: VecEnvKind = VecEnvKind.SUBPROCESS,
     **env_kwargs: Any,
 ) -> tuple[list[dict[str, float]], tuple[np.ndarray, np.ndarray]]:
     """DAgger into ``model``'s actor; sets ``vecnorm``'s observation statistics from the data.
@@ -200,19 +204,21 @@ def pretrain(
     The expert is the PID follower, or for a ``residual`` policy the oracle's corrections to
     the PID (``_OracleResidualTeacher``). Returns one record per round (steps so far, beta,
     episodes and success rate of the round's driving, the fit's loss) and the data: raw learner
-    observations and their labels.
+    observations and their labels. ``vec_env``: how its 4 envs are stepped.
     """
     from tqdm.auto import tqdm
 
     rng = np.random.default_rng(seed)
     n_envs = 4
+    look_ahead = None if residual is None else config.oracle_look_ahead
+    venv_args = (scenario, "both" if residual is None else "edges", n_envs, seed + 20_000)
+    if vec_env is VecEnvKind.NATIVE:
+        venv = make_native_vec_env(*venv_args, 1, residual, look_ahead, **env_kwargs)
+    else:
+        venv = make_vec_env(*venv_args, vec_env is VecEnvKind.SUBPROCESS, residual, look_ahead, **env_kwargs)
     if residual is None:
-        venv = make_vec_env(scenario, "both", n_envs, seed + 20_000, True, **env_kwargs)
         teacher: Any = _PIDTeacher(n_envs, observation, env_kwargs)
     else:
-        venv = make_vec_env(
-            scenario, "edges", n_envs, seed + 20_000, True, residual, config.oracle_look_ahead, **env_kwargs
-        )
         teacher = _OracleResidualTeacher(residual.scale)
     policy = model.policy
     xs: list[np.ndarray] = []  # raw, for the regulariser (whose statistics move on during PPO)

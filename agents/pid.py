@@ -200,7 +200,11 @@ class PIDFollower:
     def for_config(
         cls, cfg: Any, gains: PIDGains | None = None, mode: FollowMode | str = FollowMode.CENTRE
     ) -> PIDFollower:
-        """A follower scaled to a ``mine_nav_env.EnvConfig``."""
+        """A follower scaled to a ``mine_nav_env.EnvConfig``; it commands articulation rates."""
+        if cfg.steering != "rate":
+            raise ValueError(
+                f"the PID follower commands articulation rates: needs steering='rate', got {cfg.steering!r}"
+            )
         return cls(
             gains,
             mode,
@@ -503,6 +507,8 @@ class OracleFollower:
 
     def __init__(self, env: Any, gains: PIDGains | None = None, look_ahead: float = 5.0) -> None:
         cfg = env.unwrapped.config
+        if cfg.steering != "rate":
+            raise ValueError(f"the oracle commands articulation rates: needs steering='rate', got {cfg.steering!r}")
         self.env, self.gains, self.look_ahead = env, gains or PIDGains(), look_ahead
         self.max_speed = cfg.vehicle.max_speed
         self.l1, self.l2 = cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint

@@ -24,7 +24,7 @@ from mine_nav_common.options import in_range, positive
 from mine_nav_env import ENV_ID, EnvConfig  # importing mine_nav_env registers the env
 
 from . import imitation
-from .envs import make_vec_env
+from .envs import VecEnvKind, make_native_vec_env, make_vec_env
 from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
 from .pid import PIDFollower, PIDGains
 from .residual import ResidualAgent, ResidualConfig
@@ -318,6 +318,34 @@ def _start_at_zero(model: Any, residual: ResidualConfig) -> CriticWarmup:
     return CriticWarmup(model.policy, residual.critic_warmup_steps)
 
 
+def vec_env_kind(vec_env: VecEnvKind | str | None, wrapped: bool, n_envs: int) -> VecEnvKind:
+    """``train``'s ``vec_env`` as a ``VecEnvKind`` (None: the default for wrapped or bare envs)."""
+    if vec_env is None:
+        if not wrapped:
+            return VecEnvKind.NATIVE
+        return VecEnvKind.SUBPROCESS if n_envs > 1 else VecEnvKind.IN_PROCESS
+    try:
+        return VecEnvKind(vec_env)
+    except ValueError:
+        raise ValueError(f"vec_env: {vec_env!r} is not valid; valid options: {[k.value for k in VecEnvKind]}") from None
+
+
+def _training_envs(
+    scenario: Any,
+    observation: str,
+    n_envs: int,
+    seed: int,
+    kind: VecEnvKind,
+    workers: int,
+    residual: ResidualConfig | None,
+    env_kwargs: dict[str, Any],
+) -> Any:
+    """The training vector env of ``kind``."""
+    if kind is VecEnvKind.NATIVE:
+        return make_native_vec_env(scenario, observation, n_envs, seed, workers, residual, **env_kwargs)
+    return make_vec_env(scenario, observation, n_envs, seed, kind is VecEnvKind.SUBPROCESS, residual, **env_kwargs)
+
+
 def train(
     *,
     observation: str = "edges",
@@ -332,7 +360,8 @@ def train(
     checkpoint_freq: int = 50_000,
     config: PPOConfig | None = None,
     progress_bar: bool = True,
-    subprocess: bool = True,
+    vec_env: VecEnvKind | str | None = None,
+    workers: int = 1,
     pretrain: DaggerConfig | None = None,
     residual: ResidualConfig | None = None,
     on_evaluation: Callable[[list[dict[str, float]], Callable[[Path], Path]], None] | None = None,
@@ -344,6 +373,9 @@ def train(
     curve) for resuming with ``resume=directory``: how a Ray Tune trial reports and checkpoints.
     Resuming from a directory with an ``eval_curve.json`` continues that curve.
 
+    ``vec_env``: how the ``n_envs`` training envs (and DAgger's) are stepped (``VecEnvKind``;
+    ``workers``: the native vector env's processes). Default: native for plain PPO; with
+    ``pretrain`` or ``residual``, subprocesses, the set-up the shipped models were trained in.
     ``pretrain``: first fit the actor by DAgger (``agents.imitation``; not when resuming), then
     let only the critic learn for ``pretrain.critic_warmup_steps``.
     ``residual``: learn a correction to the PID follower (``agents.residual``; edges only). With
@@ -360,8 +392,12 @@ def train(
     torch.set_num_threads(1)
     eval_seed = seed + 10_000  # every evaluation replays the episodes of this seed
     tensorboard_log = str(out_dir / "tb")
-    venv = make_vec_env(scenario, observation, n_envs, seed, subprocess, residual, **cfg.env_kwargs)
-    eval_env = make_vec_env(scenario, observation, 1, eval_seed, False, residual, **cfg.env_kwargs)
+    kind = vec_env_kind(vec_env, pretrain is not None or residual is not None, n_envs)
+    venv = _training_envs(scenario, observation, n_envs, seed, kind, workers, residual, cfg.env_kwargs)
+    if kind is VecEnvKind.NATIVE:  # wrapped as the training env is, for VecNormalize's statistics to sync
+        eval_env = make_native_vec_env(scenario, observation, 1, eval_seed, 1, residual, **cfg.env_kwargs)
+    else:
+        eval_env = make_vec_env(scenario, observation, 1, eval_seed, False, residual, **cfg.env_kwargs)
     if resume is not None:
         model, venv = _resume_model(resume, venv, tensorboard_log)
     else:
@@ -370,7 +406,7 @@ def train(
     regulariser = warmup = None
     if pretrain is not None and resume is None:
         history, data = imitation.pretrain(
-            model, venv, scenario, observation, pretrain, seed, progress_bar, residual, **cfg.env_kwargs
+            model, venv, scenario, observation, pretrain, seed, progress_bar, residual, kind, **cfg.env_kwargs
         )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
         regulariser = ImitationRegulariser(model, venv, data, pretrain, seed)
@@ -383,6 +419,8 @@ def train(
         "scenario": scenario,
         "seed": seed,
         "n_envs": n_envs,
+        "vec_env": kind.value,
+        "workers": workers if kind is VecEnvKind.NATIVE else None,
         "ppo": asdict(cfg),
         "pretrain": asdict(pretrain) if pretrain is not None and resume is None else None,
         "residual": asdict(residual) if residual is not None else None,

@@ -3,8 +3,9 @@
 The reference: stable-baselines3 PPO with the project's hyperparameters (``agents.ppo.PPOConfig``)
 on Pendulum-v1 in 4 ``SubprocVecEnv`` workers, with ``VecNormalize``. MineNav (edges and scan)
 runs the same PPO in 4 ``SubprocVecEnv`` workers (the old set-up) and with the native vector env
-(``agents.envs.make_native_vec_env``: N loaders in the learner's process), n_steps 128 x 16 envs,
-batch 256, 5 epochs. Targets (issue 13): native PPO on MineNav edges and on scan >= 3x Pendulum.
+(``agents.envs.make_native_vec_env``: 16 loaders in the learner's process, or split 8 / 8 between
+it and one worker process), n_steps 128 x 16 envs, batch 256, 5 epochs. Targets (issue 13):
+native PPO on MineNav edges and on scan >= 3x Pendulum.
 
     python benchmarks/bench_train.py [--steps 40960]
 """
@@ -35,15 +36,15 @@ def _scan() -> gym.Env:
     return gym.make(ENV_ID, scenario="mixed", observation="scan")
 
 
-def steps_per_second(factory, steps: int, native: str | None = None, n_envs: int = 16) -> float:
+def steps_per_second(factory, steps: int, native: str | None = None, n_envs: int = 16, workers: int = 1) -> float:
     """PPO's steps/s: ``factory`` in 4 SubprocVecEnv workers, or ``native`` (an observation mode)
-    with ``n_envs`` loaders in this process (n_steps 128, batch 256, 5 epochs)."""
+    with ``n_envs`` loaders over ``workers`` processes (n_steps 128, batch 256, 5 epochs)."""
     if native is None:
         cfg = PPOConfig()
         venv = VecNormalize(SubprocVecEnv([factory] * 4, start_method="fork"))
     else:
         cfg = PPOConfig(n_steps=128, batch_size=256, n_epochs=5)
-        venv = VecNormalize(make_native_vec_env("mixed", native, n_envs, seed=0))
+        venv = VecNormalize(make_native_vec_env("mixed", native, n_envs, seed=0, workers=workers))
     model = make_model(venv, cfg, seed=0)
     model.learn(4 * cfg.n_steps)  # warm-up: worker start, numba caches
     t = time.perf_counter()
@@ -65,10 +66,12 @@ def main() -> None:
         mine = steps_per_second(factory, args.steps)
         print(f"{ENV_ID} {name:5s}, 4 SubprocVecEnv workers    {mine:8.0f} steps/s   = {mine / pend:.2f}x")
     for name in ("edges", "scan"):
-        mine = steps_per_second(None, args.steps, native=name)
-        print(
-            f"{ENV_ID} {name:5s}, native, 16 loaders       {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
-        )
+        for workers in (1, 2):
+            mine = steps_per_second(None, args.steps, native=name, workers=workers)
+            print(
+                f"{ENV_ID} {name:5s}, native, 16 loaders, {workers} process{'es' if workers > 1 else '  '}"
+                f" {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
+            )
 
 
 if __name__ == "__main__":

@@ -7,7 +7,17 @@ this process). The versions are described in ``MineNavEnv``'s docstring.
 
 from gymnasium.envs.registration import register, registry
 
-from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, RewardConfig, StartNoise, TaskConfig, env_id
+from .config import (
+    LATEST_VERSION,
+    VERSIONS,
+    EnvConfig,
+    ObservationMode,
+    RewardConfig,
+    StartNoise,
+    Steering,
+    TaskConfig,
+    env_id,
+)
 from .env import MineNavEnv
 from .observation import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT, edge_layout
 from .sim.dxf import PlanConfig, PlanError, read_plan
@@ -68,6 +78,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "StartNoise",
+    "Steering",
     "TaskConfig",
     "VehicleConfig",
     "edge_layout",

@@ -28,6 +28,16 @@ class StartNoise(StrEnum):
     every wall (or to the exact start, which scenario validation keeps clear of contact)."""
 
 
+class Steering(StrEnum):
+    """What action 0 commands."""
+
+    RATE = "rate"
+    """The articulation rate, times ``vehicle.max_articulation_rate_deg`` (the default)."""
+    ANGLE = "angle"
+    """The articulation angle, times ``vehicle.max_articulation_deg``: the joint turns towards it
+    at the rate that reaches it within the control period, up to the rate limit."""
+
+
 class ObservationMode(StrEnum):
     """What the agent observes."""
 
@@ -103,6 +113,8 @@ class EnvConfig:
     """Decimate the 'scan' observation to this many beams (min over each group); None: all."""
     branch: bool = True
     """The 'edges' observation carries the commanded branch (``BRANCH_LAYOUT``, since v2)."""
+    steering: Steering = Steering.RATE
+    """What action 0 commands: 'rate' (the articulation rate) or 'angle' (the articulation angle)."""
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     lidar: LidarConfig = field(default_factory=LidarConfig)
@@ -117,6 +129,7 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "observation", enum_value(ObservationMode, self.observation, "observation"))
+        object.__setattr__(self, "steering", enum_value(Steering, self.steering, "steering"))
         if not isinstance(self.branch, bool):
             raise ValueError(f"branch must be True or False, got {self.branch!r}")
         if self.scan_beams is not None:

@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 from detector import find_openings
 
-from .config import EnvConfig, ObservationMode, StartNoise, check_version, default_time_limit, env_id
+from .config import EnvConfig, ObservationMode, StartNoise, Steering, check_version, default_time_limit, env_id
 from .observation import (
     BRANCH_PART,
     DETECTOR_PART,
@@ -82,6 +82,11 @@ class MineNavEnv(gym.Env):
     0   articulation-rate command -1  1   times ``vehicle.max_articulation_rate_deg`` (15 deg/s), left +
     1   speed command             -1  1   linear to [0, ``vehicle.max_speed``] (0-4 m/s); -1 brakes to a stop
     === ========================= === === ==============================================================
+
+    With ``steering='angle'`` action 0 is the articulation angle instead, times
+    ``vehicle.max_articulation_deg`` (42 deg): each control period the joint turns towards it at the
+    rate that gets there, within the same rate limit (the ``effort`` term squares that rate / the
+    limit). The PID follower and the oracle command rates and refuse it.
 
     A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
     finite values outside [-1, 1] are clipped.
@@ -151,7 +156,7 @@ class MineNavEnv(gym.Env):
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
     (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``openings``, ``roadway``,
     ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``;
-    ``branch``); unknown names raise with the valid ones listed. ``version=`` (set by the
+    ``branch``; ``steering``); unknown names raise with the valid ones listed. ``version=`` (set by the
     registered ID; default the newest): the env version whose defaults fill the fields not given
     (``mine_nav_env.config.VERSIONS``).
     ``reset(options={"scenario": ...})`` forces the next scenario.
@@ -163,6 +168,8 @@ class MineNavEnv(gym.Env):
 
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
+      Later, without a version change (the default behaviour is unchanged): the ``steering``
+      option.
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the
       joint began off the start and the bodies apart); starts within the footprint's clearance
@@ -218,6 +225,7 @@ class MineNavEnv(gym.Env):
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
         self._max_articulation = cfg.vehicle.max_articulation
+        self._angle_steering = cfg.steering is Steering.ANGLE
         self._n_edges = edge_layout(cfg).size
         edges = spaces.Box(-1.0, 1.0, (self._n_edges,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
@@ -284,7 +292,7 @@ class MineNavEnv(gym.Env):
             raise RuntimeError(f"{self._id}: call reset() before step()")
         steer, speed = self._check_action(action)
         s_before = self._s
-        self._simulate(steer, speed)
+        steer = self._simulate(steer, speed)
         sensed = self._sense()
         obs = self._observe(sensed)
         outcome = self._outcome(sensed)
@@ -316,10 +324,16 @@ class MineNavEnv(gym.Env):
             raise ValueError(f"{self._id}: action must be finite, got {a.tolist()}")
         return float(np.clip(a[0], -1.0, 1.0)), float(np.clip(a[1], -1.0, 1.0))
 
-    def _simulate(self, steer: float, speed: float) -> None:
-        """Physics: one control period with the articulation-rate and speed commands held."""
+    def _simulate(self, steer: float, speed: float) -> float:
+        """Physics: one control period with the articulation-rate and speed commands held. Returns
+        the rate command / the rate limit (``steer`` itself, unless ``steering`` is 'angle')."""
+        if self._angle_steering:
+            _, _, heading, rear_heading = self._world.pose
+            needed = (steer * self._max_articulation - (heading - rear_heading)) / (self._dt * self._max_rate)
+            steer = clamp(needed, -1.0, 1.0)
         self._world.step(steer * self._max_rate, (speed + 1.0) * 0.5 * self._max_speed)
         self._time += self._dt
+        return steer
 
     def _sense(self) -> Sensed:
         """The lidar scan and the ground truth at the new pose; the progress moves on."""

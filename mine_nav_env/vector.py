@@ -1,8 +1,11 @@
-"""``MineNavVectorEnv``: N loaders stepped in one process, as ``gymnasium.make_vec("MineNav-v1", num_envs=N)``.
+"""``MineNavVectorEnv``: N loaders in one or more processes, as ``gymnasium.make_vec(ENV_ID, num_envs=N)``.
 
 Each sub-env is a ``MineNavEnv`` with its own generator; the vector env checks all actions first
-(a bad one raises ``ValueError`` naming its env index, before any env moves), then steps them in
-turn and writes observations, rewards and flags into preallocated arrays.
+(a bad one raises ``ValueError`` naming its env index, before any env moves), then steps them and
+writes observations, rewards and flags into preallocated arrays. With ``workers=W`` the envs are
+split into W contiguous blocks: the first is stepped in this process, each other one in a worker
+process of its own, all at the same time (a pipe carries one message per block and step, not one
+per env as ``SubprocVecEnv``'s do). Results do not depend on ``workers``.
 
 Autoreset follows Gymnasium's ``AutoresetMode`` (``metadata["autoreset_mode"]``):
 
@@ -19,7 +22,10 @@ a sub-env's later resets draw from its own generator, as a single env's do.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection
 from typing import Any
 
 import gymnasium as gym
@@ -29,20 +35,151 @@ from gymnasium.vector.utils import batch_space
 
 from .env import MineNavEnv
 
+_Finals = dict[int, tuple[Any, dict[str, Any]]]
+EnvWrapper = Callable[[gym.Env], gym.Env]
+
+
+class _EnvBlock:
+    """A contiguous block of sub-envs and their autoreset flags: what one process steps."""
+
+    def __init__(
+        self, num_envs: int, same_step: bool, render_mode: str | None, wrapper: EnvWrapper | None, options: dict
+    ) -> None:
+        self.envs: list[gym.Env] = [MineNavEnv(render_mode=render_mode, **options) for _ in range(num_envs)]
+        if wrapper is not None:
+            self.envs = [wrapper(env) for env in self.envs]
+        self.same_step = same_step
+        self.autoreset = np.zeros(num_envs, dtype=np.bool_)
+
+    def reset(self, seeds: list[int | None], options: list[dict[str, Any] | None]) -> tuple[list[Any], list[dict]]:
+        results = [env.reset(seed=s, options=o) for env, s, o in zip(self.envs, seeds, options, strict=True)]
+        self.autoreset[:] = False
+        return [r[0] for r in results], [r[1] for r in results]
+
+    def advance(self, actions: np.ndarray) -> tuple[list[Any], np.ndarray, np.ndarray, np.ndarray, list[dict], _Finals]:
+        """Step (or, after an ended episode in NextStep mode, reset) every env of the block: the
+        new observations, rewards, flags, the infos that go with the observations, and for each
+        env whose episode ended and was reset within this step (SameStep) the ended episode's
+        last observation and info."""
+        n = len(self.envs)
+        obs_list: list[Any] = []
+        rewards = np.zeros(n, dtype=np.float64)
+        terminations = np.zeros(n, dtype=np.bool_)
+        truncations = np.zeros(n, dtype=np.bool_)
+        infos: list[dict[str, Any]] = []
+        finals: _Finals = {}
+        for i, env in enumerate(self.envs):
+            if self.autoreset[i]:  # NEXT_STEP only: the episode ended on the last step
+                obs, info = env.reset()
+            else:
+                obs, rewards[i], terminations[i], truncations[i], info = env.step(actions[i].astype(np.float32))
+                if self.same_step and (terminations[i] or truncations[i]):
+                    finals[i] = (obs, info)
+                    obs, info = env.reset()
+            obs_list.append(obs)
+            infos.append(info)
+        if not self.same_step:
+            self.autoreset = terminations | truncations
+        return obs_list, rewards, terminations, truncations, infos, finals
+
+    def call(self, name: str, args: tuple, kwargs: dict[str, Any], chosen: Sequence[bool]) -> list[Any]:
+        values = [env.get_wrapper_attr(name) if c else None for env, c in zip(self.envs, chosen, strict=True)]
+        return [v(*args, **kwargs) if c and callable(v) else v for v, c in zip(values, chosen, strict=True)]
+
+    def set_attr(self, name: str, values: list[Any]) -> None:
+        for env, value in zip(self.envs, values, strict=True):
+            env.set_wrapper_attr(name, value)
+
+
+class _LocalBlock:
+    """A block in this process behind the same send/recv interface as a worker's: the command runs
+    at ``recv``, so it overlaps with the workers' commands sent before."""
+
+    def __init__(self, block: _EnvBlock) -> None:
+        self.block = block
+        self._pending: tuple[str, tuple] | None = None
+
+    def send(self, command: str, *args: Any) -> None:
+        self._pending = (command, args)
+
+    def recv(self) -> Any:
+        command, args = self._pending
+        self._pending = None
+        return getattr(self.block, command)(*args)
+
+    def close(self) -> None:
+        for env in self.block.envs:
+            env.close()
+
+
+def _serve(conn: Connection, *block_args: Any) -> None:
+    """A worker process: runs its block's commands until told to close."""
+    block = _EnvBlock(*block_args)
+    while True:
+        command, args = conn.recv()
+        if command == "close":
+            for env in block.envs:
+                env.close()
+            conn.close()
+            return
+        try:
+            conn.send((True, getattr(block, command)(*args)))
+        except Exception as error:  # handed to the parent, which raises it
+            conn.send((False, error))
+
+
+class _WorkerBlock:
+    """A block in a worker process (``_serve``), commanded over a pipe."""
+
+    def __init__(self, *block_args: Any) -> None:
+        context = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
+        self._conn, child = context.Pipe()
+        self._process = context.Process(target=_serve, args=(child, *block_args), daemon=True)
+        self._process.start()
+        child.close()
+
+    def send(self, command: str, *args: Any) -> None:
+        self._conn.send((command, args))
+
+    def recv(self) -> Any:
+        ok, result = self._conn.recv()
+        if not ok:
+            raise result
+        return result
+
+    def close(self) -> None:
+        try:
+            self._conn.send(("close", ()))
+        except (BrokenPipeError, OSError):
+            pass
+        self._process.join(timeout=5)
+        if self._process.is_alive():
+            self._process.terminate()
+        self._conn.close()
+
 
 class MineNavVectorEnv(VectorEnv):
-    """``num_envs`` copies of ``MineNavEnv`` (same options, see its docstring), stepped in this process."""
+    """``num_envs`` copies of ``MineNavEnv`` (same options, see its docstring), stepped in this
+    process, or with ``workers`` > 1 split over this process and ``workers`` - 1 worker processes.
+    ``env_wrapper(env)``, if given, wraps each sub-env (as ``make_vec``'s ``wrappers`` do for
+    ``SyncVectorEnv``, which it refuses for a vector entry point: construct the class directly).
+    ``envs`` are the sub-envs in this process (all of them with one worker); ``call``,
+    ``get_attr`` and ``set_attr`` reach every sub-env, as ``SyncVectorEnv``'s do."""
 
     def __init__(
         self,
         num_envs: int,
         *,
+        workers: int = 1,
+        env_wrapper: EnvWrapper | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
         **options: Any,
     ) -> None:
         if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if not isinstance(workers, int) or isinstance(workers, bool) or not 1 <= workers <= num_envs:
+            raise ValueError(f"workers must be an integer in [1, num_envs={num_envs}], got {workers!r}")
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
@@ -51,9 +188,16 @@ class MineNavVectorEnv(VectorEnv):
         if mode is AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode: 'Disabled' is not supported; valid options: ['NextStep', 'SameStep']")
         options.pop("max_episode_steps", None)  # the env truncates by its own time limit
-        self.envs = [MineNavEnv(render_mode=render_mode, **options) for _ in range(num_envs)]
+        same_step = mode is AutoresetMode.SAME_STEP
+        sizes = [len(b) for b in np.array_split(np.arange(num_envs), workers)]
+        local = _EnvBlock(sizes[0], same_step, render_mode, env_wrapper, options)  # first: bad options raise here
+        self.envs = local.envs
+        self._blocks: list[_LocalBlock | _WorkerBlock] = [_LocalBlock(local)]
+        self._blocks += [_WorkerBlock(n, same_step, render_mode, env_wrapper, options) for n in sizes[1:]]
+        self._slices = [slice(a, a + n) for a, n in zip(np.cumsum([0, *sizes[:-1]]).tolist(), sizes, strict=True)]
         first = self.envs[0]
         self.num_envs = num_envs
+        self.workers = workers
         self.render_mode = render_mode
         self.metadata = {**first.metadata, "autoreset_mode": mode}
         self.single_observation_space = first.observation_space
@@ -65,12 +209,11 @@ class MineNavVectorEnv(VectorEnv):
         self._rewards = np.zeros(num_envs, dtype=np.float64)
         self._terminations = np.zeros(num_envs, dtype=np.bool_)
         self._truncations = np.zeros(num_envs, dtype=np.bool_)
-        self._autoreset = np.zeros(num_envs, dtype=np.bool_)
 
     @property
     def config(self) -> Any:
         """The sub-envs' ``EnvConfig`` (they share one)."""
-        return self.envs[0].config
+        return self.envs[0].unwrapped.config
 
     def _empty_obs(self) -> Any:
         if self._dict_obs:
@@ -80,17 +223,33 @@ class MineNavVectorEnv(VectorEnv):
         s = self.single_observation_space
         return np.zeros((self.num_envs, *s.shape), dtype=s.dtype)
 
-    def _write_obs(self, i: int, obs: Any) -> None:
+    def _write_obs(self, where: slice, obs: list[Any]) -> None:
         if self._dict_obs:
-            for k, v in obs.items():
-                self._observations[k][i] = v
+            for k, v in self._observations.items():
+                v[where] = [o[k] for o in obs]
         else:
-            self._observations[i] = obs
+            self._observations[where] = obs
 
     def _copy_obs(self) -> Any:
         if self._dict_obs:
             return {k: v.copy() for k, v in self._observations.items()}
         return self._observations.copy()
+
+    def _run(self, command: str, *per_block: list[Any], shared: tuple = ()) -> list[Any]:
+        """Run ``command`` on every block at once with ``shared``, then its slice of each
+        ``per_block`` sequence. Every block answers before an error of one is raised (the pipes stay
+        in step)."""
+        for block, where in zip(self._blocks, self._slices, strict=True):
+            block.send(command, *shared, *[p[where] for p in per_block])
+        results, error = [], None
+        for block in self._blocks:
+            try:
+                results.append(block.recv())
+            except Exception as e:
+                error = error or e
+        if error is not None:
+            raise error
+        return results
 
     def reset(
         self,
@@ -119,12 +278,10 @@ class MineNavVectorEnv(VectorEnv):
         per_env = list(options) if isinstance(options, (list, tuple)) else [options] * self.num_envs
         if len(per_env) != self.num_envs:
             raise ValueError(f"options: expected {self.num_envs} mappings, got {len(per_env)}")
-        infos = []
-        for i, (env, s, o) in enumerate(zip(self.envs, seeds, per_env, strict=True)):
-            obs, info = env.reset(seed=s, options=o)
-            self._write_obs(i, obs)
-            infos.append(info)
-        self._autoreset[:] = False
+        infos: list[dict[str, Any]] = []
+        for where, (obs, block_infos) in zip(self._slices, self._run("reset", seeds, per_env), strict=True):
+            self._write_obs(where, obs)
+            infos += block_infos
         self._terminations[:] = False
         self._truncations[:] = False
         return self._copy_obs(), infos
@@ -148,31 +305,24 @@ class MineNavVectorEnv(VectorEnv):
         infos = self._batch_infos(env_infos)
         for i, (final_obs, final_info) in finals.items():  # as SyncVectorEnv adds them (rare)
             infos = self._add_info(infos, {"final_obs": final_obs, "final_info": final_info}, i)
-        if self.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP:
-            self._autoreset = self._terminations | self._truncations
         return self._copy_obs(), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(), infos
 
-    def _advance(self, actions: Any) -> tuple[list[dict[str, Any]], dict[int, tuple[Any, dict[str, Any]]]]:
-        """Check the actions, then step (or, after an ended episode in NextStep mode, reset) every
-        env, writing observations, rewards and flags. Returns the info that goes with each env's
-        new observation, and for each env whose episode ended and was reset within this step
-        (SameStep) the ended episode's last observation and info."""
+    def _advance(self, actions: Any) -> tuple[list[dict[str, Any]], _Finals]:
+        """Check the actions, then advance every block (``_EnvBlock.advance``), writing
+        observations, rewards and flags. Returns each env's info and the ended episodes' finals."""
         a = self._check_actions(actions)
-        same_step = self.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
         env_infos: list[dict[str, Any]] = []
-        finals: dict[int, tuple[Any, dict[str, Any]]] = {}
-        for i, env in enumerate(self.envs):
-            if self._autoreset[i]:  # NEXT_STEP only: the episode ended on the last step
-                obs, info = env.reset()
-                reward, terminated, truncated = 0.0, False, False
-            else:
-                obs, reward, terminated, truncated, info = env.step(a[i].astype(np.float32))
-                if same_step and (terminated or truncated):
-                    finals[i] = (obs, info)
-                    obs, info = env.reset()
-            self._write_obs(i, obs)
-            self._rewards[i], self._terminations[i], self._truncations[i] = reward, terminated, truncated
-            env_infos.append(info)
+        finals: _Finals = {}
+        for where, result in zip(self._slices, self._run("advance", a), strict=True):
+            obs, rewards, terminations, truncations, infos, block_finals = result
+            self._write_obs(where, obs)
+            self._rewards[where], self._terminations[where], self._truncations[where] = (
+                rewards,
+                terminations,
+                truncations,
+            )
+            env_infos += infos
+            finals.update({where.start + i: f for i, f in block_finals.items()})
         return env_infos, finals
 
     def _batch_infos(self, env_infos: list[dict[str, Any]]) -> dict[str, Any]:
@@ -227,18 +377,42 @@ class MineNavVectorEnv(VectorEnv):
             reset_infos,
         )
 
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call method ``name`` of every sub-env with these arguments (an attribute's value if it is
+        not callable), wherever it runs; a tuple, one result per env."""
+        return tuple(self.call_envs(range(self.num_envs), name, *args, **kwargs))
+
+    def call_envs(self, indices: Sequence[int], name: str, *args: Any, **kwargs: Any) -> list[Any]:
+        """``call`` on the sub-envs ``indices`` only, one result per index."""
+        chosen = np.zeros(self.num_envs, dtype=np.bool_)
+        chosen[list(indices)] = True
+        results = [r for block in self._run("call", chosen.tolist(), shared=(name, args, kwargs)) for r in block]
+        return [results[i] for i in indices]
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Attribute ``name`` of every sub-env."""
+        return self.call(name)
+
+    def set_attr(self, name: str, values: list[Any] | tuple[Any, ...] | Any) -> None:
+        """Set attribute ``name`` of every sub-env: a list or tuple gives one value per env."""
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"set_attr: expected {self.num_envs} values, got {len(values)}")
+        self._run("set_attr", list(values), shared=(name,))
+
     def render(self) -> tuple[Any, ...] | None:
         if self.render_mode is None:
             return None
-        return tuple(env.render() for env in self.envs)
+        return self.call("render")
 
     def close_extras(self, **kwargs: Any) -> None:
-        for env in self.envs:
-            env.close()
+        for block in self._blocks:
+            block.close()
 
     def __repr__(self) -> str:
         mode = self.metadata["autoreset_mode"].value
-        return f"MineNavVectorEnv(num_envs={self.num_envs}, autoreset_mode={mode!r})"
+        return f"MineNavVectorEnv(num_envs={self.num_envs}, workers={self.workers}, autoreset_mode={mode!r})"
 
 
 __all__ = ["MineNavVectorEnv"]

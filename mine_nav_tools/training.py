@@ -37,7 +37,8 @@ def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Pat
         "scenario": args.scenarios.split(",") if "," in args.scenarios else args.scenarios,
         "total_timesteps": args.timesteps,
         "n_envs": args.n_envs,
-        "subprocess": args.n_envs > 1,  # one env needs no worker process
+        "vec_env": args.vec_env,
+        "workers": args.workers,
         "seed": seed,
         "out_dir": out,
         "resume": args.resume,
@@ -164,6 +165,14 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
     ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
     ap.add_argument("--n-envs", type=int, default=4)
+    ap.add_argument(
+        "--vec-env",
+        choices=["native", "subprocess", "in_process"],
+        help="how the training envs are stepped: native (MineNavVectorEnv: the loaders in --workers processes; "
+        "the default for --policy scratch), subprocess (SB3's SubprocVecEnv, a process per env; the default with "
+        "DAgger or the residual, as the shipped models were trained) or in_process (SB3's DummyVecEnv)",
+    )
+    ap.add_argument("--workers", type=int, default=1, help="native: processes the loaders are split over")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--seeds", default="0,1,2", help="compare mode: seeds per observation")
     ap.add_argument("--out", default="runs")
@@ -195,8 +204,13 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     for prefix, cls in configs.items():
         add_config_arguments(ap, cls, prefix)
     args = ap.parse_args(argv)
-    if args.timesteps < 1 or args.n_envs < 1:
-        ap.error("--timesteps and --n-envs must be >= 1")
+    if args.timesteps < 1 or args.n_envs < 1 or not 1 <= args.workers <= args.n_envs:
+        ap.error("--timesteps and --n-envs must be >= 1, --workers in [1, --n-envs]")
+    if (
+        args.vec_env == "native"
+        and (args.policy or ("residual" if args.observation == "edges" else "dagger")) != "scratch"
+    ):
+        ap.error("--vec-env native steps bare envs: it needs --policy scratch (DAgger and the residual wrap each env)")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}
     for prefix, cls in configs.items():
         try:

@@ -88,7 +88,7 @@ def trained(tmp_path_factory) -> Path:
         checkpoint_freq=1024,
         config=cfg,
         progress_bar=False,
-        subprocess=False,
+        vec_env="in_process",
     )
     return out
 
@@ -134,7 +134,7 @@ def test_resume_continues_the_step_count(trained: Path) -> None:
         eval_freq=10_000,
         config=PPOConfig(n_steps=256, batch_size=64),
         progress_bar=False,
-        subprocess=False,
+        vec_env="in_process",
     )
     meta = json.loads((final / "meta.json").read_text())
     assert meta["steps"] >= steps_before + 1024
@@ -328,7 +328,7 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
         eval_episodes=2,
         config=PPOConfig(n_steps=128, batch_size=64),
         progress_bar=False,
-        subprocess=False,
+        vec_env="in_process",
         residual=ResidualConfig(critic_warmup_steps=10_000),
     )
     curve = json.loads((tmp_path / "run" / "eval_curve.json").read_text())

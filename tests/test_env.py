@@ -350,3 +350,32 @@ def test_v1_places_the_joint_exactly_at_a_turned_start_and_v0_kept_its_offset(tm
         poses[env_id] = env.reset(seed=0)[1]["pose"]
     np.testing.assert_allclose(poses["MineNav-v1"], (0.0, 0.0, math.pi / 2), atol=1e-12)
     assert math.dist(poses["MineNav-v0"][:2], (0.0, 0.0)) > 1.0
+
+
+def test_angle_steering_holds_the_commanded_articulation_within_the_rate_limit() -> None:
+    import math
+
+    rate_env = MineNavEnv(scenario="straight")
+    angle_env = MineNavEnv(scenario="straight", steering="angle")
+    rate_env.reset(seed=0)
+    angle_env.reset(seed=0)
+    limit = math.radians(angle_env.config.vehicle.max_articulation_rate_deg) * angle_env.config.physics.dt
+    target = 0.5 * angle_env.config.vehicle.max_articulation
+    last = 0.0
+    for k in range(30):
+        a = angle_env.step(np.float32([0.5, -0.5]))[4]
+        r = rate_env.step(np.float32([1.0, -0.5]))[4]
+        if k < 10:  # far from the target: full rate, as the rate env at full command, bitwise
+            assert a["articulation"] == r["articulation"] and a["reward_terms"]["effort"] == 1.0
+        assert abs(a["articulation"] - last) <= limit * 1.05  # within the rate limit (joint compliance)
+        last = a["articulation"]
+    assert abs(last - target) < math.radians(0.2)
+    assert angle_env.step(np.float32([0.5, -0.5]))[4]["reward_terms"]["effort"] < 1e-3  # held: no effort
+    with pytest.raises(ValueError, match=r"steering.*valid options: \['rate', 'angle'\]"):
+        MineNavEnv(steering="wheel")
+    from agents.pid import OracleFollower, PIDFollower
+
+    with pytest.raises(ValueError, match="needs steering='rate'"):
+        PIDFollower.for_env(angle_env)
+    with pytest.raises(ValueError, match="needs steering='rate'"):
+        OracleFollower.for_env(angle_env)

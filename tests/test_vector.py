@@ -40,9 +40,9 @@ def _same(a: object, b: object) -> bool:
     return data_equivalence(x, y, exact=True)
 
 
-@pytest.mark.parametrize("observation", ["edges", "both"])
-def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str) -> None:
-    venv = gym.make_vec(ENV_ID, num_envs=N, scenario="mixed", observation=observation)
+@pytest.mark.parametrize(("observation", "workers"), [("edges", 1), ("both", 1), ("edges", 2)])
+def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str, workers: int) -> None:
+    venv = gym.make_vec(ENV_ID, num_envs=N, scenario="mixed", observation=observation, workers=workers)
     assert isinstance(venv, MineNavVectorEnv) and venv.metadata["autoreset_mode"].value == "NextStep"
     singles = [MineNavEnv(scenario="mixed", observation=observation) for _ in range(N)]
     obs, infos = venv.reset(seed=11)
@@ -69,10 +69,12 @@ def test_next_step_autoreset_equals_single_envs_env_by_env(observation: str) -> 
             assert _same(_env_info(infos, i), info)
             ended[i] = te or tr
     assert episodes >= N, "several episodes ended and were reset"
+    venv.close()
 
 
-def test_same_step_autoreset_gives_the_last_observation_and_info() -> None:
-    venv = MineNavVectorEnv(N, autoreset_mode="SameStep", scenario="straight")
+@pytest.mark.parametrize("workers", [1, 3])
+def test_same_step_autoreset_gives_the_last_observation_and_info(workers: int) -> None:
+    venv = MineNavVectorEnv(N, workers=workers, autoreset_mode="SameStep", scenario="straight")
     singles = [MineNavEnv(scenario="straight") for _ in range(N)]
     venv.reset(seed=5)
     for i, env in enumerate(singles):
@@ -91,6 +93,7 @@ def test_same_step_autoreset_gives_the_last_observation_and_info() -> None:
                 o, _ = env.reset()
             np.testing.assert_array_equal(obs[i], o)
     assert finished >= N
+    venv.close()
 
 
 def test_a_bad_action_names_its_env_and_moves_nothing() -> None:
@@ -107,11 +110,35 @@ def test_a_bad_action_names_its_env_and_moves_nothing() -> None:
     assert [(env._world.pose, env.np_random.bit_generator.state) for env in venv.envs] == before
 
 
+def test_workers_reach_every_env_and_hand_back_their_errors() -> None:
+    venv = MineNavVectorEnv(4, workers=2, scenario="straight")
+    reference = MineNavVectorEnv(4, scenario="straight")
+    assert len(venv.envs) == 2  # the first block; the other two live in the worker
+    assert data_equivalence(venv.reset(seed=0)[0], reference.reset(seed=0)[0], exact=True)
+    venv.set_attr("tag", [10, 11, 12, 13])
+    assert venv.get_attr("tag") == (10, 11, 12, 13) and venv.call_envs([3, 0], "get_wrapper_attr", "tag") == [13, 10]
+    assert venv.get_attr("observation_space")[3] == venv.single_observation_space
+    bad = np.full((4, 2), 0.5, np.float32)
+    bad[3, 1] = np.inf
+    with pytest.raises(ValueError, match="action of env 3 must be finite"):
+        venv.step(bad)
+    with pytest.raises(ValueError, match="neither a family"):  # raised in the worker, handed back
+        venv.reset(seed=0, options=[None, None, None, {"scenario": "nowhere"}])
+    venv.reset(seed=0)
+    actions = np.full((4, 2), 0.5, np.float32)
+    for _ in range(5):  # nothing moved on the bad calls, and the pipes are still in step
+        assert data_equivalence(venv.step(actions)[:4], reference.step(actions)[:4], exact=True)
+    venv.close()
+    assert venv.closed and not any(b._process.is_alive() for b in venv._blocks[1:])
+
+
 def test_options_are_validated_with_the_valid_ones_listed() -> None:
     with pytest.raises(ValueError, match=r"valid options: \['NextStep', 'SameStep'\]"):
         MineNavVectorEnv(2, autoreset_mode="sometimes")
     with pytest.raises(ValueError, match="num_envs must be an integer >= 1"):
         MineNavVectorEnv(0)
+    with pytest.raises(ValueError, match=r"workers must be an integer in \[1, num_envs=2\]"):
+        MineNavVectorEnv(2, workers=3)
     with pytest.raises(ValueError, match="valid options"):
         MineNavVectorEnv(2, wheels=6)
 
@@ -137,14 +164,43 @@ def test_sb3_adapter_keeps_the_vec_env_contract() -> None:
         SB3VecEnv(MineNavVectorEnv(2))
 
 
-def test_ppo_learns_on_the_native_vector_env() -> None:
+def test_ppo_runs_on_the_native_vector_env_split_over_two_processes() -> None:
     from agents.ppo import PPOConfig, make_model
 
-    venv = make_native_vec_env("straight", "edges", 4, seed=0)
+    venv = make_native_vec_env("straight", "edges", 4, seed=0, workers=2)
     model = make_model(venv, PPOConfig(n_steps=64, batch_size=64, n_epochs=1), seed=0)
     model.learn(512)
-    assert model.num_timesteps == 512 and len(model.ep_info_buffer) >= 0
+    assert model.num_timesteps == 512 and len(model.ep_info_buffer) > 0, "episodes ended and were counted"
     venv.close()
+
+
+@pytest.mark.slow
+def test_ppo_on_the_native_vector_env_improves_return_on_straight_for_every_seed() -> None:
+    """Three seeds, 16,384 steps each: the deterministic policy's return on four fixed episodes
+    rose by 79-106 in development (from -10 to -2 before training); the margin asked is 40."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.ppo import PPOConfig, make_model
+
+    def score(model: PPO, venv: VecNormalize, held_out: VecNormalize) -> float:
+        held_out.obs_rms = venv.obs_rms
+        held_out.seed(100)  # the same four episodes before and after
+        return evaluate_policy(model, held_out, n_eval_episodes=4, deterministic=True)[0]
+
+    torch.set_num_threads(1)
+    for seed in range(3):
+        venv = VecNormalize(make_native_vec_env("straight", "edges", 8, seed=seed))
+        held_out = VecNormalize(
+            make_native_vec_env("straight", "edges", 1, seed=100), training=False, norm_reward=False
+        )
+        model = make_model(venv, PPOConfig(n_steps=128, batch_size=256, n_epochs=5, learning_rate=3e-4), seed=seed)
+        before = score(model, venv, held_out)
+        model.learn(16_384)
+        assert score(model, venv, held_out) > before + 40, f"seed {seed}: no clear improvement"
+        venv.close()
 
 
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
@@ -177,3 +233,35 @@ def test_batched_infos_equal_gymnasiums_own_batching(mode: str) -> None:
     for _ in range(90):
         a, b = ours.step(actions)[4], sync.step(actions)[4]
         assert same(a, b)
+
+
+def test_training_options_of_the_vector_env_are_checked(tmp_path) -> None:
+    from agents.ppo import train
+    from mine_nav_tools.training import parse
+
+    with pytest.raises(ValueError, match=r"valid options: \['native', 'subprocess', 'in_process'\]"):
+        train(out_dir=tmp_path, vec_env="threads")
+    with pytest.raises(SystemExit):
+        parse(["--policy", "scratch", "--workers", "5", "--n-envs", "4"])
+    args = parse(["--policy", "scratch", "--n-envs", "8", "--workers", "2"])
+    assert (args.vec_env, args.workers, args.n_envs) == (None, 2, 8)
+
+
+def test_the_native_vector_env_carries_the_training_wrappers() -> None:
+    from agents.envs import make_env_fn
+    from agents.residual import PIDResidual, ResidualConfig
+
+    venv = make_native_vec_env("turn", "edges", 2, seed=4, workers=2, residual=ResidualConfig(), oracle_look_ahead=3.0)
+    single = make_env_fn("turn", "edges", 0, 0, ResidualConfig(), 3.0)()
+    obs = venv.reset()
+    reference, info = single.reset(seed=5)  # env 1, in the worker
+    np.testing.assert_array_equal(obs[1], reference)
+    assert venv.observation_space == single.observation_space
+    assert venv.env_is_wrapped(PIDResidual) == [True, True]
+    assert venv.unwrapped.reset_infos[1]["oracle_action"].tolist() == info["oracle_action"].tolist()
+    action = np.float32([[0.1, 0.0], [0.1, 0.0]])
+    for _ in range(5):
+        obs, *_ = venv.step(action)
+        reference, *_ = single.step(action[1])
+    np.testing.assert_array_equal(obs[1], reference)
+    venv.close()
