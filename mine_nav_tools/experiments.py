@@ -175,7 +175,9 @@ def compare(args: argparse.Namespace, out: Path, seeds: list[int]) -> dict[str, 
     """The edges-vs-scan comparison's trials through Ray; the same run directories as sequentially."""
     tune = require_ray()
     trials = [
-        {"observation": o, "seed": s, "policy": "dagger", "dir": f"{o}-s{s}"} for o in ("edges", "scan") for s in seeds
+        {"observation": o, "seed": s, "policy": args.compare_policy, "dir": f"{o}-s{s}"}
+        for o in ("edges", "scan")
+        for s in seeds
     ]
     t0 = time.time()
     run_trials(args, {"trial": tune.grid_search(trials)}, out, name="compare")

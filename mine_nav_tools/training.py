@@ -8,12 +8,15 @@
     python train.py --policy scratch     # plain PPO from a random start
     python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
     python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
+    python train.py compare --policy scratch --seeds 0,1,2,3,4 --timesteps 3000000   # both from scratch
 
 An ``edges`` policy is by default a correction added to the PID follower's action
 (``--policy residual``, ``agents.residual``): DAgger first fits it to the ground-truth oracle's
 corrections where the PID follows the roadway, then PPO fine-tunes it. A ``scan`` policy (the
 PID cannot read scans) is by default a DAgger clone of the PID fine-tuned by PPO
-(``--policy dagger``); ``compare`` trains both observations that way. Outputs go to ``runs/<name>/``:
+(``--policy dagger``); ``compare`` trains both observations that way (or ``--policy scratch``)
+and reports the interquartile mean over seeds with 95 % bootstrap intervals at every evaluation
+point (``curves.md``, ``learning_curves.png``). Outputs go to ``runs/<name>/``:
 TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``, ``eval_curve.json``
 (``dagger.json`` with DAgger), and ``report.md`` with the comparison table and trajectory plots.
 """
@@ -25,6 +28,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
@@ -93,11 +97,42 @@ def main_job(args: argparse.Namespace) -> None:
     print(f"\nreport: {out / 'report.md'}")
 
 
-def plot_curves(runs: dict[str, list[Path]], path: Path) -> None:
-    """Learning curves (success rate and return against PPO steps), mean and min-max over seeds.
+def _curves(dirs: list[Path]) -> tuple[list[int], dict[str, Any]]:
+    """The evaluation points the runs share, and (seeds, points) arrays of success rate and return."""
+    import numpy as np
 
-    ``runs`` maps an observation to its runs' directories (each with ``eval_curve.json``).
-    """
+    curves = [json.loads((d / "eval_curve.json").read_text()) for d in dirs]
+    n = min(len(c) for c in curves)
+    steps = [int(p["steps"]) for p in curves[0][:n]]
+    return steps, {k: np.array([[p[k] for p in c[:n]] for c in curves]) for k in ("success_rate", "mean_return")}
+
+
+def curve_table(runs: dict[str, list[Path]]) -> str:
+    """Markdown: at every evaluation point, each observation's IQM success rate over seeds with its
+    95 % bootstrap interval, and edges - scan with its interval (significant where it excludes 0)."""
+    from .statistics import iqm_difference, iqm_estimate
+
+    (steps, a), (_, b) = _curves(runs["edges"]), _curves(runs["scan"])
+    n = min(a["success_rate"].shape[1], b["success_rate"].shape[1])
+    rows = [
+        "| steps | edges: IQM success [95 % CI] | scan | edges - scan | significant |",
+        "|---|---|---|---|---|",
+    ]
+    fmt = lambda e: f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"  # noqa: E731
+    for j in range(n):
+        x, y = a["success_rate"][:, j], b["success_rate"][:, j]
+        d = iqm_difference(x, y, seed=j)
+        rows.append(
+            f"| {steps[j]:,} | {fmt(iqm_estimate(x, j))} | {fmt(iqm_estimate(y, j))} | {fmt(d)} | "
+            f"{'yes' if d.significant else 'no'} |"
+        )
+    return "\n".join(rows)
+
+
+def plot_curves(runs: dict[str, list[Path]], path: Path, policy: str = "dagger") -> None:
+    """Learning curves (success rate and return against PPO steps): the interquartile mean over
+    seeds and its 95 % bootstrap confidence band. ``runs`` maps an observation to its runs'
+    directories (each with ``eval_curve.json``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -106,28 +141,30 @@ def plot_curves(runs: dict[str, list[Path]], path: Path) -> None:
 
     from mine_nav_env import ENV_ID
 
+    from .statistics import iqm_estimate
+
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
     for (observation, dirs), colour in zip(runs.items(), ("tab:blue", "tab:orange"), strict=False):
-        curves = [json.loads((d / "eval_curve.json").read_text()) for d in dirs]
-        n = min(len(c) for c in curves)
-        steps = np.array([c["steps"] for c in curves[0][:n]])
+        steps, values = _curves(dirs)
         for ax, key in zip(axs, ("success_rate", "mean_return"), strict=True):
-            y = np.array([[c[key] for c in curve[:n]] for curve in curves])
-            ax.plot(steps, y.mean(0), color=colour, label=f"{observation} (mean of {len(dirs)} seeds)")
-            ax.fill_between(steps, y.min(0), y.max(0), color=colour, alpha=0.2)
+            est = np.array([iqm_estimate(values[key][:, j], j) for j in range(len(steps))])
+            ax.plot(steps, est[:, 0], color=colour, label=f"{observation} (IQM of {len(dirs)} seeds)")
+            ax.fill_between(steps, est[:, 1], est[:, 2], color=colour, alpha=0.2, lw=0)
     axs[0].set_ylabel("evaluation success rate")
     axs[1].set_ylabel("evaluation return")
     for ax in axs:
-        ax.set_xlabel("PPO steps after DAgger (0: the DAgger actor)")
+        ax.set_xlabel("PPO steps after DAgger (0: the DAgger actor)" if policy == "dagger" else "PPO steps")
         ax.legend()
-    fig.suptitle(f"PPO on {ENV_ID} (mixed roadways): edge features vs raw scan")
+    start = "from scratch" if policy == "scratch" else "after DAgger"
+    fig.suptitle(f"PPO {start} on {ENV_ID} (mixed roadways): edge features vs raw scan; bands: 95 % bootstrap CI")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
 
 
 def compare(args: argparse.Namespace) -> None:
-    """Edges vs scan over several seeds: learning curves (mean and spread) and the final table."""
+    """Edges vs scan over several seeds: learning curves (IQM and bootstrap bands), the per-point
+    statistics and the final table."""
     out = Path(args.out) / (args.name or "compare")
     seeds = [int(s) for s in args.seeds.split(",")]
     finals: dict[str, list[Path]] = {"edges": [], "scan": []}
@@ -138,10 +175,16 @@ def compare(args: argparse.Namespace) -> None:
     else:
         for observation in ("edges", "scan"):
             for seed in seeds:
-                finals[observation].append(_train(args, observation, seed, out / f"{observation}-s{seed}", "dagger"))
-    plot_curves({o: [p.parent for p in paths] for o, paths in finals.items()}, out / "learning_curves.png")
+                run = out / f"{observation}-s{seed}"
+                finals[observation].append(_train(args, observation, seed, run, args.compare_policy))
+    dirs = {o: [p.parent for p in paths] for o, paths in finals.items()}
+    plot_curves(dirs, out / "learning_curves.png", args.compare_policy)
+    curves = curve_table(dirs)
+    (out / "curves.md").write_text(curves + "\n")
     controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
-    table = _report(out, controllers, args, "![learning curves](learning_curves.png)\n")
+    extra = f"![learning curves](learning_curves.png)\n\nSuccess on the evaluation episodes, over seeds:\n\n{curves}\n"
+    table = _report(out, controllers, args, extra)
+    print(curves)
     print(table)
     print(f"\nreport: {out / 'report.md'}")
 
@@ -186,7 +229,7 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         choices=["residual", "dagger", "scratch"],
         help="residual (default for edges): PPO fine-tunes a correction to the PID's action, first fitted by "
         "DAgger to the oracle's; dagger (default for scan): PPO fine-tunes a DAgger clone of the PID follower; "
-        "scratch: plain PPO (compare mode always uses dagger)",
+        "scratch: plain PPO. compare mode: dagger (default) or scratch",
     )
     ap.add_argument("--no-progress", action="store_true")
     ray = ap.add_argument_group('Ray Tune (compare, sweep; needs pip install ".[ray]")')
@@ -240,6 +283,9 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         ap.error("--trials must be >= 1")
     if args.cpus_per_trial <= 0:
         ap.error("--cpus-per-trial must be > 0")
+    if args.mode == "compare" and args.policy == "residual":
+        ap.error("compare trains both observations: --policy dagger (default) or scratch; the residual reads edges")
+    args.compare_policy = args.policy or "dagger"
     if args.policy is None:
         args.policy = "residual" if args.observation == "edges" else "dagger"
     if args.mode == "train" and args.policy == "residual" and args.observation != "edges":
