@@ -11,6 +11,7 @@ import pickle
 import zipfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -20,14 +21,24 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
-from mine_nav_common.options import in_range, positive
+from mine_nav_common.options import enum_value, in_range, positive
 from mine_nav_env import ENV_ID, EnvConfig  # importing mine_nav_env registers the env
 
 from . import imitation
+from .encoders import ScanCNN
 from .envs import VecEnvKind, make_native_vec_env, make_vec_env
 from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
 from .pid import PIDFollower, PIDGains
 from .residual import ResidualAgent, ResidualConfig
+
+
+class Encoder(StrEnum):
+    """How the policy reads its observation before the MLP."""
+
+    MLP = "mlp"
+    """Directly: the MLP takes the observation (SB3's ``FlattenExtractor``)."""
+    CNN = "cnn"
+    """A 1-D CNN over the scan first (``agents.encoders.ScanCNN``; ``scan`` observations only)."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +70,8 @@ class PPOConfig:
     """Hidden layer sizes of the actor and of the critic (MLP)."""
     log_std_init: float = -0.5
     """Initial log standard deviation of the Gaussian action noise (action units)."""
+    encoder: Encoder = Encoder.MLP
+    """'mlp', or 'cnn' (a 1-D CNN over the scan, then the MLP; ``scan`` observations only)."""
     normalize_obs: bool = True
     """Normalise observations by running statistics (``VecNormalize``)."""
     normalize_reward: bool = True
@@ -67,6 +80,7 @@ class PPOConfig:
     """Env options for training and evaluation (``MineNav`` keywords, e.g. ``{"reward": {"collision": 50}}``)."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
         positive(self, "learning_rate", "n_steps", "batch_size", "n_epochs", "clip_range", "max_grad_norm")
         positive(self, "ent_coef", "vf_coef", allow_zero=True)
         in_range(self, "gamma", 0.0, 1.0)
@@ -75,7 +89,10 @@ class PPOConfig:
             raise ValueError(f"PPOConfig.net_arch must be positive integers, got {self.net_arch!r}")
 
     def policy_kwargs(self) -> dict[str, Any]:
-        return {"net_arch": list(self.net_arch), "log_std_init": self.log_std_init}
+        kwargs: dict[str, Any] = {"net_arch": list(self.net_arch), "log_std_init": self.log_std_init}
+        if self.encoder is Encoder.CNN:
+            kwargs["features_extractor_class"] = ScanCNN
+        return kwargs
 
 
 class PolicyFileError(ValueError):

@@ -265,3 +265,25 @@ def test_the_native_vector_env_carries_the_training_wrappers() -> None:
         reference, *_ = single.step(action[1])
     np.testing.assert_array_equal(obs[1], reference)
     venv.close()
+
+
+def test_a_cnn_scan_policy_trains_saves_and_drives(tmp_path) -> None:
+    from agents.ppo import PPOConfig, load_policy, train
+
+    cfg = PPOConfig(n_steps=64, batch_size=64, n_epochs=1, encoder="cnn")
+    final = train(
+        observation="scan", scenario="straight", total_timesteps=256, n_envs=2, out_dir=tmp_path,
+        eval_freq=10**9, progress_bar=False, config=cfg,
+    )  # fmt: skip
+    policy = load_policy(final)
+    assert type(policy.model.policy.features_extractor).__name__ == "ScanCNN"
+    env = MineNavEnv(scenario="straight", observation="scan")
+    obs, _ = env.reset(seed=0)
+    driver = policy.driver()
+    driver.reset()
+    action = driver.act(obs)
+    assert action.shape == (2,) and np.isfinite(action).all()
+    with pytest.raises(ValueError, match="at least 32 ranges"):
+        train(observation="edges", total_timesteps=64, n_envs=1, out_dir=tmp_path / "e", config=cfg, progress_bar=False)
+    with pytest.raises(ValueError, match=r"encoder.*valid options: \['mlp', 'cnn'\]"):
+        PPOConfig(encoder="transformer")
