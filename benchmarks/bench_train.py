@@ -4,8 +4,11 @@ The reference: stable-baselines3 PPO with the project's hyperparameters (``agent
 on Pendulum-v1 in 4 ``SubprocVecEnv`` workers, with ``VecNormalize``. MineNav (edges and scan)
 runs the same PPO in 4 ``SubprocVecEnv`` workers (the old set-up) and with the native vector env
 (``agents.envs.make_native_vec_env``: 16 loaders in the learner's process, or split 8 / 8 between
-it and one worker process), n_steps 128 x 16 envs, batch 256, 5 epochs. Targets (issue 13):
-native PPO on MineNav edges and on scan >= 3x Pendulum.
+it and one worker process), n_steps 128 x 16 envs, batch 256, 5 epochs, and with batches of 1024.
+Targets (issue 13): native PPO on MineNav edges and on scan >= 3x Pendulum.
+
+The ceiling: the same PPO on a vector env that costs nothing (constant observations of the same
+shapes, episodes that never end), which is what PPO itself costs per step.
 
     python benchmarks/bench_train.py [--steps 40960]
 """
@@ -16,42 +19,59 @@ import argparse
 import time
 
 import gymnasium as gym
+import numpy as np
 import torch
-from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecNormalize
 
 from agents.envs import make_native_vec_env
 from agents.ppo import PPOConfig, make_model
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 
-def _pendulum() -> gym.Env:
-    return gym.make("Pendulum-v1")
+class FreeVecEnv(VecEnv):
+    """A vector env that costs nothing: constant observations of MineNav's shapes, no episode end."""
+
+    def __init__(self, n_envs: int, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
+        super().__init__(n_envs, observation_space, action_space)
+        self._obs = np.zeros((n_envs, *observation_space.shape), dtype=observation_space.dtype)
+        self._infos = [{} for _ in range(n_envs)]
+
+    def reset(self) -> np.ndarray:
+        return self._obs.copy()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        pass
+
+    def step_wait(self) -> tuple:
+        n = self.num_envs
+        return self._obs.copy(), np.zeros(n, np.float32), np.zeros(n, np.bool_), self._infos
+
+    def close(self) -> None:
+        pass
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        return [None] * len(list(self._get_indices(indices)))
+
+    def set_attr(self, attr_name: str, value, indices=None) -> None:
+        pass
+
+    def env_method(self, method_name: str, *args, indices=None, **kwargs) -> list:
+        return []
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False] * len(list(self._get_indices(indices)))
 
 
-def _minenav() -> gym.Env:
-    return gym.make(ENV_ID, scenario="mixed", observation="edges")
-
-
-def _scan() -> gym.Env:
-    return gym.make(ENV_ID, scenario="mixed", observation="scan")
-
-
-def steps_per_second(factory, steps: int, native: str | None = None, n_envs: int = 16, workers: int = 1) -> float:
-    """PPO's steps/s: ``factory`` in 4 SubprocVecEnv workers, or ``native`` (an observation mode)
-    with ``n_envs`` loaders over ``workers`` processes (n_steps 128, batch 256, 5 epochs)."""
-    if native is None:
-        cfg = PPOConfig()
-        venv = VecNormalize(SubprocVecEnv([factory] * 4, start_method="fork"))
-    else:
-        cfg = PPOConfig(n_steps=128, batch_size=256, n_epochs=5)
-        venv = VecNormalize(make_native_vec_env("mixed", native, n_envs, seed=0, workers=workers))
+def rate(venv: VecEnv, cfg: PPOConfig, steps: int) -> float:
+    """PPO's steps/s on ``venv`` (wrapped in ``VecNormalize``) after a warm-up."""
+    venv = VecNormalize(venv)
     model = make_model(venv, cfg, seed=0)
     model.learn(4 * cfg.n_steps)  # warm-up: worker start, numba caches
     t = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
-    rate = steps / (time.perf_counter() - t)
+    result = steps / (time.perf_counter() - t)
     venv.close()
-    return rate
+    return result
 
 
 def main() -> None:
@@ -59,18 +79,28 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=40_960)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    pend = steps_per_second(_pendulum, args.steps)
+    pend = rate(SubprocVecEnv([lambda: gym.make("Pendulum-v1")] * 4, start_method="fork"), PPOConfig(), args.steps)
     print(f"PPO, {args.steps} steps")
-    print(f"Pendulum-v1, 4 SubprocVecEnv workers         {pend:8.0f} steps/s   (the reference)")
-    for name, factory in (("edges", _minenav), ("scan", _scan)):
-        mine = steps_per_second(factory, args.steps)
-        print(f"{ENV_ID} {name:5s}, 4 SubprocVecEnv workers    {mine:8.0f} steps/s   = {mine / pend:.2f}x")
+    print(f"Pendulum-v1, 4 SubprocVecEnv workers                  {pend:8.0f} steps/s   (the reference)")
     for name in ("edges", "scan"):
-        for workers in (1, 2):
-            mine = steps_per_second(None, args.steps, native=name, workers=workers)
+        factory = lambda name=name: gym.make(ENV_ID, scenario="mixed", observation=name)  # noqa: E731
+        mine = rate(SubprocVecEnv([factory] * 4, start_method="fork"), PPOConfig(), args.steps)
+        print(f"{ENV_ID} {name:5s}, 4 SubprocVecEnv workers             {mine:8.0f} steps/s   = {mine / pend:.2f}x")
+    for batch in (256, 1024):
+        cfg = PPOConfig(n_steps=128, batch_size=batch, n_epochs=5)
+        for name in ("edges", "scan"):
+            for workers in (1, 2):
+                venv = make_native_vec_env("mixed", name, 16, seed=0, workers=workers)
+                mine = rate(venv, cfg, args.steps)
+                print(
+                    f"{ENV_ID} {name:5s}, native, 16 loaders, {workers} proc., batch {batch:4d}"
+                    f" {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
+                )
+            env = gym.make(ENV_ID, observation=name)
+            free = rate(FreeVecEnv(16, env.observation_space, env.action_space), cfg, args.steps)
             print(
-                f"{ENV_ID} {name:5s}, native, 16 loaders, {workers} process{'es' if workers > 1 else '  '}"
-                f" {mine:8.0f} steps/s   = {mine / pend:.2f}x  (target >= 3x)"
+                f"  PPO alone, a free env of {name:5s}' shapes, batch {batch:4d}"
+                f" {free:8.0f} steps/s   = {free / pend:.2f}x  (the ceiling)"
             )
 
 
