@@ -15,7 +15,7 @@ import argparse
 import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +49,8 @@ class Controller:
     observation: str
     reset: Callable[[], None]
     act: Callable[[np.ndarray, dict], np.ndarray]
+    env_options: dict[str, Any] = field(default_factory=dict)
+    """Env options it must drive with (a PPO policy's ``LoadedPolicy.env_options``)."""
 
 
 def make_controller(spec: str, env: gym.Env | None) -> Controller:
@@ -70,7 +72,7 @@ def make_controller(spec: str, env: gym.Env | None) -> Controller:
             else f"ppo:{Path(spec[4:]).name}"
         )
         driver = policy.driver()
-        return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs))
+        return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs), policy.env_options)
     raise ValueError(f"unknown controller {spec!r}; valid: pid, pid-left, pid-right, oracle, ppo:PATH")
 
 
@@ -145,7 +147,8 @@ def evaluate(
             env = None if spec.startswith("ppo:") else gym.make(ENV_ID, scenario=scenario, **env_kwargs)
             ctrl = make_controller(spec, env)
             if env is None:
-                env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation, **env_kwargs)
+                options = {**env_kwargs, **ctrl.env_options}
+                env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation, **options)
             eps = []
             for i in range(episodes):
                 eps.append(run_episode(env, ctrl, seed + i))

@@ -95,6 +95,10 @@ class PPOConfig:
         return kwargs
 
 
+INTERFACE_OPTIONS = ("steering", "branch", "scan_beams")
+"""Env options a policy must be evaluated with as it was trained (``LoadedPolicy.env_options``)."""
+
+
 class PolicyFileError(ValueError):
     """A saved policy is missing or unreadable."""
 
@@ -150,6 +154,13 @@ class LoadedPolicy:
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """The observation as the network saw it in training (``VecNormalize.normalize_obs``)."""
         return obs if self.vecnormalize is None else self.vecnormalize.normalize_obs(obs)
+
+    @property
+    def env_options(self) -> dict[str, Any]:
+        """The env options that make the policy's interface, from its training run's
+        ``env_kwargs`` (``INTERFACE_OPTIONS``: what it observes and what its action means)."""
+        trained = (self.meta.get("ppo") or {}).get("env_kwargs") or {}
+        return {k: v for k, v in trained.items() if k in INTERFACE_OPTIONS}
 
     @property
     def residual(self) -> ResidualConfig | None:

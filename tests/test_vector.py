@@ -287,3 +287,17 @@ def test_a_cnn_scan_policy_trains_saves_and_drives(tmp_path) -> None:
         train(observation="edges", total_timesteps=64, n_envs=1, out_dir=tmp_path / "e", config=cfg, progress_bar=False)
     with pytest.raises(ValueError, match=r"encoder.*valid options: \['mlp', 'cnn'\]"):
         PPOConfig(encoder="transformer")
+
+
+def test_a_policy_is_evaluated_with_the_interface_it_was_trained_on(tmp_path) -> None:
+    from agents.evaluate import evaluate, make_controller
+    from agents.ppo import PPOConfig, load_policy, train
+
+    options = {"steering": "angle", "reward": {"collision": 30.0}}
+    cfg = PPOConfig(n_steps=64, batch_size=64, n_epochs=1, env_kwargs=options)
+    final = train(scenario="straight", total_timesteps=128, n_envs=2, out_dir=tmp_path, eval_freq=10**9,
+                  progress_bar=False, config=cfg)  # fmt: skip
+    assert load_policy(final).env_options == {"steering": "angle"}  # the reward is the evaluation's own
+    assert make_controller(f"ppo:{final}", None).env_options == {"steering": "angle"}
+    results = evaluate([f"ppo:{final}"], ["straight"], 1, 0, progress=False)
+    assert results["straight"]["ppo-edges"]["episodes"] == 1
