@@ -24,6 +24,7 @@ TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``, ``eval_curve.jso
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -31,6 +32,11 @@ from pathlib import Path
 from typing import Any
 
 DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
+SCRATCH_N_ENVS = 16
+SCRATCH_PPO = {"learning_rate": 3e-4, "n_steps": 256, "batch_size": 512, "env_kwargs": {"steering": "angle"}}
+"""``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
+the settings of the from-scratch runs in the README. It drives with ``steering='angle'`` unless
+``--ppo-env-kwargs`` names a ``steering``."""
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
@@ -207,7 +213,9 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
     ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
     ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
-    ap.add_argument("--n-envs", type=int, default=4)
+    ap.add_argument(
+        "--n-envs", type=int, help=f"training envs (default: {SCRATCH_N_ENVS} for --policy scratch, else 4)"
+    )
     ap.add_argument(
         "--vec-env",
         choices=["native", "subprocess", "in_process"],
@@ -247,19 +255,27 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     for prefix, cls in configs.items():
         add_config_arguments(ap, cls, prefix)
     args = ap.parse_args(argv)
+    if args.mode == "compare" and args.policy == "residual":
+        ap.error("compare trains both observations: --policy dagger (default) or scratch; the residual reads edges")
+    args.compare_policy = args.policy or "dagger"
+    if args.policy is None:
+        args.policy = "residual" if args.observation == "edges" else "dagger"
+    scratch = (args.compare_policy if args.mode == "compare" else args.policy) == "scratch"
+    if args.n_envs is None:
+        args.n_envs = SCRATCH_N_ENVS if scratch else 4
     if args.timesteps < 1 or args.n_envs < 1 or not 1 <= args.workers <= args.n_envs:
         ap.error("--timesteps and --n-envs must be >= 1, --workers in [1, --n-envs]")
-    if (
-        args.vec_env == "native"
-        and (args.policy or ("residual" if args.observation == "edges" else "dagger")) != "scratch"
-    ):
-        ap.error("--vec-env native steps bare envs: it needs --policy scratch (DAgger and the residual wrap each env)")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}
+    if scratch:  # plain PPO's own defaults under the file's and the command line's
+        from_file["ppo"] = {**SCRATCH_PPO, **from_file.get("ppo", {})}
     for prefix, cls in configs.items():
         try:
             setattr(args, prefix, config_from_arguments(args, cls, prefix, from_file.get(prefix)))
         except (TypeError, ValueError) as exc:
-            ap.error(f"{args.config}: {exc}" if prefix in from_file else str(exc))
+            ap.error(f"{args.config}: {exc}" if prefix in (from_file if args.config else {}) else str(exc))
+    if scratch and "steering" not in args.ppo.env_kwargs:
+        env_kwargs = {**SCRATCH_PPO["env_kwargs"], **args.ppo.env_kwargs}
+        args.ppo = dataclasses.replace(args.ppo, env_kwargs=env_kwargs)
     if args.mode == "sweep" and not (args.space or args.resume_sweep):
         ap.error("sweep needs --space FILE.yaml (or --resume-sweep DIR)")
     if args.ray or args.address or args.resume_sweep or args.mode == "sweep":
@@ -283,11 +299,6 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         ap.error("--trials must be >= 1")
     if args.cpus_per_trial <= 0:
         ap.error("--cpus-per-trial must be > 0")
-    if args.mode == "compare" and args.policy == "residual":
-        ap.error("compare trains both observations: --policy dagger (default) or scratch; the residual reads edges")
-    args.compare_policy = args.policy or "dagger"
-    if args.policy is None:
-        args.policy = "residual" if args.observation == "edges" else "dagger"
     if args.mode == "train" and args.policy == "residual" and args.observation != "edges":
         ap.error("--policy residual needs --observation edges (the PID follower reads the edge features)")
     return args
