@@ -69,7 +69,13 @@ class PPOConfig:
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layer sizes of the actor and of the critic (MLP)."""
     log_std_init: float = -0.5
-    """Initial log standard deviation of the Gaussian action noise (action units)."""
+    """Initial log standard deviation of the Gaussian action noise (action units; with ``use_sde``,
+    of the noise's weights on the policy's last hidden layer)."""
+    use_sde: bool = False
+    """Generalised state-dependent exploration (Raffin et al. 2021): the action noise is a function
+    of the state, drawn anew every ``sde_sample_freq`` steps, so that it persists for as long."""
+    sde_sample_freq: int = -1
+    """With ``use_sde``: draw the noise's weights every this many steps (-1: once per rollout)."""
     encoder: Encoder = Encoder.MLP
     """'mlp', or 'cnn' (a 1-D CNN over the scan, then the MLP; ``scan`` observations only)."""
     normalize_obs: bool = True
@@ -83,6 +89,8 @@ class PPOConfig:
         object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
         positive(self, "learning_rate", "n_steps", "batch_size", "n_epochs", "clip_range", "max_grad_norm")
         positive(self, "ent_coef", "vf_coef", allow_zero=True)
+        if not isinstance(self.sde_sample_freq, int) or not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
+            raise ValueError(f"PPOConfig.sde_sample_freq must be -1 or an integer >= 1, got {self.sde_sample_freq!r}")
         in_range(self, "gamma", 0.0, 1.0)
         in_range(self, "gae_lambda", 0.0, 1.0)
         if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
@@ -119,6 +127,8 @@ def make_model(venv: Any, config: PPOConfig, seed: int, tensorboard_log: str | N
         ent_coef=c.ent_coef,
         vf_coef=c.vf_coef,
         max_grad_norm=c.max_grad_norm,
+        use_sde=c.use_sde,
+        sde_sample_freq=c.sde_sample_freq,
         policy_kwargs=c.policy_kwargs(),
         seed=seed,
         device="cpu",

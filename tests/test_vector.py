@@ -301,3 +301,15 @@ def test_a_policy_is_evaluated_with_the_interface_it_was_trained_on(tmp_path) ->
     assert make_controller(f"ppo:{final}", None).env_options == {"steering": "angle"}
     results = evaluate([f"ppo:{final}"], ["straight"], 1, 0, progress=False)
     assert results["straight"]["ppo-edges"]["episodes"] == 1
+
+
+def test_state_dependent_exploration_is_wired_and_validated() -> None:
+    from agents.ppo import PPOConfig, make_model
+
+    venv = make_native_vec_env("straight", "edges", 2, seed=0)
+    model = make_model(venv, PPOConfig(n_steps=32, batch_size=32, n_epochs=1, use_sde=True, sde_sample_freq=8), seed=0)
+    assert model.use_sde and model.sde_sample_freq == 8
+    model.learn(64)
+    venv.close()
+    with pytest.raises(ValueError, match="sde_sample_freq must be -1 or an integer >= 1"):
+        PPOConfig(sde_sample_freq=0)
