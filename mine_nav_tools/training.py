@@ -33,6 +33,9 @@ from typing import Any
 
 DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
 SCRATCH_N_ENVS = 16
+SCRATCH_SCENARIOS = "turn,intersection,multi_intersection,mixed"
+"""``--policy scratch`` trains on these families, one drawn per episode: junctions come up far more
+often than in ``mixed`` roadways alone."""
 SCRATCH_PPO = {"learning_rate": 3e-4, "n_steps": 256, "batch_size": 512, "env_kwargs": {"steering": "angle"}}
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
 the settings of the from-scratch runs in the README. It drives with ``steering='angle'`` unless
@@ -211,7 +214,11 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         help="YAML of config fields per concern ({ppo: {...}, dagger: {...}}), e.g. a sweep's best.yaml",
     )
     ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
-    ap.add_argument("--scenarios", default="mixed", help="training scenario family, file, or comma-separated list")
+    ap.add_argument(
+        "--scenarios",
+        help=f"training scenario family, file, or comma-separated list (default: mixed; {SCRATCH_SCENARIOS} for "
+        "--policy scratch)",
+    )
     ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
     ap.add_argument(
         "--n-envs", type=int, help=f"training envs (default: {SCRATCH_N_ENVS} for --policy scratch, else 4)"
@@ -263,6 +270,8 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     scratch = (args.compare_policy if args.mode == "compare" else args.policy) == "scratch"
     if args.n_envs is None:
         args.n_envs = SCRATCH_N_ENVS if scratch else 4
+    if args.scenarios is None:
+        args.scenarios = SCRATCH_SCENARIOS if scratch else "mixed"
     if args.timesteps < 1 or args.n_envs < 1 or not 1 <= args.workers <= args.n_envs:
         ap.error("--timesteps and --n-envs must be >= 1, --workers in [1, --n-envs]")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}
