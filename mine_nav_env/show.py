@@ -100,6 +100,10 @@ def drive(scenario: str | Scenario, spec: str, seed: int, config: EnvConfig, eve
     controller ``spec``, keeping every ``every``-th frame."""
     env = MineNavEnv(scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH))
     ctrl = make_controller(spec, env)
+    if getattr(ctrl, "env_options", None):  # a policy drives with the interface it was trained on
+        env.close()
+        config = dataclasses.replace(config, **ctrl.env_options)
+        env = MineNavEnv(scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH))
     tracker = edge_tracker(config)
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)
