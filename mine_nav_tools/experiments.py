@@ -311,6 +311,7 @@ def sweep(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     (out / "results.md").write_text("\n".join(lines) + "\n")
     best = rows[0][3].config["overrides"]
     chosen = {c: dataclasses.asdict(dataclasses.replace(configs[c], **best.get(c, {}))) for c in space}
+    chosen = json.loads(json.dumps(chosen))  # plain YAML: enum fields by their values, tuples as lists
     (out / "best.yaml").write_text(
         f"# the best of {len(results)} trials ({100 * rows[0][0]:.0f} % success); python train.py --config {out / 'best.yaml'}\n"
         + yaml.safe_dump(chosen, sort_keys=False)
