@@ -47,7 +47,7 @@ class VecEnvKind(StrEnum):
 
     NATIVE = "native"
     """``MineNavVectorEnv`` (``make_native_vec_env``): the loaders in this process, or split over
-    ``workers`` processes; bare envs only (no per-env wrapper)."""
+    ``workers`` processes, each through ``wrap_for_training``."""
     SUBPROCESS = "subprocess"
     """SB3's ``SubprocVecEnv``: one process per env, each wrapped as ``make_env_fn`` says."""
     IN_PROCESS = "in_process"
