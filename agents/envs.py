@@ -196,3 +196,22 @@ def make_native_vec_env(
     sb3 = SB3VecEnv(venv)
     sb3.seed(seed)
     return VecMonitor(sb3, info_keywords=("success", "collision"))
+
+
+def make_training_vec_env(
+    kind: VecEnvKind,
+    scenario: Any,
+    observation: str,
+    n_envs: int,
+    seed: int,
+    workers: int = 1,
+    residual: ResidualConfig | None = None,
+    oracle_look_ahead: float | None = None,
+    **kwargs: Any,
+) -> Any:
+    """``n_envs`` training envs (env i seeded ``seed + i``, through ``wrap_for_training``) stepped
+    as ``kind`` says: ``make_native_vec_env`` (over ``workers`` processes) or ``make_vec_env``."""
+    if kind is VecEnvKind.NATIVE:
+        return make_native_vec_env(scenario, observation, n_envs, seed, workers, residual, oracle_look_ahead, **kwargs)
+    subprocess = kind is VecEnvKind.SUBPROCESS
+    return make_vec_env(scenario, observation, n_envs, seed, subprocess, residual, oracle_look_ahead, **kwargs)

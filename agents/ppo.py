@@ -26,7 +26,7 @@ from mine_nav_env import ENV_ID, EnvConfig  # importing mine_nav_env registers t
 
 from . import imitation
 from .encoders import ScanCNN
-from .envs import VecEnvKind, make_native_vec_env, make_vec_env
+from .envs import VecEnvKind, make_training_vec_env
 from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
 from .pid import PIDFollower, PIDGains
 from .residual import ResidualAgent, ResidualConfig
@@ -368,22 +368,6 @@ def vec_env_kind(vec_env: VecEnvKind | str | None, wrapped: bool, n_envs: int) -
         raise ValueError(f"vec_env: {vec_env!r} is not valid; valid options: {[k.value for k in VecEnvKind]}") from None
 
 
-def _training_envs(
-    scenario: Any,
-    observation: str,
-    n_envs: int,
-    seed: int,
-    kind: VecEnvKind,
-    workers: int,
-    residual: ResidualConfig | None,
-    env_kwargs: dict[str, Any],
-) -> Any:
-    """The training vector env of ``kind``."""
-    if kind is VecEnvKind.NATIVE:
-        return make_native_vec_env(scenario, observation, n_envs, seed, workers, residual, **env_kwargs)
-    return make_vec_env(scenario, observation, n_envs, seed, kind is VecEnvKind.SUBPROCESS, residual, **env_kwargs)
-
-
 def train(
     *,
     observation: str = "edges",
@@ -431,11 +415,10 @@ def train(
     eval_seed = seed + 10_000  # every evaluation replays the episodes of this seed
     tensorboard_log = str(out_dir / "tb")
     kind = vec_env_kind(vec_env, pretrain is not None or residual is not None, n_envs)
-    venv = _training_envs(scenario, observation, n_envs, seed, kind, workers, residual, cfg.env_kwargs)
-    if kind is VecEnvKind.NATIVE:  # wrapped as the training env is, for VecNormalize's statistics to sync
-        eval_env = make_native_vec_env(scenario, observation, 1, eval_seed, 1, residual, **cfg.env_kwargs)
-    else:
-        eval_env = make_vec_env(scenario, observation, 1, eval_seed, False, residual, **cfg.env_kwargs)
+    venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, residual, **cfg.env_kwargs)
+    # one env, wrapped as the training envs are, for VecNormalize's statistics to sync
+    eval_kind = VecEnvKind.NATIVE if kind is VecEnvKind.NATIVE else VecEnvKind.IN_PROCESS
+    eval_env = make_training_vec_env(eval_kind, scenario, observation, 1, eval_seed, 1, residual, **cfg.env_kwargs)
     if resume is not None:
         model, venv = _resume_model(resume, venv, tensorboard_log)
     else:

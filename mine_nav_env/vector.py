@@ -90,6 +90,10 @@ class _EnvBlock:
         for env, value in zip(self.envs, values, strict=True):
             env.set_wrapper_attr(name, value)
 
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
 
 class _LocalBlock:
     """A block in this process behind the same send/recv interface as a worker's: the command runs
@@ -108,8 +112,7 @@ class _LocalBlock:
         return getattr(self.block, command)(*args)
 
     def close(self) -> None:
-        for env in self.block.envs:
-            env.close()
+        self.block.close()
 
 
 def _serve(conn: Connection, *block_args: Any) -> None:
@@ -118,8 +121,7 @@ def _serve(conn: Connection, *block_args: Any) -> None:
     while True:
         command, args = conn.recv()
         if command == "close":
-            for env in block.envs:
-                env.close()
+            block.close()
             conn.close()
             return
         try:

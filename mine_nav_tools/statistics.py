@@ -35,9 +35,11 @@ def iqm(values: np.ndarray, axis: int = -1) -> np.ndarray:
 
 
 def _interval(samples: tuple[np.ndarray, ...], statistic, seed: int) -> tuple[float, float]:
-    if min(len(s) for s in samples) < 2 or all(np.ptp(s) == 0.0 for s in samples):
+    if min(len(s) for s in samples) < 2:
+        return float("nan"), float("nan")
+    if all(np.ptp(s) == 0.0 for s in samples):  # no spread to resample (scipy would warn and give NaN)
         value = float(statistic(*samples, axis=-1))
-        return (value, value) if min(len(s) for s in samples) >= 2 else (float("nan"), float("nan"))
+        return value, value
     result = stats.bootstrap(
         samples, statistic, n_resamples=RESAMPLES, confidence_level=CONFIDENCE, method="percentile",
         paired=False, vectorized=True, random_state=np.random.default_rng(seed),

@@ -36,10 +36,11 @@ SCRATCH_N_ENVS = 16
 SCRATCH_SCENARIOS = "turn,intersection,multi_intersection,mixed"
 """``--policy scratch`` trains on these families, one drawn per episode: junctions come up far more
 often than in ``mixed`` roadways alone."""
-SCRATCH_PPO = {"learning_rate": 3e-4, "n_steps": 256, "batch_size": 512, "env_kwargs": {"steering": "angle"}}
+SCRATCH_PPO = {"learning_rate": 3e-4, "n_steps": 256, "batch_size": 512}
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
-the settings of the from-scratch runs in the README. It drives with ``steering='angle'`` unless
-``--ppo-env-kwargs`` names a ``steering``."""
+the settings of the from-scratch runs in the README."""
+SCRATCH_ENV = {"steering": "angle"}
+"""... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which win)."""
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
@@ -275,16 +276,16 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     if args.timesteps < 1 or args.n_envs < 1 or not 1 <= args.workers <= args.n_envs:
         ap.error("--timesteps and --n-envs must be >= 1, --workers in [1, --n-envs]")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}
-    if scratch:  # plain PPO's own defaults under the file's and the command line's
-        from_file["ppo"] = {**SCRATCH_PPO, **from_file.get("ppo", {})}
     for prefix, cls in configs.items():
+        defaults = from_file.get(prefix)
+        if scratch and prefix == "ppo":  # plain PPO's own defaults under the file's and the command line's
+            defaults = {**SCRATCH_PPO, **(defaults or {})}
         try:
-            setattr(args, prefix, config_from_arguments(args, cls, prefix, from_file.get(prefix)))
+            setattr(args, prefix, config_from_arguments(args, cls, prefix, defaults))
         except (TypeError, ValueError) as exc:
-            ap.error(f"{args.config}: {exc}" if prefix in (from_file if args.config else {}) else str(exc))
-    if scratch and "steering" not in args.ppo.env_kwargs:
-        env_kwargs = {**SCRATCH_PPO["env_kwargs"], **args.ppo.env_kwargs}
-        args.ppo = dataclasses.replace(args.ppo, env_kwargs=env_kwargs)
+            ap.error(f"{args.config}: {exc}" if prefix in from_file else str(exc))
+    if scratch:
+        args.ppo = dataclasses.replace(args.ppo, env_kwargs={**SCRATCH_ENV, **args.ppo.env_kwargs})
     if args.mode == "sweep" and not (args.space or args.resume_sweep):
         ap.error("sweep needs --space FILE.yaml (or --resume-sweep DIR)")
     if args.ray or args.address or args.resume_sweep or args.mode == "sweep":
