@@ -64,9 +64,7 @@ def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
 
 def _axis_on_wall(junction, branch) -> tuple[float, float]:
     """Where the branch's axis crosses the drift's wall line on its side (world frame)."""
-    c, s = math.cos(junction.heading), math.sin(junction.heading)
-    t, n = branch.crossing(junction.width), branch.side * 0.5 * junction.width
-    return junction.centre[0] + c * t - s * n, junction.centre[1] + s * t + c * n
+    return junction.point(branch.crossing(junction.width), branch.side * 0.5 * junction.width)
 
 
 def _area(scenario: Scenario) -> Polygon:

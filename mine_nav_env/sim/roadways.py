@@ -132,17 +132,21 @@ class Junction:
         if self.centre is None or self.heading is None or self.width is None:
             return ()
         out = []
-        c, s = math.cos(self.heading), math.sin(self.heading)
         for b in self.branches:
             axis = self.heading + b.angle
             if b.mouth is None:  # the branch's own width, centred where its axis meets the wall line
                 along, width = b.crossing(self.width), b.width / abs(math.sin(b.angle))
             else:
                 along, width = 0.5 * (b.mouth[0] + b.mouth[1]), b.mouth[1] - b.mouth[0]
-            lateral = b.side * 0.5 * self.width
-            centre = (self.centre[0] + c * along - s * lateral, self.centre[1] + s * along + c * lateral)
-            out.append(Mouth(centre, width, axis, b.width, b.taken))
+            out.append(Mouth(self.point(along, b.side * 0.5 * self.width), width, axis, b.width, b.taken))
         return tuple(out)
+
+    def point(self, along: float, lateral: float) -> tuple[float, float]:
+        """The world point ``along`` m past the junction's centre along the drift and ``lateral`` m
+        to its left (needs ``centre`` and ``heading``)."""
+        assert self.centre is not None and self.heading is not None
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        return self.centre[0] + c * along - s * lateral, self.centre[1] + s * along + c * lateral
 
 
 @dataclass(frozen=True, eq=False)
