@@ -164,6 +164,12 @@ def pursuit_steer(
     return max(-1.0, min(1.0, gains.k_articulation * (goal - articulation)))
 
 
+def _require_rate_steering(cfg: Any, who: str) -> None:
+    """``who`` commands articulation rates: an env with ``steering='angle'`` raises."""
+    if cfg.steering != "rate":
+        raise ValueError(f"{who} commands articulation rates: needs steering='rate', got {cfg.steering!r}")
+
+
 class PIDFollower:
     """Reactive wall/centre follower. Call :meth:`reset` per episode, :meth:`act` per step."""
 
@@ -201,10 +207,7 @@ class PIDFollower:
         cls, cfg: Any, gains: PIDGains | None = None, mode: FollowMode | str = FollowMode.CENTRE
     ) -> PIDFollower:
         """A follower scaled to a ``mine_nav_env.EnvConfig``; it commands articulation rates."""
-        if cfg.steering != "rate":
-            raise ValueError(
-                f"the PID follower commands articulation rates: needs steering='rate', got {cfg.steering!r}"
-            )
+        _require_rate_steering(cfg, "the PID follower")
         return cls(
             gains,
             mode,
@@ -507,8 +510,7 @@ class OracleFollower:
 
     def __init__(self, env: Any, gains: PIDGains | None = None, look_ahead: float = 5.0) -> None:
         cfg = env.unwrapped.config
-        if cfg.steering != "rate":
-            raise ValueError(f"the oracle commands articulation rates: needs steering='rate', got {cfg.steering!r}")
+        _require_rate_steering(cfg, "the oracle")
         self.env, self.gains, self.look_ahead = env, gains or PIDGains(), look_ahead
         self.max_speed = cfg.vehicle.max_speed
         self.l1, self.l2 = cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint
