@@ -37,8 +37,8 @@ from .core import EdgeResult, _trig
 # a beam's return relative to a reference line's extension
 _UNKNOWN, _WALL, _SHORT, _THROUGH = 0, 1, 2, 3
 # gap record fields (one row per gap found by the kernel)
-G_REGION, G_DIR, G_TA, G_TB, G_K0, G_K1, G_NTHROUGH, G_BOUNDED, G_NX, G_NY, G_C = range(11)
-GAP_FIELDS = 11  # the last three: the reference line n.p = c, n pointing from the sensor towards it
+G_REGION, G_DIR, G_TA, G_TB, G_K0, G_K1, G_NTHROUGH, G_BOUNDED, G_NX, G_NY, G_C, G_DEPTH = range(12)
+GAP_FIELDS = 12  # NX, NY, C: the reference line n.p = c, n pointing from the sensor towards it
 
 
 class Side(StrEnum):
@@ -68,8 +68,9 @@ class OpeningsConfig:
     """Reference lines whose inliers span less are not used, m."""
     min_line_distance: float = 1.0
     """Reference lines passing closer than this to the sensor are not used (everything lies beyond them), m."""
-    max_range: float = 20.0
-    """Openings whose mouth centre lies farther from the sensor are not reported, m."""
+    max_range: float = 15.0
+    """Openings whose mouth centre lies farther from the sensor are not reported, m (near the
+    scanner's range limit every gap is seen at a grazing angle)."""
     merge_distance: float = 1.5
     """Openings found from different reference lines whose centres lie this close are one, m."""
     ahead_angle_deg: float = 20.0
@@ -81,11 +82,27 @@ class OpeningsConfig:
     """... and lie at least this far from the reference line's direction, deg."""
     branch_width: float = 5.0
     """The width taken for a branch of which one wall is in view, to place its centre line, m."""
+    end_fit_length: float = 3.0
+    """Each wall's end is walked from along the line through its region's returns within this
+    distance of the end, m: the wall's own direction where it ends (a RANSAC line fitted on
+    the whole region drifts off a long grazing wall's far end, or a bell's). 0: the region's RANSAC
+    line from the end of its inliers (``MineNav-v2``'s commanded branch)."""
+    min_depth: float = 1.5
+    """The deepest return through a mouth must lie at least this far beyond its line, m (a beam
+    without a return counts to the range limit): a rough wall's hollows are no opening. 0: no
+    test (``MineNav-v2``'s commanded branch)."""
+    grazing_slope: float = 2.0
+    """... or, at least ``through_margin`` deep, its returns must rise from the line this steeply
+    (their spread across the line over their spread along it): a branch seen from far along
+    the drift shows only the edge of its far wall, a rough wall's returns lie along the line.
+    0: only ``min_depth`` counts."""
 
     def __post_init__(self) -> None:
         positive(self, "min_width", "through_margin", "min_line_length", "min_line_distance", "max_range")
         positive(self, "axis_min_length", "branch_width")
-        positive(self, "corner_slack", "merge_distance", allow_zero=True)
+        positive(
+            self, "corner_slack", "merge_distance", "min_depth", "end_fit_length", "grazing_slope", allow_zero=True
+        )
         in_range(self, "ahead_angle_deg", 1.0, 89.0)
         in_range(self, "axis_min_angle_deg", 0.0, 89.0)
 
@@ -122,6 +139,9 @@ class Opening:
     faces away, so the wall in view is its far one); the mouth's centre without branch walls in
     view. Where a junction is mined out, its walls stand back from the branch's and this errs
     late by as much; the mouth's near end then lies far back, and its centre early."""
+    depth: float
+    """How far beyond the mouth's line the deepest return through it lies, m (a beam without a
+    return counts to the detector's range limit)."""
 
     @property
     def centre(self) -> tuple[float, float]:
@@ -152,14 +172,60 @@ def _classify(r, cos_k, sin_k, nx, ny, c, rmin, rmax, margin):
 
 
 @numba.njit(cache=True)
-def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
-    """Walk outward from both ends of every region line; record each run of passing beams.
+def _end_line(ranges, cos_a, sin_a, lo, hi, e, inward, rmin, rmax, length):
+    """(nx, ny, c, t_end, sgn, ok): the line through a region's returns within ``length`` m of its
+    end beam ``e`` (walking ``inward``), n pointing from the sensor towards it; t_end is the end's
+    position along (-ny, nx) and sgn the direction, along it, leaving the region."""
+    k = e
+    while lo <= k <= hi and not (math.isfinite(ranges[k]) and rmin < ranges[k] < rmax):
+        k += inward
+    if not lo <= k <= hi:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, False
+    ex, ey = ranges[k] * cos_a[k], ranges[k] * sin_a[k]
+    m, sx, sy, sxx, sxy, syy = 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    fx, fy, span = ex, ey, 0.0
+    while lo <= k <= hi:
+        r = ranges[k]
+        if math.isfinite(r) and rmin < r < rmax:
+            px, py = r * cos_a[k], r * sin_a[k]
+            d = math.hypot(px - ex, py - ey)
+            if d > length:
+                break
+            m += 1
+            sx += px
+            sy += py
+            sxx += px * px
+            sxy += px * py
+            syy += py * py
+            if d > span:
+                fx, fy, span = px, py, d
+        k += inward
+    if m < 4:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, False
+    cx, cy = sx / m, sy / m
+    vxx, vxy, vyy = sxx / m - cx * cx, sxy / m - cx * cy, syy / m - cy * cy
+    ang = 0.5 * math.atan2(2.0 * vxy, vxx - vyy)  # the principal direction
+    nx, ny = -math.sin(ang), math.cos(ang)
+    c = nx * cx + ny * cy
+    if c < 0.0:
+        nx, ny, c = -nx, -ny, -c
+    t_end, t_in = -ny * ex + nx * ey, -ny * fx + nx * fy
+    return nx, ny, c, t_end, (1.0 if t_end >= t_in else -1.0), span > 0.0
 
-    ``prm``: rmin, rmax, margin, corner_slack, min_line_length, min_width, min_line_distance.
+
+@numba.njit(cache=True)
+def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
+    """Walk outward from both ends of every region's wall; record each run of passing beams that
+    spans ``min_width`` along the wall's line and is deep enough beyond it.
+
+    ``prm``: rmin, rmax, margin, corner_slack, min_line_length, min_width, min_line_distance,
+    end_fit_length (0: the region's RANSAC line, from the end of its inliers), min_depth,
+    grazing_slope.
     ``out`` rows: the ``G_*`` fields. Returns the number of gaps.
     """
     rmin, rmax, margin, slack, min_len, min_w = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5]
     min_c = prm[6]
+    end_fit, min_depth, slope = prm[7], prm[8], prm[9]
     n = ranges.shape[0]
     ng = 0
     for g in range(nreg):
@@ -170,25 +236,34 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
         if math.hypot(x1 - x0, y1 - y0) < min_len:
             continue
         ang = rec[3 + K.L_ANGLE]
-        nx, ny = -math.sin(ang), math.cos(ang)
-        c = nx * x0 + ny * y0
-        if c < 0.0:
-            nx, ny, c = -nx, -ny, -c
-        if c < min_c:
-            continue
-        tx, ty = -ny, nx
-        ta_ = tx * x0 + ty * y0
-        tb_ = tx * x1 + ty * y1
+        rnx, rny = -math.sin(ang), math.cos(ang)
+        rc = rnx * x0 + rny * y0
+        if rc < 0.0:
+            rnx, rny, rc = -rnx, -rny, -rc
+        ta_ = -rny * x0 + rnx * y0
+        tb_ = -rny * x1 + rnx * y1
         t_lo, t_hi = min(ta_, tb_), max(ta_, tb_)
+        lo, hi = int(rec[0]), int(rec[1])
         for direction in range(2):
             step = -1 if direction == 0 else 1
-            k = int(rec[0]) - 1 if direction == 0 else int(rec[1]) + 1
-            # which end of the inliers this walk leaves from: t moves monotonically with the beam index
+            k = lo - 1 if direction == 0 else hi + 1
             end_t = last_wall = start_t = far_t = np.nan
             sgn = 1.0
+            nx, ny, c = rnx, rny, rc
+            if end_fit > 0.0:  # the wall's own direction at this end, from its last returns
+                lnx, lny, lc, t_end, lsgn, ok = _end_line(
+                    ranges, cos_a, sin_a, lo, hi, hi if step > 0 else lo, -step, rmin, rmax, end_fit
+                )
+                if ok:
+                    nx, ny, c, sgn = lnx, lny, lc, lsgn
+                    end_t = last_wall = t_end
+            if c < min_c:
+                continue
             k_first = k_last = -1
             count = 0
             bounded = False
+            deep = 0.0
+            d_lo, d_hi, p_lo, p_hi = np.inf, -np.inf, np.inf, -np.inf
             while 0 <= k < n:
                 cls, t = _classify(ranges[k], cos_a[k], sin_a[k], nx, ny, c, rmin, rmax, margin)
                 if cls == _UNKNOWN:
@@ -208,6 +283,12 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
                         start_t, k_first = last_wall, k
                     count += 1
                     k_last, far_t = k, t
+                    r_eff = min(ranges[k], rmax) if math.isfinite(ranges[k]) else rmax
+                    dk = r_eff * (nx * cos_a[k] + ny * sin_a[k]) - c
+                    tk = r_eff * (-ny * cos_a[k] + nx * sin_a[k])
+                    deep = max(deep, dk)
+                    d_lo, d_hi = min(d_lo, dk), max(d_hi, dk)
+                    p_lo, p_hi = min(p_lo, tk), max(p_hi, tk)
                 elif count == 0:
                     if cls == _WALL and sgn * (t - end_t) <= slack:  # still on the wall (a break point)
                         if sgn * (t - last_wall) > 0.0:
@@ -224,7 +305,10 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
                     far_t, bounded = t, True
                     break
                 k += step
-            if count >= 2 and abs(far_t - start_t) >= min_w and ng < out.shape[0]:
+            # a shallow mouth counts when its returns rise steeply from the line (a branch's far wall
+            # seen along the drift), not when they lie along it (a rough wall's hollows)
+            steep = slope > 0.0 and deep >= margin and d_hi - d_lo >= slope * (p_hi - p_lo)
+            if count >= 2 and abs(far_t - start_t) >= min_w and (deep >= min_depth or steep) and ng < out.shape[0]:
                 out[ng, G_REGION] = g
                 out[ng, G_DIR] = sgn
                 out[ng, G_TA] = start_t
@@ -234,6 +318,7 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
                 out[ng, G_NTHROUGH] = count
                 out[ng, G_BOUNDED] = 1.0 if bounded else 0.0
                 out[ng, G_NX], out[ng, G_NY], out[ng, G_C] = nx, ny, c
+                out[ng, G_DEPTH] = deep
                 ng += 1
     return ng
 
@@ -316,7 +401,14 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     prm = np.array(
         [
             *(det.range_min, reach, cfg.through_margin, cfg.corner_slack),
-            *(cfg.min_line_length, cfg.min_width, cfg.min_line_distance),
+            *(
+                cfg.min_line_length,
+                cfg.min_width,
+                cfg.min_line_distance,
+                cfg.end_fit_length,
+                cfg.min_depth,
+                cfg.grazing_slope,
+            ),
         ]
     )
     gaps = np.empty((2 * len(regions) + 1, GAP_FIELDS))
@@ -351,7 +443,7 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
             side = Side.AHEAD if across else Side.LEFT if -hs * cx + hc * cy > 0 else Side.RIGHT
         opening = Opening(
             math.atan2(cy, cx), rng_, abs(gap[G_TB] - gap[G_TA]), side, axis, sigma, walls,
-            (ax, ay), (bx, by), bool(gap[G_BOUNDED]), int(gap[G_NTHROUGH]), crossing,
+            (ax, ay), (bx, by), bool(gap[G_BOUNDED]), int(gap[G_NTHROUGH]), crossing, gap[G_DEPTH],
         )  # fmt: skip
         found.append(opening)
     merged: list[Opening] = []

@@ -2,12 +2,16 @@
 
     python -m detector.replay LOG [--format carmen|g2o|rosbag|csv] [--json OUT] [--plot PNG]
         [--video MP4] [--strict] [--design-width MIN MAX] [--expect-open] [--gate sensor|tracked]
+        [--openings [--openings-FIELD VALUE ...]]
 
 Reports how many scans had both, one or no edges, the distribution of the paper's metrics,
 roadway width statistics and detection speed. When the log has poses, it also measures
 world-frame consistency: each detected wall, moved into the world frame with its scan's pose,
 is compared with the same side's wall in the following scans (line-to-line distance and angle).
 ``--expect-open`` marks a log of open halls, where any detected roadway is a false one.
+``--openings`` also finds each scan's openings (``find_openings``, its ``OpeningsConfig`` fields as
+``--openings-FIELD``), draws their mouths on the map and, with poses, measures how far the same
+opening seen from the next scans lies from itself in the world frame.
 """
 
 from __future__ import annotations
@@ -22,12 +26,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mine_nav_common.options import enum_value
+from mine_nav_common.options import add_config_arguments, config_from_arguments, enum_value
 
 from . import _kernel as K
 from .config import DetectorConfig
 from .core import detect_batch
 from .io import LogData, LogFormatError, iter_batches, read_log
+from .openings import Opening, OpeningsConfig, find_openings
 from .tracker import EdgeTracker, HeadingGate
 
 
@@ -41,6 +46,9 @@ class ReplayResult:
     seconds: float
     labels: list[np.ndarray] | None = None
     """Per scan, each beam's region (-1: none), when ``run(keep_labels=True)``; what ``video`` draws."""
+    openings: list[tuple[Opening, ...]] | None = None
+    """Per scan, its openings (sensor frame), when ``run(openings=...)``."""
+    openings_seconds: float = 0.0
 
 
 def run(
@@ -50,14 +58,16 @@ def run(
     progress: bool = True,
     gate: HeadingGate | str = HeadingGate.SENSOR,
     keep_labels: bool = False,
+    openings: OpeningsConfig | None = None,
 ) -> ReplayResult:
     """Detect edges in every scan of a log: in batches with the sensor-fixed gate, or scan by scan
     with the tracked one (``detector.EdgeTracker``, continued while the beam angles stay the same).
-    ``keep_labels`` keeps each beam's region too (for ``video``)."""
+    ``keep_labels`` keeps each beam's region too (for ``video``); ``openings`` finds each scan's
+    openings with that config."""
     gate = enum_value(HeadingGate, gate, "gate")
     rng = np.random.default_rng(seed)
-    lines, metrics, labels = [], [], []
-    elapsed = 0.0
+    lines, metrics, labels, found = [], [], [], []
+    elapsed = elapsed_openings = 0.0
     tracker: EdgeTracker | None = None
     for batch in tqdm(list(iter_batches(log.scans)), desc="detecting", disable=not progress):
         cfg = dataclasses.replace(config, range_max=min(config.range_max, batch[0].range_max))
@@ -86,9 +96,16 @@ def run(
             metrics.append((m.parallelism, m.heading_fit, m.inlier_share, m.reliability))
             if keep_labels:
                 labels.append(r.labels.astype(np.int16))
+        if openings is not None:
+            t = time.perf_counter()
+            found += [find_openings(r, openings) for r in results]
+            elapsed_openings += time.perf_counter() - t
     empty = np.zeros((0, 2, K.LINE_FIELDS))
     all_lines = np.concatenate(lines) if lines else empty
-    return ReplayResult(log, all_lines, np.array(metrics).reshape(-1, 4), elapsed, labels if keep_labels else None)
+    return ReplayResult(
+        log, all_lines, np.array(metrics).reshape(-1, 4), elapsed, labels if keep_labels else None,
+        found if openings is not None else None, elapsed_openings,
+    )  # fmt: skip
 
 
 def _world_line(rec: np.ndarray, pose: tuple[float, float, float]) -> tuple[np.ndarray, float, np.ndarray]:
@@ -133,6 +150,47 @@ def consistency(result: ReplayResult, neighbours: int = 3) -> dict[str, float] |
     }
 
 
+def _to_world(p: tuple[float, float], pose: tuple[float, float, float]) -> np.ndarray:
+    x, y, th = pose
+    c, s = math.cos(th), math.sin(th)
+    return np.array([x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]])
+
+
+def opening_consistency(result: ReplayResult, neighbours: int = 3, gate: float = 1.5) -> dict[str, float] | None:
+    """How far each opening whose mouth was seen whole (``bounded``) lies from itself in the next
+    ``neighbours`` scans, world frame: for each such opening and each later scan, the distance to
+    that scan's nearest bounded opening centre, when within ``gate`` m (else it was not seen
+    again there). Median and p90 of those distances, m, and the share of looks that found it.
+    None without openings or poses."""
+    scans = result.log.scans
+    if result.openings is None or not scans or any(s.pose is None for s in scans):
+        return None
+    centres = [
+        np.array([_to_world(o.centre, s.pose) for o in ops if o.bounded]).reshape(-1, 2)
+        for ops, s in zip(result.openings, scans, strict=True)
+    ]
+    dists, looks = [], 0
+    for i, here in enumerate(centres):
+        for j in range(i + 1, min(len(scans), i + 1 + neighbours)):
+            if not len(centres[j]):
+                looks += len(here)
+                continue
+            for c in here:
+                looks += 1
+                d = float(np.min(np.hypot(*(centres[j] - c).T)))
+                if d <= gate:
+                    dists.append(d)
+    if not dists:
+        return {"pairs": 0, "looks": looks}
+    return {
+        "pairs": len(dists),
+        "looks": looks,
+        "seen_again_share": len(dists) / looks,
+        "distance_median_m": float(np.median(dists)),
+        "distance_p90_m": float(np.percentile(dists, 90)),
+    }
+
+
 def summarise(result: ReplayResult, expect_open: bool = False) -> dict:
     lines = result.lines
     n = len(lines)
@@ -172,6 +230,17 @@ def summarise(result: ReplayResult, expect_open: bool = False) -> dict:
     }
     if expect_open:
         out["false_roadway_rate"] = float(both.mean()) if n else 0.0
+    if result.openings is not None:
+        counts = np.array([len(o) for o in result.openings])
+        out["openings"] = {
+            "scans_with_openings": int((counts > 0).sum()),
+            "per_scan_mean": float(counts.mean()) if n else 0.0,
+            "bounded_share": float(np.mean([o.bounded for ops in result.openings for o in ops]))
+            if counts.sum()
+            else 0.0,
+            "scans_per_second": n / result.openings_seconds if result.openings_seconds > 0 else math.inf,
+            "world_consistency": opening_consistency(result),
+        }
     return out
 
 
@@ -206,6 +275,18 @@ def plot(result: ReplayResult, path: Path, every: int = 1) -> None:
 
         ax.add_collection(LineCollection(segs[0], colors="tab:green", linewidths=0.6, label="left edges"))
         ax.add_collection(LineCollection(segs[1], colors="tab:red", linewidths=0.6, label="right edges"))
+        if result.openings is not None:
+            mouths = [
+                np.array([_to_world(o.start, scans[i].pose), _to_world(o.end, scans[i].pose)])
+                for i in range(0, len(scans), every)
+                for o in result.openings[i]
+                if o.bounded
+            ]
+            ax.add_collection(
+                LineCollection(
+                    mouths, colors="tab:purple", linewidths=2.0, alpha=0.6, label="openings (mouths seen whole)"
+                )
+            )
         ax.plot([s.pose[0] for s in scans], [s.pose[1] for s in scans], "k-", lw=0.5, label="trajectory")
         ax.set_aspect("equal")
         ax.legend(loc="upper right", fontsize=8, markerscale=10)
@@ -286,7 +367,13 @@ def main(argv: list[str] | None = None) -> dict:
         default="sensor",
         help="lines must agree with the sensor's heading (the paper) or with the road tracked from the previous scan",
     )
+    ap.add_argument("--openings", action="store_true", help="also find each scan's openings (find_openings)")
+    add_config_arguments(ap, OpeningsConfig, "openings")
     args = ap.parse_args(argv)
+    try:
+        openings = config_from_arguments(args, OpeningsConfig, "openings") if args.openings else None
+    except ValueError as exc:
+        ap.error(str(exc))
     config = DetectorConfig(range_max=1e6)
     if args.design_width:
         config = dataclasses.replace(
@@ -296,7 +383,7 @@ def main(argv: list[str] | None = None) -> dict:
         log = read_log(args.log, args.format, strict=args.strict, topic=args.topic)
     except LogFormatError as exc:
         ap.exit(2, f"error: {exc}\n")
-    result = run(log, config, args.seed, gate=args.gate, keep_labels=args.video is not None)
+    result = run(log, config, args.seed, gate=args.gate, keep_labels=args.video is not None, openings=openings)
     summary = summarise(result, args.expect_open) | {"gate": args.gate}
     print(
         f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} corrupt lines skipped, {args.gate} gate"
@@ -321,9 +408,22 @@ def main(argv: list[str] | None = None) -> dict:
         )
     if args.expect_open:
         print(f"  false-roadway rate (open halls): {100 * summary['false_roadway_rate']:.1f} %")
+    if "openings" in summary:
+        o = summary["openings"]
+        print(
+            f"  openings: {o['per_scan_mean']:.2f} per scan, in {o['scans_with_openings']} scans,"
+            f" {100 * o['bounded_share']:.0f} % seen whole; {o['scans_per_second']:.0f} scans/s"
+        )
+        oc = o["world_consistency"]
+        if oc and oc.get("pairs"):
+            print(
+                f"  the same opening from the next scans, world frame: {100 * oc['distance_median_m']:.1f} cm median,"
+                f" {100 * oc['distance_p90_m']:.1f} cm p90 over {oc['pairs']} pairs ({100 * oc['seen_again_share']:.0f} % of looks)"
+            )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(summary | {"problems": log.problems[:100]}, indent=1))
+        extra = {"openings_config": dataclasses.asdict(openings)} if openings else {}
+        args.json.write_text(json.dumps(summary | extra | {"problems": log.problems[:100]}, indent=1))
     if args.plot:
         plot(result, args.plot)
     if args.video:

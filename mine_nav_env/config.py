@@ -122,7 +122,8 @@ class EnvConfig:
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     """How the detector's heading gate follows the roadway from step to step (``edges``)."""
     openings: OpeningsConfig = field(default_factory=OpeningsConfig)
-    """How the detector finds openings, for the commanded branch (``branch``)."""
+    """How the detector finds openings, for the commanded branch (``branch``); every version so
+    far fills it with ``V2_OPENINGS``."""
     roadway: RoadwayConfig = field(default_factory=RoadwayConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
@@ -176,18 +177,24 @@ def default_time_limit(route_length: float, max_speed: float) -> float:
 LATEST_VERSION = 2
 """The newest env version: ``MineNav-v2``."""
 
+V2_OPENINGS: dict[str, Any] = {"end_fit_length": 0.0, "min_depth": 0.0, "max_range": 20.0}
+"""The openings finder as ``MineNav-v2`` was built and its models trained with; the detector's
+defaults have found fewer false openings since, and the next env version takes them."""
+
 VERSIONS: dict[int, dict[str, Any]] = {
     0: {
         "branch": False,
         "physics": {"exact_placement": False},
         "task": {"start_noise": StartNoise.UNIFORM},
         "roadway": {"exit_widening": 0.0, "design_width_after_junction": False},
+        "openings": V2_OPENINGS,
     },
-    1: {"branch": False},
-    2: {},
+    1: {"branch": False, "openings": V2_OPENINGS},
+    2: {"openings": V2_OPENINGS},
 }
-"""Each env version's defaults where they differ from the dataclasses' (which are the newest's):
-a field's value, or a concern's mapping of field values."""
+"""Each env version's defaults where they differ from the dataclasses' (which are the newest's,
+but for ``openings``, whose dataclass is the detector's): a field's value, or a concern's
+mapping of field values."""
 
 
 def check_version(version: int | None) -> int:

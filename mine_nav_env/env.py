@@ -169,7 +169,8 @@ class MineNavEnv(gym.Env):
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
       Later, without a version change (the default behaviour is unchanged): the ``steering``
-      option.
+      option; the detector's openings defaults changed, and every version fills ``openings``
+      with the settings v2 was built with (``mine_nav_env.config.V2_OPENINGS``).
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the
       joint began off the start and the bodies apart); starts within the footprint's clearance

@@ -1,6 +1,7 @@
 """Judge the openings detector (``detector.find_openings``) against the roadway generator's truth.
 
     python -m mine_nav_tools.openings [--poses 200] [--seed 0] [--json PATH] [--plots DIR]
+                                      [--openings-FIELD VALUE ...] [--v2]
 
 Junction families: ``--poses`` random sensor poses per family, each on a new roadway, on the route
 from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 deg, LMS111 noise).
@@ -16,6 +17,9 @@ Plain drifts (straight and turn families, and straight drifts with 0.2 m rough w
 ``--poses`` random poses each; a scan has a false opening when the space just beyond a reported
 mouth is rock (fewer than three of five points 1 m beyond the mouth's line lie in the roadway):
 a curve's continuation ahead is not false; a gap reported in a solid wall is.
+
+The finder's settings are ``OpeningsConfig``'s, each as ``--openings-FIELD``; ``--v2`` starts from
+``MineNav-v2``'s (``mine_nav_env.config.V2_OPENINGS``) instead of the detector's defaults.
 """
 
 from __future__ import annotations
@@ -32,6 +36,8 @@ from shapely.geometry import Polygon
 
 from detector import EdgeResult, Opening, OpeningsConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
+from mine_nav_common.options import add_config_arguments, config_from_arguments
+from mine_nav_env.config import V2_OPENINGS
 from mine_nav_env.sim.geometry import segments_intersect
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
@@ -42,6 +48,7 @@ from .reproduce import pose_on_route
 JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersection")
 PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
 JUDGED_WITHIN = 15.0  # m from the sensor
+NEAR = 10.0  # m: the detection rate is also given for the mouths this close
 MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
 
 
@@ -87,17 +94,19 @@ def _false(o: Opening, pose: tuple[float, float, float], area: Polygon) -> bool:
     return int(contains_xy(area, x + c * px - s * py, y + s * px + c * py).sum()) < 3
 
 
-def _scan(segs: np.ndarray, pose, lidar: LidarConfig, rng) -> tuple[EdgeResult, tuple[Opening, ...]]:
+def _scan(
+    segs: np.ndarray, pose, lidar: LidarConfig, rng, config: OpeningsConfig
+) -> tuple[EdgeResult, tuple[Opening, ...]]:
     """The detector's result and openings for a noisy scan of ``segs`` from ``pose``."""
     ranges = scan(segs, pose, lidar, rng)
     result = detect(ranges, lidar.angles, rng=rng)
-    return result, find_openings(result)
+    return result, find_openings(result, config)
 
 
-def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> dict:
+def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> dict:
     """Detection rate, bearing and axis errors of the branch mouths near random poses."""
     rng = np.random.default_rng(seed)
-    judged = detected = 0
+    judged = detected = judged_near = detected_near = 0
     bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
     example = None
     for _ in range(poses):
@@ -106,7 +115,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         s = junction.s + float(rng.uniform(-18.0, 3.0))
         pose = pose_on_route(scenario.route, s, rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
         segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
-        result, openings = _scan(segs, pose, lidar, rng)
+        result, openings = _scan(segs, pose, lidar, rng, config)
         area = _area(scenario)
         false_scans += any(_false(o, pose, area) for o in openings)
         junction_of = {m: j for j in scenario.junctions for m in j.mouths()}
@@ -125,10 +134,12 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
             if segments_intersect(sight, nominal).any():
                 continue
             judged += 1
+            judged_near += r <= NEAR
             best = min(openings, key=lambda o: math.dist(o.centre, centre), default=None)
             if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
                 continue
             detected += 1
+            detected_near += r <= NEAR
             bearing_err.append(wrap_angle(best.bearing - bearing))
             if best.axis_from_walls:
                 with_walls += 1
@@ -142,16 +153,18 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig) -> d
         "poses": poses,
         "branches_judged": judged,
         "detected_rate": detected / judged if judged else math.nan,
+        "detected_within_10m_rate": detected_near / judged_near if judged_near else math.nan,
         "bearing_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(bearing_err))))) if bearing_err else math.nan,
         "axis_from_walls_rate": with_walls / detected if detected else math.nan,
         "axis_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(axis_err))))) if axis_err else math.nan,
+        "axis_median_deg": math.degrees(float(np.median(np.abs(axis_err)))) if axis_err else math.nan,
         "centre_line_median_m": float(np.median(crossing_err)) if crossing_err else math.nan,
         "false_opening_scan_rate": false_scans / poses,
         "_example": example,
     }
 
 
-def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarConfig) -> dict:
+def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> dict:
     """Share of scans with a false opening at random poses in a plain drift."""
     rng = np.random.default_rng(seed)
     family = name.split(",")[0]
@@ -162,7 +175,7 @@ def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarCon
         pose = pose_on_route(
             scenario.route, rng.uniform(0, length), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
         )
-        result, openings = _scan(scenario.wall_segments(), pose, lidar, rng)
+        result, openings = _scan(scenario.wall_segments(), pose, lidar, rng, config)
         area = _area(scenario)
         bad = [o for o in openings if _false(o, pose, area)]
         false_scans += bool(bad)
@@ -184,22 +197,29 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write the figures to this JSON file")
     ap.add_argument("--plots", type=Path, help="write an example scan with its openings per family here")
+    ap.add_argument("--v2", action="store_true", help="start from MineNav-v2's openings settings (V2_OPENINGS)")
+    add_config_arguments(ap, OpeningsConfig, "openings")
     args = ap.parse_args(argv)
     if args.poses < 1:
         ap.error("--poses must be >= 1")
+    try:
+        config = config_from_arguments(args, OpeningsConfig, "openings", V2_OPENINGS if args.v2 else None)
+    except ValueError as exc:
+        ap.error(str(exc))
     lidar = LidarConfig()
-    out: dict = {"config": asdict(OpeningsConfig()), "junctions": {}, "plain": {}}
+    out: dict = {"config": asdict(config), "junctions": {}, "plain": {}}
     print(f"Branch mouths within {JUDGED_WITHIN:g} m, at least {MIN_BRANCH:.1f} m wide, in line of sight")
     print(
-        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'bearing RMS':>12s} {'axis RMS':>9s} {'walls':>6s}"
+        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'<=10 m':>7s} {'bearing RMS':>12s} {'axis RMS':>9s} {'walls':>6s}"
         f" {'false':>6s} {'centre line':>12s}"
     )
     for k, family in enumerate(JUNCTION_FAMILIES):
-        r = judge_junctions(family, args.poses, args.seed + k, lidar)
+        r = judge_junctions(family, args.poses, args.seed + k, lidar, config)
         ex = r.pop("_example")
         out["junctions"][family] = r
         print(
-            f"{family:24s} {r['branches_judged']:8d} {100 * r['detected_rate']:8.1f}% {r['bearing_rms_deg']:10.2f} deg"
+            f"{family:24s} {r['branches_judged']:8d} {100 * r['detected_rate']:8.1f}%"
+            f" {100 * r['detected_within_10m_rate']:6.1f}% {r['bearing_rms_deg']:10.2f} deg"
             f" {r['axis_rms_deg']:5.2f} deg {100 * r['axis_from_walls_rate']:5.0f}% {100 * r['false_opening_scan_rate']:5.1f}%"
             f" {r['centre_line_median_m']:8.2f} m"
         )
@@ -208,7 +228,7 @@ def main(argv: list[str] | None = None) -> dict:
             plot_example(family, ex, args.plots / f"openings_{family}.png")
     print("\nPlain drifts: scans with a false opening")
     for k, (name, roadway) in enumerate(PLAIN.items()):
-        r = judge_plain(name, roadway, args.poses, args.seed + 10 + k, lidar)
+        r = judge_plain(name, roadway, args.poses, args.seed + 10 + k, lidar, config)
         ex = r.pop("_example")
         out["plain"][name] = r
         print(f"{name:24s} {100 * r['false_opening_scan_rate']:5.1f}% of {r['poses']} scans")

@@ -71,7 +71,7 @@ def _opening(start: tuple[float, float], end: tuple[float, float], axis: float, 
     centre = (0.5 * (start[0] + end[0]), 0.5 * (start[1] + end[1]))
     return Opening(
         math.atan2(centre[1], centre[0]), math.hypot(*centre), math.dist(start, end), Side.LEFT,
-        axis, 0.1, walls, start, end, True, 20, crossing or centre,
+        axis, 0.1, walls, start, end, True, 20, crossing or centre, 5.0,
     )  # fmt: skip
 
 

@@ -254,3 +254,42 @@ def test_replay_video_draws_the_replays_own_results(tmp_path: Path) -> None:
     assert drawn == green(frames[2]) and drawn - removed > 300
     with pytest.raises(ValueError, match="keep_labels=True"):
         video(run(log, DetectorConfig(), progress=False), tmp_path / "w.mp4")
+
+
+def test_replay_finds_a_branch_and_sees_it_in_the_same_place_from_scan_to_scan() -> None:
+    from detector import OpeningsConfig
+    from detector.config import DetectorConfig
+    from detector.io import LogData, LogFormat
+    from detector.replay import opening_consistency, run, summarise
+    from mine_nav_env.sim.lidar import LidarConfig, scan
+
+    # a 5 m drift along +x with a 5 m branch leaving to the left between x = 20 and x = 25
+    segs = np.array(
+        [[-5, -2.5, 60, -2.5], [-5, 2.5, 20, 2.5], [25, 2.5, 60, 2.5], [20, 2.5, 20, 30], [25, 2.5, 25, 30]],
+        float,
+    )
+    cfg, rng = LidarConfig(), np.random.default_rng(0)
+    poses = [(6.0 + 0.5 * i, 0.3 * math.sin(0.2 * i), 0.02 * math.cos(0.3 * i)) for i in range(30)]
+    scans = [Scan(scan(segs, p, cfg, rng), cfg.angles, float(i), p, cfg.range_max) for i, p in enumerate(poses)]
+    result = run(
+        LogData(Path("synthetic"), LogFormat.CSV, scans), DetectorConfig(), progress=False, openings=OpeningsConfig()
+    )
+    near = []
+    for ops, (x, y, th) in zip(result.openings, poses, strict=True):
+        for o in ops:
+            c, s = math.cos(th), math.sin(th)
+            near.append(
+                math.dist((x + c * o.centre[0] - s * o.centre[1], y + s * o.centre[0] + c * o.centre[1]), (22.5, 2.5))
+            )
+    assert sum(d < 1.0 for d in near) >= 20, "the branch's mouth is seen in most scans"
+    c = opening_consistency(result)
+    assert c is not None and c["pairs"] >= 40 and c["distance_median_m"] < 0.2
+    assert summarise(result)["openings"]["world_consistency"] == c
+
+
+@pytest.mark.slow
+def test_replay_finds_killians_junctions_consistently(killian: Path, tmp_path: Path) -> None:
+    out = replay_main([str(killian), "--design-width", "1.5", "6", "--openings", "--openings-min-width", "1.5"])
+    o = out["openings"]
+    assert o["scans_with_openings"] > 200
+    assert o["world_consistency"]["pairs"] > 300 and o["world_consistency"]["distance_median_m"] < 0.2

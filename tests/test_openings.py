@@ -11,6 +11,7 @@ from hypothesis.extra.numpy import arrays
 
 from detector import OpeningsConfig, Side, detect, find_openings
 from detector.synthetic import segments_scan
+from mine_nav_env.config import V2_OPENINGS
 
 
 def _drift_with_branches(branches: list[tuple[float, float]], w: float = 5.0, bw: float = 5.0, length: float = 40.0):
@@ -100,11 +101,57 @@ def test_a_stopes_exit_is_found_in_its_far_wall() -> None:
     assert abs(exit_.bearing) < math.radians(3.0) and abs(exit_.axis) < math.radians(5.0)
 
 
+def test_a_shallow_hollow_in_a_wall_is_no_opening() -> None:
+    # a 5 m long hollow 0.8 m deep in the left wall: a gap in the wall's line, but the loader's
+    # nose would be in rock; v2's settings (no depth test) report it
+    segs = np.array(
+        [
+            [-8, -2.5, 30, -2.5], [-8, -2.5, -8, 2.5], [30, -2.5, 30, 2.5], [-8, 2.5, 8, 2.5],
+            [8, 2.5, 8, 3.3], [8, 3.3, 13, 3.3], [13, 3.3, 13, 2.5], [13, 2.5, 30, 2.5],
+        ],
+        float,
+    )  # fmt: skip
+    for seed in range(3):
+        ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(seed))
+        result = detect(ranges, angles, rng=1)
+        assert find_openings(result) == ()
+        (hollow,) = find_openings(result, V2_OPENINGS)
+        assert hollow.centre[0] == pytest.approx(10.5, abs=0.5) and hollow.depth == pytest.approx(0.8, abs=0.1)
+
+
+def test_a_mouth_begins_where_the_wall_ends_not_where_its_inliers_do() -> None:
+    # the right wall bends 0.25 m towards the drift over its last 3 m, to a corner at x = 4, where
+    # a 5 m branch leaves: the wall's RANSAC line misses the bend (v2's settings start the mouth
+    # before it); the line through the wall's last 3 m of returns follows it to the corner
+    segs = np.array(
+        [
+            [-8, 2.5, 30, 2.5], [-8, -2.5, -8, 2.5], [30, -2.5, 30, 2.5], [-8, -2.5, 1, -2.5],
+            [1, -2.5, 4, -2.25], [4, -2.25, 4, -17], [9, -2.5, 9, -17], [4, -17, 9, -17], [9, -2.5, 30, -2.5],
+        ],
+        float,
+    )  # fmt: skip
+    for seed in range(3):
+        ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(seed))
+        result = detect(ranges, angles, rng=1)
+        starts = {
+            name: [o.start[0] for o in find_openings(result, cfg) if o.side is Side.RIGHT and o.end[0] > o.start[0]]
+            for name, cfg in (("new", None), ("v2", V2_OPENINGS))
+        }
+        assert len(starts["new"]) == 1 and starts["new"][0] == pytest.approx(4.0, abs=0.4)
+        assert all(x < 3.5 for x in starts["v2"])
+
+
 def test_openings_config_validates() -> None:
     with pytest.raises(ValueError, match=r"min_width must be a finite number > 0"):
         OpeningsConfig(min_width=0.0)
     with pytest.raises(ValueError, match=r"ahead_angle_deg must lie in \[1.0, 89.0\]"):
         OpeningsConfig(ahead_angle_deg=95.0)
+    with pytest.raises(ValueError, match=r"min_depth must be a finite number >= 0"):
+        OpeningsConfig(min_depth=-1.0)
+    with pytest.raises(ValueError, match=r"end_fit_length must be a finite number >= 0"):
+        OpeningsConfig(end_fit_length=math.nan)
+    with pytest.raises(ValueError, match=r"grazing_slope must be a finite number >= 0"):
+        OpeningsConfig(grazing_slope=-2.0)
     with pytest.raises(ValueError, match="unknown option"):
         find_openings(detect(np.full(11, 3.0), np.linspace(-1, 1, 11)), {"width": 3})
 
