@@ -69,8 +69,9 @@ class MineNavEnv(gym.Env):
     """Drive an articulated loader (LHD) along a mine roadway from a 2-D lidar, with no map.
 
     **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
-    ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``),
-    a YAML/JSON scenario file or DXF mine plan (``load_scenario``), a ``Scenario``, or a list
+    ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``;
+    and ``y_junction``, ``slashed_crosscut``, ``narrow_rough``, ``s_bend``, ``close_junctions``,
+    which ``mixed`` does not draw from), a YAML/JSON scenario file or DXF mine plan (``load_scenario``), a ``Scenario``, or a list
     mixing these (one is drawn per reset from ``np_random``). Families are generated anew each
     reset from ``np_random``.
 
@@ -170,7 +171,8 @@ class MineNavEnv(gym.Env):
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
       Later, without a version change (the default behaviour is unchanged): the ``steering``
       option; the detector's openings defaults changed, and every version fills ``openings``
-      with the settings v2 was built with (``mine_nav_env.config.V2_OPENINGS``).
+      with the settings v2 was built with (``mine_nav_env.config.V2_OPENINGS``); five new
+      families (``y_junction`` to ``close_junctions``; the existing ones are unchanged).
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the
       joint began off the start and the bodies apart); starts within the footprint's clearance

@@ -1,3 +1,4 @@
+import itertools
 import json
 import math
 import re
@@ -122,6 +123,64 @@ def test_family_properties() -> None:
         assert 30 - 1 <= abs(math.degrees(heading[-1] - heading[0])) <= 120 + 1
     commands = {j.command for _ in range(20) for j in generate("intersection", rng).junctions}
     assert commands == {Command.LEFT, Command.STRAIGHT, Command.RIGHT}
+
+
+def _headings(route: np.ndarray) -> np.ndarray:
+    d = np.diff(route, axis=0)
+    return np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+
+
+def test_the_real_mine_families() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        (y,) = generate("y_junction", rng).junctions
+        (branch,) = y.branches
+        assert 30 - 1e-6 <= abs(math.degrees(branch.angle)) <= 150 + 1e-6
+        if not branch.taken:  # no bell and no turn: the mouth is the branch's own width
+            (mouth,) = y.mouths()
+            assert mouth.width == pytest.approx(branch.width / abs(math.sin(branch.angle)), rel=0.05)
+        narrow = generate("narrow_rough", rng)
+        assert 4.0 <= narrow.width <= 4.5 and 0.1 <= narrow.roughness.sigma <= 0.2
+        assert not narrow.junctions
+        bend = _headings(generate("s_bend", rng).route)
+        turning = np.sign(np.diff(bend))[np.abs(np.diff(bend)) > 1e-3]
+        assert np.count_nonzero(np.diff(turning)) == 1, "one bend one way, then one the other way"
+        close = generate("close_junctions", rng, {"width": 5.0})
+        centres = [j.centre for j in close.junctions]
+        assert 2 <= len(centres) <= 4
+        assert all(15.0 - 1e-6 <= math.dist(a, b) <= 30.0 + 1e-6 for a, b in itertools.pairwise(centres))
+        slashed = generate("slashed_crosscut", rng)
+        assert len(slashed.junctions) == 1 and all(
+            abs(b.angle) == pytest.approx(math.pi / 2) for b in slashed.junctions[0].branches
+        )
+
+
+def test_a_slashed_corner_widens_the_mouth_by_its_legs() -> None:
+    from mine_nav_env.sim.roadways import _Builder
+
+    for slash in (0.0, 3.0, 6.0):
+        b = _Builder(np.random.default_rng(0), 5.0)
+        b.straight(8.0)
+        b.junction([(math.pi / 2, 5.0), (-math.pi / 2, 5.0)], take=None, bell=False, slash=slash)
+        junction = b.finish("slashed", None).junctions[0]
+        # the mouth is measured 0.25 m beyond the drift's wall line, where each 45 deg slash
+        # stands back slash - 0.25 m from the corner
+        for mouth in junction.mouths():
+            assert mouth.width == pytest.approx(5.0 + 2.0 * max(slash - 0.25, 0.0), abs=0.05)
+
+
+def test_narrow_drifts_are_redrawn_until_the_loader_fits() -> None:
+    from mine_nav_env.sim.roadways import _FIT_CLEARANCE, _Builder, _loader_fits
+    from mine_nav_env.sim.vehicle import VehicleConfig
+
+    vehicle = VehicleConfig()
+    wide = generate("straight", np.random.default_rng(0), {"width": 5.0, "roughness": 0.0})
+    assert _loader_fits(wide, vehicle)  # 1.15 m each side
+    b = _Builder(np.random.default_rng(0), 3.5)
+    b.straight(30.0)
+    assert (3.5 - vehicle.width) / 2 < _FIT_CLEARANCE and not _loader_fits(b.finish("tight", None), vehicle)
+    rng = np.random.default_rng(5)
+    assert all(_loader_fits(generate("narrow_rough", rng), vehicle) for _ in range(5))
 
 
 def test_roadway_width_parameter() -> None:

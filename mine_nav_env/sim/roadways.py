@@ -40,7 +40,8 @@ class Command(IntEnum):
 
 
 class Family(StrEnum):
-    """Built-in scenario families (the paper's six scenes plus ``mixed`` for training)."""
+    """Built-in scenario families: the paper's six scenes, ``mixed`` for training, and layouts of
+    real mines the paper's scenes leave out."""
 
     STRAIGHT = "straight"
     TURN = "turn"
@@ -49,6 +50,16 @@ class Family(StrEnum):
     IRREGULAR_INTERSECTION = "irregular_intersection"
     STOPE = "stope"
     MIXED = "mixed"
+    Y_JUNCTION = "y_junction"
+    """One branch at 30-150 deg on either side, no bell: the walls meet the branch's at sharp corners."""
+    SLASHED_CROSSCUT = "slashed_crosscut"
+    """A 90 deg crosscut or side junction whose corners are slashed (chamfered) by 0-8 m."""
+    NARROW_ROUGH = "narrow_rough"
+    """A 4.0-4.5 m drift with rough walls (sigma 0.1-0.2 m) and a gentle bend (10-30 deg on 20-30 m)."""
+    S_BEND = "s_bend"
+    """Reverse curves: a bend one way, a short straight, a bend the other way."""
+    CLOSE_JUNCTIONS = "close_junctions"
+    """Two to four junctions 15-30 m apart, centre to centre (two turns in a row 25-30 m)."""
 
 
 @dataclass(frozen=True)
@@ -563,6 +574,11 @@ class _Builder:
     heading: float = 0.0
     areas: list[Polygon] = field(default_factory=list)
     junctions: list[Junction] = field(default_factory=list)
+    roughness: float | None = None
+    """The layout's own wall roughness sigma, m (None: the config's)."""
+    must_fit: bool = False
+    """Redraw unless a loader centred on the route keeps clear of the rough walls all along it
+    (narrow drifts, where the roughness alone can close the way)."""
     _piece_start: int = 0
 
     def __post_init__(self) -> None:
@@ -614,11 +630,15 @@ class _Builder:
         take: int | None,
         through: bool = True,
         approach: float = 12.0,
+        bell: bool = True,
+        slash: float = 0.0,
     ) -> None:
         """A junction ``approach`` m ahead. ``branches``: (angle rad, left positive; width m).
 
         ``take`` is the index of the branch the route follows, or ``None`` to go straight on
-        (which needs ``through``: the drift continues beyond the junction).
+        (which needs ``through``: the drift continues beyond the junction). ``bell``: a mined-out
+        bell rounds the inside corners of a turn. ``slash``: each corner where a branch wall
+        meets the drift's is cut off by a triangle with legs this long along both walls, m.
         """
         w = self.width
         taken = branches[take] if take is not None else None
@@ -628,8 +648,10 @@ class _Builder:
         d = np.array([math.cos(self.heading), math.sin(self.heading)])
         centre = self.pos + d * tangent
         route_s = self.length() + tangent
-        if taken is not None:  # a mined-out bell rounds the inside corners of the turn
+        if taken is not None and bell:  # a mined-out bell rounds the inside corners of the turn
             self.areas.append(Point(centre).buffer(0.9 * max(w, taken[1])))
+        if slash > 0:
+            self.areas.extend(_slashes(centre, self.heading, w, branches, slash))
         for i, (angle, bw) in enumerate(branches):
             if i == take:
                 continue
@@ -708,6 +730,51 @@ class _Builder:
         return Scenario(
             walls, route, (float(route[0, 0]), float(route[0, 1]), h), junctions, roughness, name, self.width
         )
+
+
+def _slashes(
+    centre: np.ndarray, heading: float, w: float, branches: list[tuple[float, float]], slash: float
+) -> list[Polygon]:
+    """The triangles that slash each corner between a branch's walls and the drift's (legs
+    ``slash`` m along both walls, away from the mouth)."""
+    d = np.array([math.cos(heading), math.sin(heading)])
+    nrm = np.array([-d[1], d[0]])
+    out = []
+    for angle, bw in branches:
+        side = 1.0 if angle > 0 else -1.0
+        u = np.array([math.cos(heading + angle), math.sin(heading + angle)])  # along the branch
+        across = np.array([-u[1], u[0]])
+        for k in (-1.0, 1.0):  # the branch's two walls
+            # the corner: where the branch wall (offset k * bw/2 from its axis) meets the drift wall
+            off = centre + k * 0.5 * bw * across
+            wall = centre + side * 0.5 * w * nrm
+            t = ((wall - off) @ nrm) / (u @ nrm)
+            corner = off + t * u
+            away = d if (corner - centre) @ d > (centre + t * u - centre) @ d else -d
+            out.append(Polygon([corner, corner + slash * away, corner + slash * u]))
+    return out
+
+
+_FIT_CLEARANCE = 0.45  # m: what a loader centred on the route keeps from the rough walls (``must_fit``)
+
+
+def _loader_fits(scenario: Scenario, vehicle: VehicleConfig, step: float = 0.5) -> bool:
+    """Do both bodies, the joint on the route every ``step`` m and each body along the route's
+    direction at its own centre, keep ``_FIT_CLEARANCE`` from the rough walls? (The margin covers
+    the start noise and the first steering correction.)"""
+    segs = scenario.wall_segments()
+    model = ContactModel(segs, vehicle.boxes, 2.0 * vehicle.length)
+    route = resample(scenario.route, step)
+    s = cumulative_length(route)
+    heading = np.unwrap(np.arctan2(*np.diff(route, axis=0).T[::-1]))
+    heading = np.append(heading, heading[-1])
+    front, rear = 0.5 * vehicle.front_overhang, 0.5 * vehicle.rear_overhang
+    for k in range(len(route)):  # the closed lead-in and lead-out hold the bodies at either end
+        th_f = float(np.interp(s[k] + front, s, heading))
+        th_r = float(np.interp(s[k] - rear, s, heading))
+        if model.distance(float(route[k, 0]), float(route[k, 1]), th_f, th_r) < _FIT_CLEARANCE:
+            return False
+    return True
 
 
 _MOUTH_PROBE = 0.25  # m beyond the drift's wall line: a wall crossing that probe line bounds the mouth
@@ -818,6 +885,63 @@ def _lay_stope(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> Non
     _chamber(b, rng)
 
 
+def _lay_y_junction(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(8.0)
+    angle = math.radians(rng.uniform(30.0, 150.0)) * float(rng.choice([-1.0, 1.0]))
+    bw = float(np.clip(b.width * rng.uniform(0.8, 1.2), 4.0, 7.0))
+    take = 0 if abs(angle) <= math.radians(95.0) and rng.random() < 0.6 else None
+    b.junction([(angle, bw)], take=take, bell=False)
+
+
+def _slashed(b: _Builder, rng: np.random.Generator) -> None:
+    w = b.width
+    slash = float(rng.uniform(0.0, 8.0))
+    left, right = (math.pi / 2, w), (-math.pi / 2, w)
+    if rng.random() < 0.5:
+        b.junction([left, right], take=[0, 1, None][rng.integers(3)], bell=False, slash=slash)
+    else:
+        b.junction(
+            [left if rng.random() < 0.5 else right], take=None if rng.random() < 0.5 else 0, bell=False, slash=slash
+        )
+
+
+def _lay_slashed_crosscut(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(8.0)
+    _slashed(b, rng)
+
+
+def _lay_narrow_rough(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.width = float(rng.uniform(4.0, 4.5))  # from the start: nothing is laid yet
+    b.roughness = float(rng.uniform(0.1, 0.2))
+    b.must_fit = True
+    b.straight(float(rng.uniform(15.0, 30.0)))
+    b.arc(float(rng.uniform(20.0, 30.0)), _turn_angle(rng, 10.0, 30.0))
+    b.straight(float(rng.uniform(10.0, 25.0)))
+
+
+def _lay_s_bend(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(15.0)
+    first = _turn_angle(rng, 30.0, 90.0)
+    b.arc(float(rng.uniform(8.0, 15.0)), first)
+    b.straight(float(rng.uniform(0.0, 10.0)))
+    b.arc(float(rng.uniform(8.0, 15.0)), -math.copysign(math.radians(rng.uniform(30.0, 90.0)), first))
+
+
+def _lay_close_junctions(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.straight(8.0)
+    for _ in range(int(rng.integers(2, 5))):
+        w = b.width
+        left, right = (math.pi / 2, w), (-math.pi / 2, w)
+        branches = [left, right] if rng.random() < 0.5 else [left if rng.random() < 0.5 else right]
+        take = int(rng.integers(len(branches))) if rng.random() < 0.4 else None
+        # centre to centre: the 2 w the last junction leaves behind (straight on, or through its
+        # turn) plus this one's approach, which must hold a 90 deg turn's tangent (w)
+        # (two turns in a row, 25-30 m: closer, the oracle's pure pursuit cuts the second's corner)
+        turns_twice = take is not None and b.junctions and b.junctions[-1].command != Command.STRAIGHT
+        spacing = float(rng.uniform(25.0 if turns_twice else 15.0, 30.0))
+        b.junction(branches, take=take, approach=max(spacing - 2.0 * w, w) if b.junctions else 12.0)
+
+
 # the pieces of a mixed roadway, each with its probability
 _MIXED_PIECES: dict[str, tuple[float, Callable[[_Builder, np.random.Generator], None]]] = {
     "straight": (0.2, lambda b, rng: b.straight(float(rng.uniform(15.0, 35.0)))),
@@ -851,6 +975,11 @@ LAYOUTS: dict[Family, LayoutFn] = {
     Family.IRREGULAR_INTERSECTION: _lay_irregular,
     Family.STOPE: _lay_stope,
     Family.MIXED: _lay_mixed,
+    Family.Y_JUNCTION: _lay_y_junction,
+    Family.SLASHED_CROSSCUT: _lay_slashed_crosscut,
+    Family.NARROW_ROUGH: _lay_narrow_rough,
+    Family.S_BEND: _lay_s_bend,
+    Family.CLOSE_JUNCTIONS: _lay_close_junctions,
 }
 """Each family's layout function: a new family is an entry here (and a ``Family`` member)."""
 
@@ -867,12 +996,12 @@ def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConf
         )  # fmt: skip
         try:
             LAYOUTS[fam](b, rng, cfg)
-            rough = (
-                Roughness(cfg.roughness, cfg.correlation_length, int(rng.integers(2**31)))
-                if cfg.roughness > 0
-                else None
-            )
-            return b.finish(f"{fam.value}", rough)
+            sigma = cfg.roughness if b.roughness is None else b.roughness
+            rough = Roughness(sigma, cfg.correlation_length, int(rng.integers(2**31))) if sigma > 0 else None
+            scenario = b.finish(f"{fam.value}", rough)
+            if b.must_fit and not _loader_fits(scenario, VehicleConfig()):
+                continue
+            return scenario
         except _Retry:
             continue
     raise RuntimeError(f"could not lay out a {fam.value} scenario in 50 draws")
