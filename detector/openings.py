@@ -1,14 +1,16 @@
 """Openings: where the roadway goes, found in one scan (beyond Bi, Duan & Ren 2020).
 
 An opening is a gap in a wall wide enough for the loader: a side branch or crosscut, the mouth
-of a T, a stope's exit in the chamber's far wall, a curve's continuation. Every wall line the
-detector fitted in the scan (each region's RANSAC line, whatever its heading) serves as a
-reference line. Walking outward from the end of the line's inliers, beam by beam, each return
-either lies on the line's extension (the wall goes on), stops short of it (something in front),
-or passes through it (free space beyond). A run of passing beams that starts at the end of the
-wall and spans at least ``min_width`` along the line is an opening: its mouth is that stretch of
-the line. The branch's axis comes from a wall fitted among the returns beyond the mouth when
-one is in view, else from the direction of the free space beyond it, each with an uncertainty.
+of a T, a stope's exit in the chamber's far wall, a curve's continuation. Every wall the
+detector segmented in the scan (each region with a RANSAC line, whatever its heading) serves as
+a reference: at each of its ends, the line through its last ``end_fit_length`` m of returns.
+Walking outward from the end, beam by beam, each return either lies on the line's extension
+(the wall goes on), stops short of it (something in front), or passes through it (free space
+beyond). A run of passing beams that starts at the end of the wall, spans at least
+``min_width`` along the line and is deep enough (``min_depth``, or ``grazing_slope`` for a
+branch seen from far along the drift) is an opening: its mouth is that stretch of the line. The
+branch's axis comes from a wall fitted among the returns beyond the mouth when one is in view,
+else from the direction of the free space beyond it, each with an uncertainty.
 
 Works on plain arrays in the sensor frame, like ``detect``::
 

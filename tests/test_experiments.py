@@ -54,7 +54,12 @@ def test_a_killed_trial_resumes_from_its_checkpoint_and_ends_at_the_same_step_co
     deadline = time.time() + 300
     trial_dirs: list[Path] = []
     while time.time() < deadline and not trial_dirs:
-        trial_dirs = [p.parent for p in (tmp_path / "ray" / "kill").glob("*/checkpoint_000000")]
+        # Tune persists the checkpoint and the trial's files (worker.pid) to storage one after the other
+        trial_dirs = [
+            p.parent
+            for p in (tmp_path / "ray" / "kill").glob("*/checkpoint_000000")
+            if (p.parent / "worker.pid").exists()
+        ]
         time.sleep(0.2)
     assert trial_dirs, "no checkpoint within 5 min"
     killed = int((trial_dirs[0] / "worker.pid").read_text())

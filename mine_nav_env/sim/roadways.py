@@ -750,7 +750,7 @@ def _slashes(
             wall = centre + side * 0.5 * w * nrm
             t = ((wall - off) @ nrm) / (u @ nrm)
             corner = off + t * u
-            away = d if (corner - centre) @ d > (centre + t * u - centre) @ d else -d
+            away = d if k * (across @ d) > 0 else -d  # along the drift wall, away from the mouth
             out.append(Polygon([corner, corner + slash * away, corner + slash * u]))
     return out
 
@@ -893,21 +893,15 @@ def _lay_y_junction(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -
     b.junction([(angle, bw)], take=take, bell=False)
 
 
-def _slashed(b: _Builder, rng: np.random.Generator) -> None:
-    w = b.width
-    slash = float(rng.uniform(0.0, 8.0))
-    left, right = (math.pi / 2, w), (-math.pi / 2, w)
-    if rng.random() < 0.5:
-        b.junction([left, right], take=[0, 1, None][rng.integers(3)], bell=False, slash=slash)
-    else:
-        b.junction(
-            [left if rng.random() < 0.5 else right], take=None if rng.random() < 0.5 else 0, bell=False, slash=slash
-        )
-
-
 def _lay_slashed_crosscut(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
     b.straight(8.0)
-    _slashed(b, rng)
+    w, slash = b.width, float(rng.uniform(0.0, 8.0))
+    left, right = (math.pi / 2, w), (-math.pi / 2, w)
+    if rng.random() < 0.5:  # a crossing
+        b.junction([left, right], take=[0, 1, None][rng.integers(3)], bell=False, slash=slash)
+    else:
+        branch = left if rng.random() < 0.5 else right
+        b.junction([branch], take=None if rng.random() < 0.5 else 0, bell=False, slash=slash)
 
 
 def _lay_narrow_rough(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
