@@ -7,7 +7,8 @@ Junction families: ``--poses`` random sensor poses per family, each on a new roa
 from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 deg, LMS111 noise).
 Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader, in the lidar's
 line of sight, and not yet entered (the sensor at least 0.5 m on the drift's side of the mouth's
-line) is judged: detected when a reported opening's centre lies within
+line) is judged (the detection rate is also given for the mouths within 10 m, and for those
+whose both ends lie in the field of view): detected when a reported opening's centre lies within
 max(1.5 m, a quarter of the mouth's width) of the true centre; then the bearing error of the
 centre and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error and
 the distance of ``Opening.axis_crossing`` from where the true branch axis crosses the drift's
@@ -69,6 +70,13 @@ def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
     return depth < 0.5
 
 
+def _whole_in_view(mouth, junction, pose: tuple[float, float, float], lidar: LidarConfig) -> bool:
+    """Do both ends of the mouth (along the drift's wall line) lie inside the field of view?"""
+    c, s = math.cos(junction.heading), math.sin(junction.heading)
+    ends = [(mouth.centre[0] + f * c, mouth.centre[1] + f * s) for f in (-0.5 * mouth.width, 0.5 * mouth.width)]
+    return all(abs(math.atan2(*_to_sensor(pose, e)[::-1])) <= math.radians(lidar.fov_deg / 2) for e in ends)
+
+
 def _axis_on_wall(junction, branch) -> tuple[float, float]:
     """Where the branch's axis crosses the drift's wall line on its side (world frame)."""
     return junction.point(branch.crossing(junction.width), branch.side * 0.5 * junction.width)
@@ -106,7 +114,7 @@ def _scan(
 def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> dict:
     """Detection rate, bearing and axis errors of the branch mouths near random poses."""
     rng = np.random.default_rng(seed)
-    judged = detected = judged_near = detected_near = 0
+    judged = detected = judged_near = detected_near = judged_whole = detected_whole = 0
     bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
     example = None
     for _ in range(poses):
@@ -135,11 +143,14 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
                 continue
             judged += 1
             judged_near += r <= NEAR
+            whole = _whole_in_view(mouth, junction_of[mouth], pose, lidar)
+            judged_whole += whole
             best = min(openings, key=lambda o: math.dist(o.centre, centre), default=None)
             if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
                 continue
             detected += 1
             detected_near += r <= NEAR
+            detected_whole += whole
             bearing_err.append(wrap_angle(best.bearing - bearing))
             if best.axis_from_walls:
                 with_walls += 1
@@ -154,6 +165,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
         "branches_judged": judged,
         "detected_rate": detected / judged if judged else math.nan,
         "detected_within_10m_rate": detected_near / judged_near if judged_near else math.nan,
+        "detected_whole_in_view_rate": detected_whole / judged_whole if judged_whole else math.nan,
         "bearing_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(bearing_err))))) if bearing_err else math.nan,
         "axis_from_walls_rate": with_walls / detected if detected else math.nan,
         "axis_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(axis_err))))) if axis_err else math.nan,

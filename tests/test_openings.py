@@ -205,3 +205,18 @@ def test_generated_junctions_know_their_mouths_and_the_env_reports_them() -> Non
         assert row[1] == pytest.approx(math.hypot(dx, dy))
         assert row[0] == pytest.approx(math.atan2(dy, dx) - th, abs=1e-9)
         assert row[5] == float(mouth.taken)
+
+
+def test_the_judge_reports_each_family_with_the_settings_asked_for(tmp_path) -> None:
+    import json
+
+    from mine_nav_tools.openings import main as judge
+
+    out = judge(["--poses", "4", "--json", str(tmp_path / "j.json")])
+    assert json.loads((tmp_path / "j.json").read_text()) == json.loads(json.dumps(out, default=float))
+    assert set(out["junctions"]) == {"intersection", "multi_intersection", "irregular_intersection"}
+    for r in out["junctions"].values():
+        assert r["poses"] == 4 and r["branches_judged"] > 0 and 0.0 <= r["detected_rate"] <= 1.0
+    assert out["config"]["min_depth"] == OpeningsConfig().min_depth
+    v2 = judge(["--poses", "2", "--v2", "--openings-min-width", "4"])["config"]
+    assert {k: v2[k] for k in V2_OPENINGS} == V2_OPENINGS and v2["min_width"] == 4.0
