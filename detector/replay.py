@@ -108,13 +108,17 @@ def run(
     )  # fmt: skip
 
 
-def _world_line(rec: np.ndarray, pose: tuple[float, float, float]) -> tuple[np.ndarray, float, np.ndarray]:
-    """(unit normal, offset, midpoint of the extent) of a sensor-frame line in the world frame."""
+def _to_world(p: tuple[float, float], pose: tuple[float, float, float]) -> np.ndarray:
+    """A sensor-frame point in the world frame."""
     x, y, th = pose
     c, s = math.cos(th), math.sin(th)
-    rot = np.array([[c, -s], [s, c]])
-    p0 = rot @ np.array([rec[K.L_X0], rec[K.L_Y0]]) + (x, y)
-    p1 = rot @ np.array([rec[K.L_X1], rec[K.L_Y1]]) + (x, y)
+    return np.array([[c, -s], [s, c]]) @ np.asarray(p, dtype=float) + (x, y)
+
+
+def _world_line(rec: np.ndarray, pose: tuple[float, float, float]) -> tuple[np.ndarray, float, np.ndarray]:
+    """(unit normal, offset, midpoint of the extent) of a sensor-frame line in the world frame."""
+    p0 = _to_world((rec[K.L_X0], rec[K.L_Y0]), pose)
+    p1 = _to_world((rec[K.L_X1], rec[K.L_Y1]), pose)
     d = (p1 - p0) / max(np.linalg.norm(p1 - p0), 1e-12)
     n = np.array([-d[1], d[0]])
     return n, float(n @ p0), 0.5 * (p0 + p1)
@@ -148,12 +152,6 @@ def consistency(result: ReplayResult, neighbours: int = 3) -> dict[str, float] |
         "angle_median_deg": float(np.median(angs)),
         "angle_p90_deg": float(np.percentile(angs, 90)),
     }
-
-
-def _to_world(p: tuple[float, float], pose: tuple[float, float, float]) -> np.ndarray:
-    x, y, th = pose
-    c, s = math.cos(th), math.sin(th)
-    return np.array([x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]])
 
 
 def opening_consistency(result: ReplayResult, neighbours: int = 3, gate: float = 1.5) -> dict[str, float] | None:
@@ -266,9 +264,8 @@ def plot(result: ReplayResult, path: Path, every: int = 1) -> None:
             for side in (0, 1):
                 rec = result.lines[i, side]
                 if rec[K.L_VALID] > 0:
-                    c, sn = math.cos(th), math.sin(th)
-                    q = np.array([[rec[K.L_X0], rec[K.L_Y0]], [rec[K.L_X1], rec[K.L_Y1]]])
-                    segs[side].append(np.column_stack([x + c * q[:, 0] - sn * q[:, 1], y + sn * q[:, 0] + c * q[:, 1]]))
+                    ends = ((rec[K.L_X0], rec[K.L_Y0]), (rec[K.L_X1], rec[K.L_Y1]))
+                    segs[side].append(np.array([_to_world(p, s.pose) for p in ends]))
         allp = np.concatenate(pts)
         ax.scatter(allp[:, 0], allp[:, 1], s=0.2, c="0.6", label="scan points")
         from matplotlib.collections import LineCollection
