@@ -148,6 +148,14 @@ def run_trials(
     for result in results:
         if result.error is not None:
             raise ExperimentError(f"a trial failed: {result.error}")
+    # Ctrl-C stops Tune gracefully: fit returns, with trials short of their steps
+    unfinished = sum((r.metrics or {}).get("steps", 0) < args.timesteps for r in results)
+    if unfinished:
+        where = args.resume_sweep or (out / "ray" / name)
+        raise ExperimentError(
+            f"stopped with {unfinished} of {len(results)} trials unfinished; continue with --resume-sweep {where}"
+        )
+    for result in results:
         run = out / _dir(result.config)
         with result.checkpoint.as_directory() as directory:
             shutil.rmtree(run / "final", ignore_errors=True)
