@@ -2,6 +2,7 @@
 
     python -m agents.evaluate --controller pid --controller oracle --controller ppo:models/edges \\
         --scenarios straight,turn,intersection --episodes 20 --seed 0 --json out.json --plots out/
+        [--pid-FIELD VALUE ...]   # the PID controllers' gains, agents.pid.PIDGains
 
 Per scenario and controller: success rate (goal without collision), collision rate, lateral
 error RMS and max (m), heading error RMS (deg), minimum wall clearance (m), mean speed (m/s),
@@ -24,9 +25,10 @@ import numpy as np
 from tqdm import tqdm
 
 import mine_nav_env
+from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_env import ENV_ID, FAMILIES
 
-from .pid import OracleFollower, PIDFollower
+from .pid import OracleFollower, PIDFollower, PIDGains
 
 METRICS = (
     "success_rate",
@@ -53,11 +55,12 @@ class Controller:
     """Env options it must drive with (a PPO policy's ``LoadedPolicy.env_options``)."""
 
 
-def make_controller(spec: str, env: gym.Env | None) -> Controller:
-    """``pid``, ``pid-left``, ``pid-right``, ``oracle`` (which need the env) or ``ppo:PATH``."""
+def make_controller(spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None) -> Controller:
+    """``pid``, ``pid-left``, ``pid-right`` (with ``pid_gains``, else the defaults), ``oracle``
+    (which need the env) or ``ppo:PATH``."""
     if spec in ("pid", "pid-centre", "pid-left", "pid-right"):
         mode = spec.split("-")[1] if "-" in spec else "centre"
-        pid = PIDFollower.for_env(env, mode=mode)
+        pid = PIDFollower.for_env(env, pid_gains, mode=mode)
         return Controller(spec, "edges", pid.reset, lambda obs, info: pid.act(obs))
     if spec == "oracle":
         oracle = OracleFollower.for_env(env)
@@ -130,9 +133,11 @@ def evaluate(
     plots: Path | None = None,
     progress: bool = True,
     env_kwargs: dict[str, Any] | None = None,
+    pid_gains: PIDGains | None = None,
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Results[scenario][controller] = summary; writes one trajectory plot per scenario.
-    ``env_kwargs``: env options for every controller (e.g. ``{"roadway": {"exit_widening": 0}}``)."""
+    ``env_kwargs``: env options for every controller (e.g. ``{"roadway": {"exit_widening": 0}}``);
+    ``pid_gains``: the PID controllers' (a residual policy brings the gains it was trained with)."""
     env_kwargs = env_kwargs or {}
     results: dict[str, dict[str, dict[str, float]]] = {}
     total = len(scenarios) * len(controllers) * episodes
@@ -145,7 +150,7 @@ def evaluate(
         for spec in controllers:
             # a PPO policy brings its own observation mode; the others drive the edges env
             env = None if spec.startswith("ppo:") else gym.make(ENV_ID, scenario=scenario, **env_kwargs)
-            ctrl = make_controller(spec, env)
+            ctrl = make_controller(spec, env, pid_gains)
             if env is None:
                 options = {**env_kwargs, **ctrl.env_options}
                 env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation, **options)
@@ -250,7 +255,12 @@ def main(argv: list[str] | None = None) -> dict:
         default={},
         help='env options as JSON, e.g. \'{"roadway": {"exit_widening": 0}}\'',
     )
+    add_config_arguments(ap, PIDGains, "pid")
     args = ap.parse_args(argv)
+    try:
+        gains = config_from_arguments(args, PIDGains, "pid")
+    except (TypeError, ValueError) as exc:
+        ap.error(str(exc))
     scenarios = [s for s in (args.scenarios or "").split(",") if s] + list(args.scenario_file)
     if not scenarios:
         ap.error("give --scenarios and/or --scenario-file")
@@ -265,7 +275,9 @@ def main(argv: list[str] | None = None) -> dict:
         gym.make(ENV_ID, **args.env_kwargs)
     except (TypeError, ValueError) as exc:
         ap.error(f"--env-kwargs: {exc}")
-    results = evaluate(args.controller, scenarios, args.episodes, args.seed, args.plots, env_kwargs=args.env_kwargs)
+    results = evaluate(
+        args.controller, scenarios, args.episodes, args.seed, args.plots, env_kwargs=args.env_kwargs, pid_gains=gains
+    )
     print(markdown_table(results))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

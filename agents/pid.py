@@ -13,8 +13,9 @@ On a v1 observation the turn is 90 deg, its corner ``turn_delay`` m past the ope
 observation the branch in view sets it: the side counts as open only once the observed mouth
 begins there (a wall lost early no longer starts the turn), the branch's walls give the turn's
 direction and move its corner with the angle, and a sharp mouth's centre line moves the corner
-back to where the branch leaves. Straight on, where the walls stand wider than the drift (a
-stope) or out of view, it aims along the axis of the opening ahead.
+back to where the branch leaves (an option does so at any crosscut, and rounds the turn).
+Straight on, where the walls stand wider than the drift (a stope) or out of view, it aims along
+the axis of the opening ahead.
 """
 
 from __future__ import annotations
@@ -116,6 +117,15 @@ class PIDGains:
     """With the branch's centre line placed from its wall in view (v2): when that line crosses the
     drift at least this far before the timed corner, the turn's corner moves there, m (a sharp
     mouth, as at a Y, opens later than a mined-out one)."""
+    square_cone_deg: float = 0.0
+    """For a branch within this angle of square to the drift, the corner moves to where the
+    branch's centre line (placed from its wall in view) crosses the drift whenever that lies
+    before the timed corner, not only ``line_lead`` m before it, deg. An option for crosscuts
+    with sharp or slashed corners, which open early (with ``turn_radius``); off by default, since
+    at a mined-out junction the wall in view stands back and the line errs (README: PID)."""
+    turn_radius: float = 0.0
+    """A turn whose corner moved to the branch's centre line is rounded by an arc of this radius
+    (its tangents at most as long), m; 0: a sharp corner, cut by the pursuit."""
     exit_cone_deg: float = 25.0
     """Straight on, only an opening ahead within this angle of the heading, its axis too, is steered for, deg."""
     branch_weight: float = 0.3
@@ -131,7 +141,8 @@ class PIDGains:
         )
         positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
-        positive(self, "turn_shift", "line_lead", allow_zero=True)
+        positive(self, "turn_shift", "line_lead", "turn_radius", allow_zero=True)
+        in_range(self, "square_cone_deg", 0.0, 90.0)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
 
@@ -363,6 +374,7 @@ class PIDFollower:
         self.plan = np.array([origin - 5.0 * d, corner, corner + 30.0 * branch])
         self._corner = self._base = corner
         self._line_t: float | None = None
+        self._on_line = False
         self._drift, self._axis, self._sightings, self._exit = (origin, d), math.atan2(branch[1], branch[0]), 0, False
 
     # -------------------------------------------------------------- the observed branch (v2)
@@ -418,8 +430,9 @@ class PIDFollower:
         route's arc does with the turn's angle a: its tangent, a drift width times tan(a/2), is one
         drift width at 90 deg, to which ``turn_delay`` is tuned (by ``turn_shift`` of the change).
         Where the branch's centre line, placed from its wall, crosses the drift ``line_lead`` m or
-        more before that corner (a sharp mouth opens later than a mined-out one), the corner moves
-        there. A stope's exit plan follows the mouth and its axis.
+        more before that corner (a sharp mouth opens later than a mined-out one), or anywhere
+        before it for a branch within ``square_cone_deg`` of square, the corner moves there and
+        the turn is rounded (``turn_radius``). A stope's exit plan follows the mouth and its axis.
         """
         g = self.gains
         if math.hypot(self.pose[0] - self._corner[0], self.pose[1] - self._corner[1]) < g.branch_freeze:
@@ -453,10 +466,13 @@ class PIDFollower:
         turn = min(max(turn, math.radians(30.0)), math.radians(150.0))
         shift = self.gains.turn_shift * 2.0 * self.half_width * (1.0 - math.tan(0.5 * turn))
         self._corner = self._base - shift * d
+        self._on_line = False
         if self._line_t is not None:
             along = float((self._corner - self._drift[0]) @ d)
-            if self._line_t < along - self.gains.line_lead:
+            square = abs(turn - HALF_PI) < math.radians(self.gains.square_cone_deg)
+            if self._line_t < along - (0.0 if square else self.gains.line_lead):
                 self._corner = self._drift[0] + self._line_t * d
+                self._on_line = True
 
     def _replan(self) -> None:
         a = np.array([math.cos(self._axis), math.sin(self._axis)])
@@ -465,7 +481,8 @@ class PIDFollower:
             self.plan = np.array([self.pose[:2], c - 6.0 * a, c, c + 30.0 * a])
         else:
             origin, d = self._drift
-            self.plan = np.array([origin - 5.0 * d, c, c + 30.0 * a])
+            corner = rounded_corner(c, d, a, self.gains.turn_radius) if self._on_line else [c]
+            self.plan = np.array([origin - 5.0 * d, *corner, c + 30.0 * a])
 
     def _past_corner(self) -> bool:
         x, y, _ = self.pose
@@ -491,6 +508,26 @@ class PIDFollower:
         tx, ty = np.interp(s_t, cum, pts[:, 0]), np.interp(s_t, cum, pts[:, 1])
         steer = pursuit_steer((x, y, th), (tx, ty), articulation, self.l1, self.l2, g)
         return np.array([steer, 2.0 * g.slow_speed / self.max_speed - 1.0], dtype=np.float32)
+
+
+def rounded_corner(corner: np.ndarray, d: np.ndarray, a: np.ndarray, radius: float) -> list[np.ndarray]:
+    """Points every 10 deg or less of the arc that rounds a corner from unit direction ``d`` into
+    ``a``: of ``radius`` m, smaller where its tangents would be longer than that (turns over 90
+    deg); the corner itself for radius 0."""
+    turn = math.atan2(d[0] * a[1] - d[1] * a[0], float(d @ a))
+    if radius <= 0 or abs(turn) < 1e-3:
+        return [corner]
+    r = min(radius, radius / math.tan(0.5 * abs(turn)))
+    t = r * math.tan(0.5 * abs(turn))
+    side = 1.0 if turn > 0 else -1.0
+    start = corner - t * d
+    centre = start + side * r * np.array([-d[1], d[0]])
+    phi0 = math.atan2(start[1] - centre[1], start[0] - centre[0])
+    steps = max(2, int(abs(turn) / math.radians(10.0)) + 1)
+    return [
+        centre + r * np.array([math.cos(phi0 + turn * k / steps), math.sin(phi0 + turn * k / steps)])
+        for k in range(steps + 1)
+    ]
 
 
 def _on_side(d: np.ndarray, axis: float, command: int) -> bool:

@@ -70,14 +70,16 @@ def length_to(route: list, point: tuple[float, float]) -> float:
     return float(s[np.argmin(np.hypot(*(r - point).T))])
 
 
-def y_junction(name: str, angle: float, take: bool, width: float = 5.0, note: str = "") -> None:
-    """A drift along x with a branch leaving at ``angle`` deg (left +) at x = 40; the route takes it or not."""
+def y_junction(
+    name: str, angle: float, take: bool, width: float = 5.0, note: str = "", cut: float = 3.0, radius: float = 14.0
+) -> None:
+    """A drift along x with a branch leaving at ``angle`` deg (left +) at x = 40, its rock corners
+    cut back to ``cut`` m; the route takes it (on a ``radius`` m arc) or not."""
     fork = (40.0, 0.0)
     branch_end = ahead(fork, angle, 35.0)
     area = unary_union([drift([(-8, 0), (90, 0)], width), drift([fork, branch_end], width)])
-    area = area.buffer(3.0).buffer(-3.0)  # the fork's rock corner cut back
+    area = area.buffer(cut).buffer(-cut)  # the fork's rock corner cut back
     if take:
-        radius = 14.0
         lead = radius * math.tan(math.radians(abs(angle)) / 2)
         route = [(0.0, 0.0), (fork[0] - lead, 0.0)]
         route += arc(route[-1], 0.0, radius, angle)
@@ -96,6 +98,29 @@ def crosscut(name: str, turn: float, width: float, slash: float, radius: float, 
     route = [(-32.0, 0.0), (-lead, 0.0)]
     route += arc(route[-1], 0.0, radius, turn)
     route += [ahead(route[-1], turn, 22.0)]
+    write(name, area, route, [(length_to(route, (0.0, 0.0)), "left" if turn > 0 else "right")], width=width, note=note)
+
+
+def oblique_crossing(name: str, turn: float, width: float, slash: float, radius: float, note: str) -> None:
+    """A drift along x crossed at the origin by one at ``turn`` deg to it, corners slashed by
+    ``slash`` m; the route turns ``turn`` deg into it."""
+    crossing = drift([ahead((0.0, 0.0), turn, -30.0), ahead((0.0, 0.0), turn, 40.0)], width)
+    area = unary_union([drift([(-40, 0), (30, 0)], width), crossing]).buffer(slash).buffer(-slash)
+    lead = radius * math.tan(math.radians(abs(turn)) / 2)
+    route = [(-32.0, 0.0), (-lead, 0.0)]
+    route += arc(route[-1], 0.0, radius, turn)
+    route += [ahead(route[-1], turn, 22.0)]
+    write(name, area, route, [(length_to(route, (0.0, 0.0)), "left" if turn > 0 else "right")], width=width, note=note)
+
+
+def t_junction(name: str, turn: float, width: float, slash: float, radius: float, note: str) -> None:
+    """A drift along x ending in a T at a crossing drift along y, corners slashed by ``slash`` m;
+    the route turns ``turn`` deg (+-90) into the crossing drift."""
+    area = unary_union([drift([(-40, 0), (0, 0)], width), drift([(0, -40), (0, 40)], width)])
+    area = area.buffer(slash).buffer(-slash)
+    route = [(-32.0, 0.0), (-radius, 0.0)]
+    route += arc(route[-1], 0.0, radius, turn)
+    route += [ahead(route[-1], turn, 25.0)]
     write(name, area, route, [(length_to(route, (0.0, 0.0)), "left" if turn > 0 else "right")], width=width, note=note)
 
 
@@ -145,6 +170,13 @@ def main() -> None:
     turns = [(length_to(route, (0.0, 0.0)), "left"), (length_to(route, (0.0, 30.0)), "right")]
     note = "a dog-leg: left into a crosscut, then right into a parallel drift 30 m on; corners slashed 5 m"
     write("dog_leg", area, route, turns, width=5.0, note=note)
+
+    # written after the PID's junction turn was tuned, and kept out of its tuning
+    y_junction("y_left_60_narrow", 60.0, True, width=4.8, cut=6.0, radius=10.0,
+               note="Y-junction in a 4.8 m drift, corners cut back 6 m: a branch leaves at 60 deg to the left; the route takes it")  # fmt: skip
+    oblique_crossing("crossing_oblique_right_70", -70.0, 5.0, 4.0, 8.0,
+                     "a drift crossed at 70 deg, corners slashed by 4 m; turn right into it")  # fmt: skip
+    t_junction("t_junction_right", -90.0, 5.0, 4.0, 8.0, "a drift ending in a T, corners slashed by 4 m; turn right")
 
     from mine_nav_env import load_scenario
 

@@ -1,6 +1,7 @@
 """The commanded branch in the ``edges`` observation (MineNav-v2) and the PID that plans along it."""
 
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -12,6 +13,7 @@ from hypothesis.extra.numpy import arrays
 import mine_nav_env
 from agents import PIDFollower, PIDGains
 from agents.evaluate import make_controller, run_episode
+from agents.pid import rounded_corner
 from detector import Opening, Side, detect, find_openings
 from mine_nav_env import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT
 from mine_nav_env.observation import BRANCH_PART, branch_axis, branch_features, commanded_opening
@@ -118,6 +120,40 @@ def test_pid_gains_validate() -> None:
         PIDGains(branch_weight=1.5)
     with pytest.raises(ValueError, match="turn_shift"):
         PIDGains(turn_shift=-1.0)
+    with pytest.raises(ValueError, match=r"square_cone_deg must lie in \[0.0, 90.0\]"):
+        PIDGains(square_cone_deg=120.0)
+    with pytest.raises(ValueError, match="turn_radius"):
+        PIDGains(turn_radius=-2.0)
+
+
+@pytest.mark.parametrize(("turn_deg", "radius"), [(-90.0, 5.0), (60.0, 8.0), (150.0, 8.0)])
+def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius: float) -> None:
+    corner, d = np.array([10.0, 0.0]), np.array([1.0, 0.0])
+    a = np.array([math.cos(math.radians(turn_deg)), math.sin(math.radians(turn_deg))])
+    pts = np.array(rounded_corner(corner, d, a, radius))
+    half = math.radians(abs(turn_deg)) / 2
+    r = min(radius, radius / math.tan(half))  # tangents at most radius long
+    t = r * math.tan(half)
+    np.testing.assert_allclose(pts[0], corner - t * d, atol=1e-9)
+    np.testing.assert_allclose(pts[-1], corner + t * a, atol=1e-9)
+    centre = pts[0] + math.copysign(r, turn_deg) * np.array([-d[1], d[0]])
+    np.testing.assert_allclose(np.hypot(*(pts - centre).T), r, atol=1e-9)
+    steps = np.degrees(np.abs(np.diff(np.unwrap(np.arctan2(*(pts - centre).T[::-1])))))
+    assert np.all(steps <= 10.0 + 1e-9)
+    assert rounded_corner(corner, d, a, 0.0) == [corner]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["crosscut_slashed_right", "dog_leg"])
+def test_the_square_branch_option_turns_into_slashed_crosscuts(name: str) -> None:
+    """Slashed corners open the drift's wall early, so the turn timed from that opening comes late
+    and the loader meets the far corner (every episode with the default gains); with the corner
+    on the square branch's measured centre line, rounded, it reaches the goal."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario=str(Path(__file__).parents[1] / "scenarios" / f"{name}.yaml"))
+    square = make_controller("pid", env, PIDGains(square_cone_deg=10.0, turn_radius=8.0))
+    default = make_controller("pid", env)
+    assert all(run_episode(env, square, seed)["success"] for seed in range(3))
+    assert not any(run_episode(env, default, seed)["success"] for seed in range(3))
 
 
 def _successes(env_id: str, family: str, seeds: range) -> int:
