@@ -90,38 +90,37 @@ def y_junction(
     write(name, area, route, [(length_to(route, fork), command)], width=width, note=note)
 
 
-def crosscut(name: str, turn: float, width: float, slash: float, radius: float, note: str) -> None:
-    """Two drifts crossing at the origin, corners slashed by ``slash`` m; the route turns ``turn`` deg."""
-    area = unary_union([drift([(-40, 0), (30, 0)], width), drift([(0, -40), (0, 40)], width)])
-    area = area.buffer(slash).buffer(-slash)
+def turn_at_origin(
+    name: str, area: shapely.Geometry, turn: float, radius: float, width: float, note: str, run_out: float = 22.0
+) -> None:
+    """Write ``area`` with a route along x from (-32, 0) that turns ``turn`` deg (left +) on a
+    ``radius`` m arc into a drift through the origin, then runs ``run_out`` m along it."""
     lead = radius * math.tan(math.radians(abs(turn)) / 2)
     route = [(-32.0, 0.0), (-lead, 0.0)]
     route += arc(route[-1], 0.0, radius, turn)
-    route += [ahead(route[-1], turn, 22.0)]
+    route += [ahead(route[-1], turn, run_out)]
     write(name, area, route, [(length_to(route, (0.0, 0.0)), "left" if turn > 0 else "right")], width=width, note=note)
+
+
+def crosscut(name: str, turn: float, width: float, slash: float, radius: float, note: str) -> None:
+    """Two drifts crossing at the origin, corners slashed by ``slash`` m; the route turns ``turn`` deg."""
+    area = unary_union([drift([(-40, 0), (30, 0)], width), drift([(0, -40), (0, 40)], width)])
+    turn_at_origin(name, area.buffer(slash).buffer(-slash), turn, radius, width, note)
 
 
 def oblique_crossing(name: str, turn: float, width: float, slash: float, radius: float, note: str) -> None:
     """A drift along x crossed at the origin by one at ``turn`` deg to it, corners slashed by
     ``slash`` m; the route turns ``turn`` deg into it."""
     crossing = drift([ahead((0.0, 0.0), turn, -30.0), ahead((0.0, 0.0), turn, 40.0)], width)
-    area = unary_union([drift([(-40, 0), (30, 0)], width), crossing]).buffer(slash).buffer(-slash)
-    lead = radius * math.tan(math.radians(abs(turn)) / 2)
-    route = [(-32.0, 0.0), (-lead, 0.0)]
-    route += arc(route[-1], 0.0, radius, turn)
-    route += [ahead(route[-1], turn, 22.0)]
-    write(name, area, route, [(length_to(route, (0.0, 0.0)), "left" if turn > 0 else "right")], width=width, note=note)
+    area = unary_union([drift([(-40, 0), (30, 0)], width), crossing])
+    turn_at_origin(name, area.buffer(slash).buffer(-slash), turn, radius, width, note)
 
 
 def t_junction(name: str, turn: float, width: float, slash: float, radius: float, note: str) -> None:
     """A drift along x ending in a T at a crossing drift along y, corners slashed by ``slash`` m;
     the route turns ``turn`` deg (+-90) into the crossing drift."""
     area = unary_union([drift([(-40, 0), (0, 0)], width), drift([(0, -40), (0, 40)], width)])
-    area = area.buffer(slash).buffer(-slash)
-    route = [(-32.0, 0.0), (-radius, 0.0)]
-    route += arc(route[-1], 0.0, radius, turn)
-    route += [ahead(route[-1], turn, 25.0)]
-    write(name, area, route, [(length_to(route, (0.0, 0.0)), "left" if turn > 0 else "right")], width=width, note=note)
+    turn_at_origin(name, area.buffer(slash).buffer(-slash), turn, radius, width, note, run_out=25.0)
 
 
 def main() -> None:

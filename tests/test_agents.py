@@ -189,6 +189,17 @@ def test_evaluate_rejects_unknown_family(capsys) -> None:
     assert "unknown scenario families" in capsys.readouterr().err
 
 
+def test_evaluate_takes_the_pid_gains_and_rejects_bad_ones(capsys) -> None:
+    with pytest.raises(SystemExit, match="2"):
+        evaluate_main(["--controller", "pid", "--scenarios", "straight", "--pid-square-cone-deg", "120"])
+    assert "square_cone_deg must lie in [0.0, 90.0]" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match="2"):
+        evaluate_main(["--controller", "pid", "--scenarios", "straight", "--pid-kp", "fast"])
+    assert "--pid-kp" in capsys.readouterr().err
+    slow = ["--controller", "pid", "--scenarios", "straight", "--episodes", "1", "--pid-cruise-speed", "1.5"]
+    assert evaluate_main(slow)["straight"]["pid"]["mean_speed"] < 1.55  # the default cruises at 2.5 m/s
+
+
 def test_dagger_config_validates() -> None:
     with pytest.raises(ValueError, match="beta_decay"):
         DaggerConfig(beta_decay=1.5)
