@@ -70,11 +70,17 @@ def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
     return depth < 0.5
 
 
+def _in_view(pose: tuple[float, float, float], xy: tuple[float, float], lidar: LidarConfig) -> bool:
+    """Does the world point lie inside the lidar's field of view?"""
+    p = _to_sensor(pose, xy)
+    return abs(math.atan2(p[1], p[0])) <= math.radians(lidar.fov_deg / 2)
+
+
 def _whole_in_view(mouth, junction, pose: tuple[float, float, float], lidar: LidarConfig) -> bool:
     """Do both ends of the mouth (along the drift's wall line) lie inside the field of view?"""
     c, s = math.cos(junction.heading), math.sin(junction.heading)
     ends = [(mouth.centre[0] + f * c, mouth.centre[1] + f * s) for f in (-0.5 * mouth.width, 0.5 * mouth.width)]
-    return all(abs(math.atan2(*_to_sensor(pose, e)[::-1])) <= math.radians(lidar.fov_deg / 2) for e in ends)
+    return all(_in_view(pose, e, lidar) for e in ends)
 
 
 def _axis_on_wall(junction, branch) -> tuple[float, float]:
@@ -134,7 +140,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             bearing = math.atan2(centre[1], centre[0])
             if r > JUDGED_WITHIN or r < 1.0 or mouth.branch_width < MIN_BRANCH:
                 continue
-            if abs(bearing) > math.radians(lidar.fov_deg / 2) or _entered(mouth, junction_of[mouth], pose):
+            if not _in_view(pose, mouth.centre, lidar) or _entered(mouth, junction_of[mouth], pose):
                 continue
             sight = np.array([[pose[0], pose[1], *mouth.centre]])
             # the line of sight to the mouth's centre, stopped 0.3 m short of it
