@@ -5,9 +5,9 @@ Used by ``agents.ppo`` (PPO) and ``agents.imitation`` (DAgger), so neither impor
 
 from __future__ import annotations
 
-import functools
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
@@ -15,11 +15,13 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
+from mine_nav_common.options import enum_value
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 from mine_nav_env.vector import MineNavVectorEnv
 
 from .pid import OracleFollower
 from .residual import PIDResidual, ResidualConfig
+from .symmetry import CommandMirror, MirrorTurn
 
 
 class OracleLabels(gym.Wrapper):
@@ -47,24 +49,40 @@ class VecEnvKind(StrEnum):
 
     NATIVE = "native"
     """``MineNavVectorEnv`` (``make_native_vec_env``): the loaders in this process, or split over
-    ``workers`` processes, each through ``wrap_for_training``."""
+    ``workers`` processes, each through ``TrainingWrappers``."""
     SUBPROCESS = "subprocess"
     """SB3's ``SubprocVecEnv``: one process per env, each wrapped as ``make_env_fn`` says."""
     IN_PROCESS = "in_process"
     """SB3's ``DummyVecEnv``: the wrapped envs in this process, one after another."""
 
 
-def wrap_for_training(
-    env: gym.Env, residual: ResidualConfig | None = None, oracle_look_ahead: float | None = None
-) -> gym.Env:
-    """``env`` with the training wrappers: ``oracle_look_ahead``: the oracle's action in every info
-    (``OracleLabels``); ``residual``: the PID follower's action plus a learned correction
-    (``PIDResidual``)."""
-    if oracle_look_ahead is not None:
-        env = OracleLabels(env, oracle_look_ahead)
-    if residual is not None:
-        env = PIDResidual(env, residual)
-    return env
+@dataclass(frozen=True)
+class TrainingWrappers:
+    """What a training env is wrapped in, innermost first."""
+
+    oracle_look_ahead: float | None = None
+    """The oracle's action in every info (``OracleLabels``), with this pursuit look-ahead, m; None: not."""
+    residual: ResidualConfig | None = None
+    """The PID follower's action plus a learned correction (``PIDResidual``); None: not."""
+    mirror_turn: MirrorTurn = MirrorTurn.NONE
+    """The policy sees this turn in a mirror (``agents.symmetry.CommandMirror``)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "mirror_turn"))
+        if self.residual is not None and self.mirror_turn is not MirrorTurn.NONE:
+            raise ValueError("mirror_turn needs a policy that drives alone, not a residual on the PID")
+
+    def __bool__(self) -> bool:
+        return self != TrainingWrappers()
+
+    def wrap(self, env: gym.Env) -> gym.Env:
+        if self.oracle_look_ahead is not None:
+            env = OracleLabels(env, self.oracle_look_ahead)
+        if self.residual is not None:
+            env = PIDResidual(env, self.residual)
+        if self.mirror_turn is not MirrorTurn.NONE:
+            env = CommandMirror(env, self.mirror_turn)
+        return env
 
 
 def make_env_fn(
@@ -72,17 +90,16 @@ def make_env_fn(
     observation: str,
     seed: int,
     rank: int,
-    residual: ResidualConfig | None = None,
-    oracle_look_ahead: float | None = None,
+    wrappers: TrainingWrappers = TrainingWrappers(),
     **kwargs: Any,
 ) -> Callable[[], gym.Env]:
-    """A picklable env factory for SB3's vector envs: ``wrap_for_training`` then ``Monitor``."""
+    """A picklable env factory for SB3's vector envs: ``wrappers`` then ``Monitor``."""
 
     def _init() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
 
         env = gym.make(ENV_ID, scenario=scenario, observation=observation, **kwargs)
-        env = Monitor(wrap_for_training(env, residual, oracle_look_ahead), info_keywords=("success", "collision"))
+        env = Monitor(wrappers.wrap(env), info_keywords=("success", "collision"))
         env.reset(seed=seed + rank)
         return env
 
@@ -95,14 +112,13 @@ def make_vec_env(
     n_envs: int,
     seed: int,
     subprocess: bool = True,
-    residual: ResidualConfig | None = None,
-    oracle_look_ahead: float | None = None,
+    wrappers: TrainingWrappers = TrainingWrappers(),
     **kwargs: Any,
 ) -> Any:
     """``n_envs`` envs from ``make_env_fn`` (env i seeded ``seed + i``), in subprocesses or in this one."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [make_env_fn(scenario, observation, seed, i, residual, oracle_look_ahead, **kwargs) for i in range(n_envs)]
+    fns = [make_env_fn(scenario, observation, seed, i, wrappers, **kwargs) for i in range(n_envs)]
     if subprocess and n_envs > 1:
         return SubprocVecEnv(fns, start_method="fork" if os.name == "posix" else "spawn")
     return DummyVecEnv(fns)
@@ -172,22 +188,18 @@ def make_native_vec_env(
     n_envs: int,
     seed: int,
     workers: int = 1,
-    residual: ResidualConfig | None = None,
-    oracle_look_ahead: float | None = None,
+    wrappers: TrainingWrappers = TrainingWrappers(),
     **kwargs: Any,
 ) -> Any:
     """``n_envs`` loaders (``MineNavVectorEnv``, split over ``workers`` processes, this one the
-    first), each through ``wrap_for_training``, as an SB3 ``VecEnv`` with episode statistics
+    first), each through ``wrappers``, as an SB3 ``VecEnv`` with episode statistics
     (``VecMonitor``: success and collision too); env i seeded ``seed + i``."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    wrapper = None
-    if residual is not None or oracle_look_ahead is not None:
-        wrapper = functools.partial(wrap_for_training, residual=residual, oracle_look_ahead=oracle_look_ahead)
     venv = MineNavVectorEnv(
         n_envs,
         workers=workers,
-        env_wrapper=wrapper,
+        env_wrapper=wrappers.wrap if wrappers else None,
         autoreset_mode="SameStep",
         scenario=scenario,
         observation=observation,
@@ -205,13 +217,12 @@ def make_training_vec_env(
     n_envs: int,
     seed: int,
     workers: int = 1,
-    residual: ResidualConfig | None = None,
-    oracle_look_ahead: float | None = None,
+    wrappers: TrainingWrappers = TrainingWrappers(),
     **kwargs: Any,
 ) -> Any:
-    """``n_envs`` training envs (env i seeded ``seed + i``, through ``wrap_for_training``) stepped
-    as ``kind`` says: ``make_native_vec_env`` (over ``workers`` processes) or ``make_vec_env``."""
+    """``n_envs`` training envs (env i seeded ``seed + i``, through ``wrappers``) stepped as
+    ``kind`` says: ``make_native_vec_env`` (over ``workers`` processes) or ``make_vec_env``."""
     if kind is VecEnvKind.NATIVE:
-        return make_native_vec_env(scenario, observation, n_envs, seed, workers, residual, oracle_look_ahead, **kwargs)
+        return make_native_vec_env(scenario, observation, n_envs, seed, workers, wrappers, **kwargs)
     subprocess = kind is VecEnvKind.SUBPROCESS
-    return make_vec_env(scenario, observation, n_envs, seed, subprocess, residual, oracle_look_ahead, **kwargs)
+    return make_vec_env(scenario, observation, n_envs, seed, subprocess, wrappers, **kwargs)

@@ -22,7 +22,7 @@ import torch
 from mine_nav_common.options import positive
 from mine_nav_env import EnvConfig
 
-from .envs import VecEnvKind, make_training_vec_env
+from .envs import TrainingWrappers, VecEnvKind, make_training_vec_env
 from .pid import PIDFollower
 from .residual import RESIDUAL_LAYOUT as R
 from .residual import ResidualConfig
@@ -212,7 +212,7 @@ def pretrain(
     n_envs = 4
     look_ahead = None if residual is None else config.oracle_look_ahead
     venv_args = (scenario, "both" if residual is None else "edges", n_envs, seed + 20_000)
-    venv = make_training_vec_env(vec_env, *venv_args, 1, residual, look_ahead, **env_kwargs)
+    venv = make_training_vec_env(vec_env, *venv_args, 1, TrainingWrappers(look_ahead, residual), **env_kwargs)
     if residual is None:
         teacher: Any = _PIDTeacher(n_envs, observation, env_kwargs)
     else:

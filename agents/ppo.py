@@ -10,7 +10,7 @@ import json
 import pickle
 import zipfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, is_dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
@@ -26,10 +26,11 @@ from mine_nav_env import ENV_ID, EnvConfig  # importing mine_nav_env registers t
 
 from . import imitation
 from .encoders import ScanCNN
-from .envs import VecEnvKind, make_training_vec_env
+from .envs import TrainingWrappers, VecEnvKind, make_training_vec_env
 from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
 from .pid import PIDFollower, PIDGains
 from .residual import ResidualAgent, ResidualConfig
+from .symmetry import MirrorLatch, MirrorTurn
 
 
 class Encoder(StrEnum):
@@ -84,17 +85,34 @@ class PPOConfig:
     """Scale rewards by the running return's standard deviation (``VecNormalize``)."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Env options for training and evaluation (``MineNav`` keywords, e.g. ``{"reward": {"collision": 50}}``)."""
+    mirror_turn: MirrorTurn = MirrorTurn.NONE
+    """'left' or 'right': the policy sees every such turn as the mirror image of the other
+    (``agents.symmetry``), in training and when it drives, and so learns one turn for both;
+    ``edges`` observations with the branch, not with a residual."""
+    start_along_route: float = 0.0
+    """Training envs only (``task.start_along_route``): the probability that an episode starts at
+    rest at a point drawn along the route rather than at its start, 0-1. Evaluation starts at the start."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
+        object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "PPOConfig.mirror_turn"))
         positive(self, "learning_rate", "n_steps", "batch_size", "n_epochs", "clip_range", "max_grad_norm")
         positive(self, "ent_coef", "vf_coef", allow_zero=True)
         if not isinstance(self.sde_sample_freq, int) or not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
             raise ValueError(f"PPOConfig.sde_sample_freq must be -1 or an integer >= 1, got {self.sde_sample_freq!r}")
         in_range(self, "gamma", 0.0, 1.0)
+        in_range(self, "start_along_route", 0.0, 1.0)
         in_range(self, "gae_lambda", 0.0, 1.0)
         if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
             raise ValueError(f"PPOConfig.net_arch must be positive integers, got {self.net_arch!r}")
+
+    def training_env_kwargs(self) -> dict[str, Any]:
+        """``env_kwargs`` with ``start_along_route`` set in the task (when it is not 0)."""
+        if not self.start_along_route:
+            return self.env_kwargs
+        task = self.env_kwargs.get("task") or {}
+        task = asdict(task) if is_dataclass(task) else dict(task)
+        return {**self.env_kwargs, "task": {**task, "start_along_route": self.start_along_route}}
 
     def policy_kwargs(self) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"net_arch": list(self.net_arch), "log_std_init": self.log_std_init}
@@ -178,9 +196,15 @@ class LoadedPolicy:
         r = self.meta.get("residual")
         return ResidualConfig(**r) if r else None
 
+    @property
+    def mirror_turn(self) -> MirrorTurn:
+        """The turn the policy was trained to see in a mirror (``PPOConfig.mirror_turn``)."""
+        return MirrorTurn((self.meta.get("ppo") or {}).get("mirror_turn", "none"))
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The network's deterministic output for its own observation (for a residual policy,
-        the edges observation followed by the PID's action and memory; ``driver`` handles that)."""
+        the edges observation followed by the PID's action and memory; for a mirrored one, the
+        observation as its mirror shows it: ``driver`` handles both)."""
         action, _ = self.model.predict(self.normalize(np.asarray(obs, dtype=np.float32)), deterministic=True)
         return np.asarray(action, dtype=np.float32)
 
@@ -194,6 +218,8 @@ class PolicyDriver:
 
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
+        mirror = policy.mirror_turn
+        self.mirror = None if mirror is MirrorTurn.NONE else MirrorLatch(mirror)
         residual = policy.residual
         self.agent: ResidualAgent | None = None
         if residual is not None:
@@ -204,8 +230,12 @@ class PolicyDriver:
     def reset(self) -> None:
         if self.agent is not None:
             self.agent.reset()
+        if self.mirror is not None:
+            self.mirror.reset()
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.mirror is not None:
+            return self.mirror.act(self.policy.act(self.mirror.show(obs)))
         if self.agent is None:
             return self.policy.act(obs)
         return self.agent.action(self.policy.act(self.agent.observe(obs)))
@@ -415,10 +445,12 @@ def train(
     eval_seed = seed + 10_000  # every evaluation replays the episodes of this seed
     tensorboard_log = str(out_dir / "tb")
     kind = vec_env_kind(vec_env, pretrain is not None or residual is not None, n_envs)
-    venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, residual, **cfg.env_kwargs)
+    train_kwargs = cfg.training_env_kwargs()
+    wrappers = TrainingWrappers(residual=residual, mirror_turn=cfg.mirror_turn)
+    venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, wrappers, **train_kwargs)
     # one env, wrapped as the training envs are, for VecNormalize's statistics to sync
     eval_kind = VecEnvKind.NATIVE if kind is VecEnvKind.NATIVE else VecEnvKind.IN_PROCESS
-    eval_env = make_training_vec_env(eval_kind, scenario, observation, 1, eval_seed, 1, residual, **cfg.env_kwargs)
+    eval_env = make_training_vec_env(eval_kind, scenario, observation, 1, eval_seed, 1, wrappers, **cfg.env_kwargs)
     if resume is not None:
         model, venv = _resume_model(resume, venv, tensorboard_log)
     else:
@@ -427,7 +459,7 @@ def train(
     regulariser = warmup = None
     if pretrain is not None and resume is None:
         history, data = imitation.pretrain(
-            model, venv, scenario, observation, pretrain, seed, progress_bar, residual, kind, **cfg.env_kwargs
+            model, venv, scenario, observation, pretrain, seed, progress_bar, residual, kind, **train_kwargs
         )
         (out_dir / "dagger.json").write_text(json.dumps(history, indent=1))
         regulariser = ImitationRegulariser(model, venv, data, pretrain, seed)

@@ -241,7 +241,9 @@ class _TrigCache:
         return self.cos, self.sin
 
 
-_trig = _TrigCache()
+beam_trig = _TrigCache()
+"""(cos, sin) of a beam-angle array, cached for the last array seen: the edge detector's and the
+openings finder's one cache."""
 _DEFAULT = DetectorConfig()
 
 
@@ -342,7 +344,7 @@ def detect(
     lines = np.empty((2, K.LINE_FIELDS))
     regions = np.empty((r.shape[0] // cfg.min_region_points + 1, K.REGION_FIELDS))
     labels = np.empty(r.shape[0], dtype=np.int64)
-    cos_a, sin_a = _trig(a)
+    cos_a, sin_a = beam_trig(a)
     nreg, nv = K.detect_kernel(r, cos_a, sin_a, h, cfg.as_array, _seed(rng), lines, regions, labels)
     return EdgeResult(lines, regions[:nreg], labels, r, a, h, nv, cfg)
 

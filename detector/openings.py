@@ -34,7 +34,7 @@ from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import build, in_range, positive
 
 from . import _kernel as K
-from .core import EdgeResult, _trig
+from .core import EdgeResult, beam_trig
 
 # a beam's return relative to a reference line's extension
 _UNKNOWN, _WALL, _SHORT, _THROUGH = 0, 1, 2, 3
@@ -415,7 +415,7 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     )
     gaps = np.empty((2 * len(regions) + 1, GAP_FIELDS))
     ranges = np.ascontiguousarray(result.ranges, dtype=np.float64)
-    cos_a, sin_a = _trig(result.angles)
+    cos_a, sin_a = beam_trig(result.angles)
     ng = gaps_kernel(ranges, cos_a, sin_a, regions, len(regions), prm, gaps)
     min_angle = math.radians(cfg.axis_min_angle_deg)
     found: list[Opening] = []

@@ -10,7 +10,7 @@ from enum import StrEnum
 from typing import Any
 
 from detector import DetectorConfig, OpeningsConfig, TrackingConfig
-from mine_nav_common.options import build, enum_value, positive
+from mine_nav_common.options import build, enum_value, in_range, positive
 
 from .sim.lidar import LidarConfig
 from .sim.roadways import RoadwayConfig
@@ -91,11 +91,16 @@ class TaskConfig:
     start_clearance: float = 0.2
     """With ``start_noise='clear'``: the least distance from both bodies' rectangles to a wall line
     that a perturbed start keeps, m."""
+    start_along_route: float = 0.0
+    """Probability (0-1) that ``reset`` starts the loader at rest at a point drawn uniformly along
+    the route (both bodies in line with it) instead of at the route's start: a training
+    curriculum that puts more junction turns into each step; 0 (no start moves) in every version."""
 
     def __post_init__(self) -> None:
         positive(self, "goal_tolerance", "max_route_deviation")
         positive(self, "start_lateral_noise", "start_heading_noise_deg", allow_zero=True)
         positive(self, "start_clearance")
+        in_range(self, "start_along_route", 0.0, 1.0)
         object.__setattr__(self, "start_noise", enum_value(StartNoise, self.start_noise, "TaskConfig.start_noise"))
         if self.time_limit is not None:
             positive(self, "time_limit")

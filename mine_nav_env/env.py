@@ -65,6 +65,27 @@ def _resolve_scenarios(
     return out
 
 
+def _start_along_route(
+    world: World, rng: np.random.Generator, goal_tolerance: float, clearance: float
+) -> tuple[float, float, float, float]:
+    """A start pose (x, y, heading) in line with the route at progress s drawn uniformly short of
+    the goal, and that s. Where the loader in line there would come within ``clearance`` m of a
+    wall (inside a tight turn), s steps back by 1.5 m up to nine times; then the route's start."""
+    route, route_s = world.route, world.route_s
+    s = float(rng.uniform(0.0, max(world.route_length - goal_tolerance - 5.0, 0.0)))
+    for s_k in s - 1.5 * np.arange(10):
+        if s_k < 0.0:
+            break
+        i = min(int(np.searchsorted(route_s, s_k, side="right")) - 1, len(route) - 2)
+        (x0, y0), (x1, y1) = route[i], route[i + 1]
+        f = (s_k - route_s[i]) / max(route_s[i + 1] - route_s[i], 1e-12)
+        x, y, h = x0 + f * (x1 - x0), y0 + f * (y1 - y0), math.atan2(y1 - y0, x1 - x0)
+        if world.clearance_at(x, y, h) >= clearance:
+            return x, y, h, float(s_k)
+    x, y, h = world.scenario.start
+    return x, y, h, 0.0
+
+
 class MineNavEnv(gym.Env):
     """Drive an articulated loader (LHD) along a mine roadway from a 2-D lidar, with no map.
 
@@ -153,6 +174,9 @@ class MineNavEnv(gym.Env):
     (``task.start_noise='clear'``) that draw is scaled down, in steps of a twentieth, until both
     bodies keep ``task.start_clearance`` (0.2 m) from every wall, down to the exact start: a
     drivable scenario never starts in contact, however narrow.
+    With ``task.start_along_route`` p > 0 (a training curriculum; 0 by default), an episode
+    starts with probability p at a point drawn uniformly along the route short of the goal, in
+    line with the route there (stepped back where the loader would not fit), with the same noise.
 
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
     (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``openings``, ``roadway``,
@@ -170,8 +194,9 @@ class MineNavEnv(gym.Env):
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
       Later, without a version change (the default behaviour is unchanged): the ``steering``
-      option; the detector's openings defaults changed, and every version fills ``openings``
-      with the settings v2 was built with (``mine_nav_env.config.V2_OPENINGS``); five new
+      and ``task.start_along_route`` options; the detector's openings defaults changed, and
+      every version fills ``openings`` with the settings v2 was built with
+      (``mine_nav_env.config.V2_OPENINGS``); five new
       families (``y_junction`` to ``close_junctions``; the existing ones are unchanged).
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the
@@ -261,6 +286,10 @@ class MineNavEnv(gym.Env):
         scenario = generate(item, rng, self.config.roadway) if isinstance(item, str) else item
         task = self.config.task
         x, y, h = scenario.start
+        s_start, world = 0.0, None
+        if task.start_along_route > 0.0 and rng.random() < task.start_along_route:
+            world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, scenario.start)
+            x, y, h, s_start = _start_along_route(world, rng, task.goal_tolerance, task.start_clearance)
         lat = float(rng.uniform(-1.0, 1.0)) * task.start_lateral_noise
         dh = math.radians(float(rng.uniform(-1.0, 1.0)) * task.start_heading_noise_deg)
 
@@ -268,7 +297,11 @@ class MineNavEnv(gym.Env):
             return x - math.sin(h) * k * lat, y + math.cos(h) * k * lat, h + k * dh
 
         start = perturbed(1.0)
-        self._world = world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
+        if world is None:
+            world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
+        else:
+            world.place(start)
+        self._world = world
         if task.start_noise is StartNoise.CLEAR and world.clearance() < task.start_clearance:
             # the largest fraction of the draw that keeps the footprint clear; the exact start at worst
             k = next(
@@ -277,7 +310,7 @@ class MineNavEnv(gym.Env):
             start = perturbed(float(k))
             world.place(start)
         self._time = 0.0
-        self._s, _, _ = self._world.route_state(start[0], start[1], start[2], 0.0)
+        self._s, _, _ = self._world.route_state(start[0], start[1], start[2], s_start)
         self._time_limit = task.time_limit or default_time_limit(
             self._world.route_length, self.config.vehicle.max_speed
         )

@@ -36,9 +36,19 @@ SCRATCH_N_ENVS = 16
 SCRATCH_SCENARIOS = "turn,intersection,multi_intersection,mixed"
 """``--policy scratch`` trains on these families, one drawn per episode: junctions come up far more
 often than in ``mixed`` roadways alone."""
-SCRATCH_PPO = {"learning_rate": 3e-4, "n_steps": 256, "batch_size": 512}
+SCRATCH_PPO = {
+    "learning_rate": 3e-4,
+    "n_steps": 256,
+    "batch_size": 512,
+    "use_sde": True,
+    "sde_sample_freq": 16,
+    "log_std_init": -2.0,
+    "start_along_route": 0.5,
+    "mirror_turn": "right",
+}
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
-the settings of the from-scratch runs in the README."""
+the settings of the from-scratch runs in the README. ``mirror_turn`` applies to ``edges`` runs
+only: the ``scan`` observation carries no route command to mirror by."""
 SCRATCH_ENV = {"steering": "angle"}
 """... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which win)."""
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
@@ -59,7 +69,7 @@ def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Pat
         "eval_freq": args.eval_freq,
         "eval_episodes": args.eval_episodes,
         "progress_bar": not args.no_progress,
-        "config": args.ppo,
+        "config": args.ppo if observation == "edges" else dataclasses.replace(args.ppo, mirror_turn="none"),
         "pretrain": args.dagger if policy in ("dagger", "residual") else None,
         "residual": args.residual if policy == "residual" else None,
     }

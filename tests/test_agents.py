@@ -11,7 +11,7 @@ import yaml
 from stable_baselines3.common.vec_env import VecNormalize
 
 from agents import PIDFollower, PIDGains
-from agents.envs import make_vec_env
+from agents.envs import TrainingWrappers, make_vec_env
 from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
 from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
@@ -140,6 +140,19 @@ def test_resume_continues_the_step_count(trained: Path) -> None:
     assert meta["steps"] >= steps_before + 1024
 
 
+def test_start_along_route_reaches_the_training_envs_task_only() -> None:
+    from mine_nav_env.config import TaskConfig
+
+    plain = PPOConfig(env_kwargs={"task": {"stall_time": 10.0}, "steering": "angle"})
+    assert plain.training_env_kwargs() == plain.env_kwargs
+    given = dataclasses.replace(plain, start_along_route=0.5).training_env_kwargs()
+    assert given == {"task": {"stall_time": 10.0, "start_along_route": 0.5}, "steering": "angle"}
+    typed = PPOConfig(env_kwargs={"task": TaskConfig(stall_time=10.0)}, start_along_route=0.5).training_env_kwargs()
+    assert typed["task"]["stall_time"] == 10.0 and typed["task"]["start_along_route"] == 0.5
+    with pytest.raises(ValueError, match=r"PPOConfig\.start_along_route must lie in \[0\.0, 1\.0\]"):
+        PPOConfig(start_along_route=-0.1)
+
+
 def test_bad_model_path_gives_clear_error(tmp_path: Path) -> None:
     with pytest.raises(PolicyFileError, match="no policy here"):
         load_policy(tmp_path / "nothing")
@@ -212,7 +225,9 @@ def test_dagger_config_validates() -> None:
 @pytest.mark.slow
 def test_residual_dagger_fits_the_oracles_steering_corrections() -> None:
     residual = ResidualConfig()
-    venv = VecNormalize(make_vec_env("turn", "edges", 1, 0, subprocess=False, residual=residual))
+    venv = VecNormalize(
+        make_vec_env("turn", "edges", 1, 0, subprocess=False, wrappers=TrainingWrappers(residual=residual))
+    )
     model = make_model(venv, PPOConfig(), seed=0)
     config = DaggerConfig(iterations=2, steps_per_iteration=2000, epochs=20)
     history, (x, y) = pretrain(model, venv, "turn", "edges", config, 0, False, residual)

@@ -316,6 +316,24 @@ def test_v1_starts_within_the_footprints_clearance_in_a_drift_half_a_metre_wider
     assert max(lateral) < 0.25 and np.mean(lateral) > 0.0
 
 
+def test_starts_along_the_route_lie_on_it_at_rest_clear_of_the_walls_and_spread_to_the_goal() -> None:
+    """``task.start_along_route=1``: every start in line with the route somewhere short of the
+    goal (here a 50 m drift: progress uniform in [0, 42] m), clear, at rest; 0 leaves the start."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario=_drift(5.0), task={"start_along_route": 1.0}).unwrapped
+    infos = [env.reset(seed=s)[1] for s in range(40)]
+    progress = np.array([info["progress"] for info in infos])
+    assert progress.max() <= 50.0 - 3.0 - 5.0 + 1e-6 and progress.max() > 30.0 and progress.min() < 12.0
+    assert all(abs(i["lateral_error"]) <= 0.4 + 1e-6 and i["speed"] == 0.0 and i["clearance"] >= 0.2 for i in infos)
+    assert all(i["pose"][0] == pytest.approx(p, abs=0.45) for i, p in zip(infos, progress, strict=True))
+    plain = gym.make(mine_nav_env.ENV_ID, scenario=_drift(5.0)).unwrapped
+    assert all(plain.reset(seed=s)[1]["progress"] < 0.5 for s in range(10))
+    # in a turn the loader in line with the route may not fit: the start steps back until it does
+    turn = gym.make(mine_nav_env.ENV_ID, scenario="turn", task={"start_along_route": 1.0}).unwrapped
+    assert not any(turn.reset(seed=s)[1]["collision"] for s in range(40))
+    with pytest.raises(ValueError, match=r"TaskConfig\.start_along_route must lie in \[0\.0, 1\.0\]"):
+        MineNavEnv(task={"start_along_route": 1.5})
+
+
 def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
     v0 = gym.make("MineNav-v0", task={"time_limit": 30.0}).unwrapped.config
     assert v0.task.start_noise is mine_nav_env.StartNoise.UNIFORM and v0.task.time_limit == 30.0

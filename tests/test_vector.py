@@ -248,11 +248,12 @@ def test_training_options_of_the_vector_env_are_checked(tmp_path) -> None:
 
 
 def test_the_native_vector_env_carries_the_training_wrappers() -> None:
-    from agents.envs import make_env_fn
+    from agents.envs import TrainingWrappers, make_env_fn
     from agents.residual import PIDResidual, ResidualConfig
 
-    venv = make_native_vec_env("turn", "edges", 2, seed=4, workers=2, residual=ResidualConfig(), oracle_look_ahead=3.0)
-    single = make_env_fn("turn", "edges", 0, 0, ResidualConfig(), 3.0)()
+    wrappers = TrainingWrappers(oracle_look_ahead=3.0, residual=ResidualConfig())
+    venv = make_native_vec_env("turn", "edges", 2, seed=4, workers=2, wrappers=wrappers)
+    single = make_env_fn("turn", "edges", 0, 0, wrappers)()
     obs = venv.reset()
     reference, info = single.reset(seed=5)  # env 1, in the worker
     np.testing.assert_array_equal(obs[1], reference)

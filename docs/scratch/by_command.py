@@ -2,9 +2,9 @@
 
     python docs/scratch/by_command.py CHECKPOINT.zip VECNORMALIZE.pkl [EPISODES] [ENV_KWARGS_JSON] [--mirror left|right]
 
-Episodes are seeds 7000, 7001, ... of the intersection family; ``--mirror left`` drives the
-policy behind a mirror that shows every left turn as a right turn (the mirrored run's set-up;
-``right`` the other way round).
+Episodes are seeds 7000, 7001, ... of the intersection family; ``--mirror right`` drives the
+policy behind ``agents.symmetry.MirrorLatch``, which shows every right turn as the mirror-image
+left turn (``PPOConfig.mirror_turn``; ``left`` the other way round).
 """
 
 import collections
@@ -16,32 +16,16 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 
-from mine_nav_env import EDGE_BRANCH_LAYOUT as L
+from agents.symmetry import MirrorLatch
 from mine_nav_env import MineNavEnv
-
-SWAP = [(L.left_valid, L.right_valid), (L.left_distance, L.right_distance), (L.left_angle, L.right_angle),
-        (L.left_free_ahead, L.right_free_ahead)]  # fmt: skip
-NEGATE = [L.left_angle, L.right_angle, L.centre_offset, L.centre_heading, L.articulation, L.branch_bearing,
-          L.branch_axis, L.branch_line_bearing]  # fmt: skip
-COMMAND = list(range(L.size))[L.command]
-
-
-def mirror(obs: np.ndarray) -> np.ndarray:
-    """The edges observation of the mirror-image state (y -> -y)."""
-    out = obs.copy()
-    for a, b in SWAP:
-        out[a], out[b] = obs[b], obs[a]
-    out[NEGATE] = -out[NEGATE]
-    out[COMMAND] = obs[COMMAND[::-1]]
-    return out
 
 
 def main() -> None:
     args = sys.argv[1:]
-    side = None
+    latch = None
     if "--mirror" in args:
         at = args.index("--mirror")
-        side = ("left", "right").index(args[at + 1])
+        latch = MirrorLatch(args[at + 1])
         del args[at : at + 2]
     torch.set_num_threads(1)
     model = PPO.load(args[0], device="cpu")
@@ -52,14 +36,13 @@ def main() -> None:
     for ep in range(episodes):
         obs, info = env.reset(seed=7000 + ep)
         junction = env.scenario.junctions[0]
+        if latch is not None:
+            latch.reset()
         while True:
-            flip = side is not None and obs[COMMAND[2 * side]] > 0.5
-            o = mirror(obs) if flip else obs
+            o = obs if latch is None else latch.show(obs)
             o = np.clip((o - stats.obs_rms.mean) / np.sqrt(stats.obs_rms.var + 1e-8), -10, 10)
             action, _ = model.predict(o, deterministic=True)
-            if flip:
-                action = np.array([-action[0], action[1]], dtype=np.float32)
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(action if latch is None else latch.act(action))
             if terminated or truncated:
                 break
         outcome = "success" if info["success"] else "collision" if info["collision"] else \

@@ -1,0 +1,174 @@
+"""The left-right mirror (agents.symmetry): the observation's mirror image, the env's symmetry it
+rests on, the latch, the wrapper and a mirrored policy's driver."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import mine_nav_env
+from agents.envs import TrainingWrappers
+from agents.pid import OracleFollower
+from agents.ppo import LoadedPolicy, PPOConfig
+from agents.residual import ResidualConfig
+from agents.symmetry import CommandMirror, MirrorLatch, mirror_edges
+from mine_nav_env import EDGE_BRANCH_LAYOUT as L
+from mine_nav_env import Command, MineNavEnv
+from mine_nav_env.sim.roadways import generate
+
+LEFT, STRAIGHT, RIGHT = range(L.size)[L.command]
+
+
+def _obs(command: int, **values: float) -> np.ndarray:
+    obs = np.zeros(L.size, dtype=np.float32)
+    obs[range(L.size)[L.command][command]] = 1.0
+    for name, v in values.items():
+        obs[getattr(L, name)] = v
+    return obs
+
+
+def test_the_mirror_image_swaps_the_sides_negates_the_angles_and_keeps_the_rest() -> None:
+    obs = _obs(0, left_valid=1.0, left_distance=0.1, right_distance=0.2, left_angle=0.3, right_angle=-0.1, width=0.15)
+    obs[L.centre_offset], obs[L.branch_bearing], obs[L.speed], obs[L.branch_range] = 0.05, 0.4, 0.6, 0.5
+    m = mirror_edges(obs)
+    assert (m[L.left_valid], m[L.right_valid], m[L.left_distance], m[L.right_distance]) == (0.0, 1.0, 0.2, 0.1)
+    assert m[L.left_angle] == pytest.approx(0.1) and m[L.right_angle] == pytest.approx(-0.3)
+    assert m[L.centre_offset] == pytest.approx(-0.05) and m[L.branch_bearing] == pytest.approx(-0.4)
+    assert (m[L.width], m[L.speed], m[L.branch_range]) == (obs[L.width], obs[L.speed], obs[L.branch_range])
+    assert (m[LEFT], m[STRAIGHT], m[RIGHT]) == (0.0, 0.0, 1.0)
+    with pytest.raises(ValueError, match="24-value edges observation"):
+        mirror_edges(np.zeros(16))
+
+
+@settings(max_examples=50, deadline=None)
+@given(arrays(np.float32, st.sampled_from([(L.size,), (3, L.size)]), elements=st.floats(-1, 1, width=32)))
+def test_the_mirror_of_the_mirror_is_the_observation(obs: np.ndarray) -> None:
+    np.testing.assert_array_equal(mirror_edges(mirror_edges(obs)), obs)
+
+
+def _mirrored(scenario: mine_nav_env.Scenario) -> mine_nav_env.Scenario:
+    """The scenario reflected in y -> -y (its junctions' commands swapped)."""
+    swap = {Command.LEFT: Command.RIGHT, Command.RIGHT: Command.LEFT, Command.STRAIGHT: Command.STRAIGHT}
+
+    def flip(points: np.ndarray) -> np.ndarray:
+        return np.asarray(points, dtype=float) * [1.0, -1.0]
+
+    junctions = tuple(
+        dataclasses.replace(
+            j,
+            command=swap[j.command],
+            centre=(j.centre[0], -j.centre[1]),
+            heading=-j.heading,
+            branches=tuple(dataclasses.replace(b, angle=-b.angle) for b in j.branches),
+        )
+        for j in scenario.junctions
+    )
+    x, y, h = scenario.start
+    return dataclasses.replace(
+        scenario, walls=tuple(flip(w) for w in scenario.walls), route=flip(scenario.route), start=(x, -y, -h),
+        junctions=junctions,
+    )  # fmt: skip
+
+
+def test_the_env_is_mirror_symmetric_a_left_turn_driven_mirrored_is_the_right_turn() -> None:
+    """The oracle's left turn and its steering mirrored on the mirror-image roadway (smooth walls,
+    no range noise, no start noise): the poses are each other's mirror image to the millimetre,
+    and the observations are each other's ``mirror_edges`` in most steps (the detector's RANSAC
+    draws its own samples, so some steps differ)."""
+    rng = np.random.default_rng(7001)
+    config = MineNavEnv().config
+    scenario = next(
+        s for s in (generate("intersection", rng, config.roadway) for _ in range(20)) if s.junctions[0].command == 0
+    )
+    scenario = dataclasses.replace(scenario, roughness=None)
+    quiet = {"lidar": {"range_sigma": 0.0}, "task": {"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0}}
+    left, right = MineNavEnv(scenario=scenario, **quiet), MineNavEnv(scenario=_mirrored(scenario), **quiet)
+    oracle = OracleFollower.for_env(left)
+    (obs_l, info_l), (obs_r, info_r) = left.reset(seed=1), right.reset(seed=1)
+    oracle.reset()
+    close, steps = 0, 0
+    while True:
+        close += np.abs(obs_l - mirror_edges(obs_r)).max() < 0.02
+        steps += 1
+        action = oracle.act_info(obs_l, info_l)
+        obs_l, _, term_l, trunc_l, info_l = left.step(action)
+        obs_r, _, term_r, trunc_r, info_r = right.step(action * np.float32([-1.0, 1.0]))
+        x, y, h = info_l["pose"]
+        assert info_r["pose"] == pytest.approx((x, -y, -h), abs=1e-3)
+        if term_l or trunc_l:
+            break
+    assert info_l["success"] and info_r["success"] and (term_r or trunc_r)
+    assert close >= 0.7 * steps
+
+
+def test_the_latch_goes_up_at_the_mirrored_turn_and_stays_up_until_the_other_turn() -> None:
+    latch = MirrorLatch("right")
+    assert latch.show(_obs(1, left_angle=0.3))[L.left_angle] == pytest.approx(0.3) and not latch.up
+    shown = latch.show(_obs(2, left_angle=0.3))
+    assert latch.up and shown[LEFT] == 1.0 and shown[L.right_angle] == pytest.approx(-0.3)
+    assert latch.act(np.float32([0.5, 0.2])).tolist() == [-0.5, pytest.approx(0.2)]
+    latch.show(_obs(1))  # the junction's centre passed, mid-turn: still mirrored
+    assert latch.up
+    latch.show(_obs(0))
+    assert not latch.up and latch.act(np.float32([0.5, 0.2])).tolist() == [0.5, pytest.approx(0.2)]
+    latch.show(_obs(2))
+    latch.reset()
+    assert not latch.up
+    with pytest.raises(ValueError, match=r"valid options: \['none', 'left', 'right'\]"):
+        MirrorLatch("up")
+    with pytest.raises(ValueError, match="needs a turn to mirror"):
+        MirrorLatch("none")
+
+
+def test_behind_the_mirror_a_right_turn_is_a_left_one_until_the_next_left() -> None:
+    rng = np.random.default_rng(7003)
+    config = MineNavEnv().config
+    scenario = next(
+        s for s in (generate("intersection", rng, config.roadway) for _ in range(20)) if s.junctions[0].command == 2
+    )
+    env = CommandMirror(MineNavEnv(scenario=scenario), "right")
+    obs, info = env.reset(seed=0)
+    assert obs[LEFT] == 1.0 and info["route_command"] == Command.RIGHT
+    oracle = OracleFollower.for_env(env.unwrapped)
+    oracle.reset()
+    raw = info
+    while True:
+        # the oracle drives the roadway as it is; through the wrapper its steering is mirrored back
+        action = oracle.act_info(None, raw) * np.float32([-1.0, 1.0])
+        obs, _, terminated, truncated, raw = env.step(action)
+        assert env.latch.up and obs[RIGHT] == 0.0
+        if terminated or truncated:
+            break
+    assert raw["success"]
+    with pytest.raises(ValueError, match="24-value edges observation"):
+        CommandMirror(gym.make("MineNav-v1"))
+
+
+class _LeftIsOne:
+    """A stand-in network: steers by the left-command flag it sees."""
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        return np.float32([obs[LEFT], 0.0]), None
+
+
+def test_a_mirrored_policy_drives_through_its_mirror_and_a_plain_one_does_not() -> None:
+    mirrored = LoadedPolicy(_LeftIsOne(), None, {"ppo": {"mirror_turn": "right"}}).driver()
+    plain = LoadedPolicy(_LeftIsOne(), None, {"ppo": {}}).driver()
+    for driver in (mirrored, plain):
+        driver.reset()
+    assert mirrored.act(_obs(2))[0] == -1.0 and plain.act(_obs(2))[0] == 0.0
+    assert mirrored.act(_obs(0))[0] == 1.0 and plain.act(_obs(0))[0] == 1.0
+
+
+def test_mirror_turn_is_checked_where_it_is_set() -> None:
+    assert PPOConfig(mirror_turn="left").mirror_turn.value == "left"
+    with pytest.raises(ValueError, match=r"PPOConfig\.mirror_turn.*valid options: \['none', 'left', 'right'\]"):
+        PPOConfig(mirror_turn="both")
+    with pytest.raises(ValueError, match="not a residual"):
+        TrainingWrappers(residual=ResidualConfig(), mirror_turn="right")
