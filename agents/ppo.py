@@ -439,6 +439,10 @@ def train(
     ``interrupted/`` before exiting.
     """
     cfg = config or PPOConfig()
+    if pretrain is not None and cfg.mirror_turn is not MirrorTurn.NONE:
+        raise ValueError(
+            "PPOConfig.mirror_turn is for PPO from scratch: DAgger's teacher labels the roadway unmirrored"
+        )
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)

@@ -4,6 +4,7 @@ rests on, the latch, the wrapper and a mirrored policy's driver."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -14,8 +15,9 @@ from hypothesis.extra.numpy import arrays
 
 import mine_nav_env
 from agents.envs import TrainingWrappers
+from agents.imitation import DaggerConfig
 from agents.pid import OracleFollower
-from agents.ppo import LoadedPolicy, PPOConfig
+from agents.ppo import LoadedPolicy, PPOConfig, train
 from agents.residual import ResidualConfig
 from agents.symmetry import CommandMirror, MirrorLatch, mirror_edges
 from mine_nav_env import EDGE_BRANCH_LAYOUT as L
@@ -166,9 +168,11 @@ def test_a_mirrored_policy_drives_through_its_mirror_and_a_plain_one_does_not() 
     assert mirrored.act(_obs(0))[0] == 1.0 and plain.act(_obs(0))[0] == 1.0
 
 
-def test_mirror_turn_is_checked_where_it_is_set() -> None:
+def test_mirror_turn_is_checked_where_it_is_set(tmp_path: Path) -> None:
     assert PPOConfig(mirror_turn="left").mirror_turn.value == "left"
     with pytest.raises(ValueError, match=r"PPOConfig\.mirror_turn.*valid options: \['none', 'left', 'right'\]"):
         PPOConfig(mirror_turn="both")
     with pytest.raises(ValueError, match="not a residual"):
         TrainingWrappers(residual=ResidualConfig(), mirror_turn="right")
+    with pytest.raises(ValueError, match="DAgger's teacher labels the roadway unmirrored"):
+        train(out_dir=tmp_path, config=PPOConfig(mirror_turn="right"), pretrain=DaggerConfig())
