@@ -25,7 +25,7 @@ from .observation import (
     edge_layout,
     edge_tracker,
 )
-from .sim.geometry import clamp
+from .sim.geometry import clamp, pose_on_route
 from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, generate, load_scenario
 from .sim.vehicle import VehicleConfig
 from .sim.world import Sensed, World
@@ -71,15 +71,11 @@ def _start_along_route(
     """A start pose (x, y, heading) in line with the route at progress s drawn uniformly short of
     the goal, and that s. Where the loader in line there would come within ``clearance`` m of a
     wall (inside a tight turn), s steps back by 1.5 m up to nine times; then the route's start."""
-    route, route_s = world.route, world.route_s
     s = float(rng.uniform(0.0, max(world.route_length - goal_tolerance - 5.0, 0.0)))
     for s_k in s - 1.5 * np.arange(10):
         if s_k < 0.0:
             break
-        i = min(int(np.searchsorted(route_s, s_k, side="right")) - 1, len(route) - 2)
-        (x0, y0), (x1, y1) = route[i], route[i + 1]
-        f = (s_k - route_s[i]) / max(route_s[i + 1] - route_s[i], 1e-12)
-        x, y, h = x0 + f * (x1 - x0), y0 + f * (y1 - y0), math.atan2(y1 - y0, x1 - x0)
+        x, y, h = pose_on_route(world.route, s_k, 0.0, 0.0)
         if world.clearance_at(x, y, h) >= clearance:
             return x, y, h, float(s_k)
     x, y, h = world.scenario.start

@@ -39,12 +39,10 @@ from detector import EdgeResult, Opening, OpeningsConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_env.config import V2_OPENINGS
-from mine_nav_env.sim.geometry import segments_intersect
+from mine_nav_env.sim.geometry import pose_on_route, segments_intersect
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
 from mine_nav_env.sim.vehicle import VehicleConfig
-
-from .reproduce import pose_on_route
 
 JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersection")
 PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
@@ -70,9 +68,8 @@ def _entered(mouth, junction, pose: tuple[float, float, float]) -> bool:
     return depth < 0.5
 
 
-def _in_view(pose: tuple[float, float, float], xy: tuple[float, float], lidar: LidarConfig) -> bool:
-    """Does the world point lie inside the lidar's field of view?"""
-    p = _to_sensor(pose, xy)
+def _in_view(p: np.ndarray, lidar: LidarConfig) -> bool:
+    """Does the point (sensor frame) lie inside the lidar's field of view?"""
     return abs(math.atan2(p[1], p[0])) <= math.radians(lidar.fov_deg / 2)
 
 
@@ -80,7 +77,7 @@ def _whole_in_view(mouth, junction, pose: tuple[float, float, float], lidar: Lid
     """Do both ends of the mouth (along the drift's wall line) lie inside the field of view?"""
     c, s = math.cos(junction.heading), math.sin(junction.heading)
     ends = [(mouth.centre[0] + f * c, mouth.centre[1] + f * s) for f in (-0.5 * mouth.width, 0.5 * mouth.width)]
-    return all(_in_view(pose, e, lidar) for e in ends)
+    return all(_in_view(_to_sensor(pose, e), lidar) for e in ends)
 
 
 def _axis_on_wall(junction, branch) -> tuple[float, float]:
@@ -140,7 +137,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             bearing = math.atan2(centre[1], centre[0])
             if r > JUDGED_WITHIN or r < 1.0 or mouth.branch_width < MIN_BRANCH:
                 continue
-            if not _in_view(pose, mouth.centre, lidar) or _entered(mouth, junction_of[mouth], pose):
+            if not _in_view(centre, lidar) or _entered(mouth, junction_of[mouth], pose):
                 continue
             sight = np.array([[pose[0], pose[1], *mouth.centre]])
             # the line of sight to the mouth's centre, stopped 0.3 m short of it

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from detector import DetectorConfig, detect
+from mine_nav_env.sim.geometry import pose_on_route
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, generate
 from mine_nav_env.sim.world import wall_truth
@@ -45,18 +46,6 @@ class Frame:
     ranges: np.ndarray
     angles: np.ndarray
     truth: tuple[float, float, float, float]  # left distance, angle, right distance, angle
-
-
-def pose_on_route(route: np.ndarray, s: float, lateral: float, yaw: float) -> tuple[float, float, float]:
-    """The pose ``s`` m along a route polyline, ``lateral`` m to its left, yawed ``yaw`` rad off it."""
-    seg = np.hypot(*np.diff(route, axis=0).T)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    s = float(np.clip(s, 0.0, cum[-1] - 1e-6))
-    i = int(np.searchsorted(cum, s, side="right") - 1)
-    t = (s - cum[i]) / seg[i]
-    p = route[i] + t * (route[i + 1] - route[i])
-    d = (route[i + 1] - route[i]) / seg[i]
-    return float(p[0] - d[1] * lateral), float(p[1] + d[0] * lateral), math.atan2(d[1], d[0]) + yaw
 
 
 def _representative_s(family: str, scenario) -> float:

@@ -50,6 +50,18 @@ def cumulative_length(polyline: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(polyline, axis=0).T))])
 
 
+def pose_on_route(route: np.ndarray, s: float, lateral: float, yaw: float) -> tuple[float, float, float]:
+    """The pose ``s`` m along a route polyline, ``lateral`` m to its left, yawed ``yaw`` rad off it."""
+    seg = np.hypot(*np.diff(route, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = float(np.clip(s, 0.0, cum[-1] - 1e-6))
+    i = int(np.searchsorted(cum, s, side="right") - 1)
+    t = (s - cum[i]) / seg[i]
+    p = route[i] + t * (route[i + 1] - route[i])
+    d = (route[i + 1] - route[i]) / seg[i]
+    return float(p[0] - d[1] * lateral), float(p[1] + d[0] * lateral), math.atan2(d[1], d[0]) + yaw
+
+
 def resample(polyline: np.ndarray, spacing: float) -> np.ndarray:
     """Resample a polyline at (about) even spacing, keeping both ends and every corner's position."""
     s = cumulative_length(polyline)
