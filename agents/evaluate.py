@@ -69,10 +69,9 @@ def make_controller(spec: str, env: gym.Env | None, pid_gains: PIDGains | None =
         from .ppo import load_policy
 
         policy = load_policy(spec[4:])
-        name = (
-            f"ppo-{policy.observation}"
-            if spec[4:].rstrip("/").split("/")[-1] in ("final", "best")
-            else f"ppo:{Path(spec[4:]).name}"
+        leaf = spec[4:].rstrip("/").split("/")[-1]
+        name = {"final": f"ppo-{policy.observation}", "best": f"ppo-{policy.observation}-best"}.get(
+            leaf, f"ppo:{Path(spec[4:]).name}"
         )
         driver = policy.driver()
         return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs), policy.env_options)

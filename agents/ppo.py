@@ -22,7 +22,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, Check
 from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
 from mine_nav_common.options import enum_value, in_range, positive
-from mine_nav_env import ENV_ID, EnvConfig  # importing mine_nav_env registers the env
+from mine_nav_env import ENV_ID, STATE_LAYOUT, EnvConfig  # importing mine_nav_env registers the env
 
 from . import imitation
 from .encoders import ScanCNN
@@ -88,7 +88,7 @@ class PPOConfig:
     mirror_turn: MirrorTurn = MirrorTurn.NONE
     """'left' or 'right': the policy sees every such turn as the mirror image of the other
     (``agents.symmetry``), in training and when it drives, and so learns one turn for both;
-    ``edges`` observations with the branch, not with a residual."""
+    ``edges`` observations with the branch or ``scan`` with ``scan_state``, not with a residual."""
     start_along_route: float = 0.0
     """Training envs only (``task.start_along_route``): the probability that an episode starts at
     rest at a point drawn along the route rather than at its start, 0-1. Evaluation starts at the start."""
@@ -114,15 +114,22 @@ class PPOConfig:
         task = asdict(task) if is_dataclass(task) else dict(task)
         return {**self.env_kwargs, "task": {**task, "start_along_route": self.start_along_route}}
 
+    @property
+    def scan_state(self) -> bool:
+        """Does a ``scan`` observation end with the loader's state (the env's ``scan_state``)?"""
+        return bool(self.env_kwargs.get("scan_state", False))
+
     def policy_kwargs(self) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"net_arch": list(self.net_arch), "log_std_init": self.log_std_init}
         if self.encoder is Encoder.CNN:
             kwargs["features_extractor_class"] = ScanCNN
+            kwargs["features_extractor_kwargs"] = {"state_size": STATE_LAYOUT.size if self.scan_state else 0}
         return kwargs
 
 
-INTERFACE_OPTIONS = ("steering", "branch", "scan_beams")
-"""Env options a policy must be evaluated with as it was trained (``LoadedPolicy.env_options``)."""
+INTERFACE_OPTIONS = ("steering", "branch", "scan_beams", "scan_state", "vehicle")
+"""Env options a policy must be evaluated with as it was trained (``LoadedPolicy.env_options``):
+what it observes, what its action means, and the machine it drives."""
 
 
 class PolicyFileError(ValueError):
@@ -219,7 +226,7 @@ class PolicyDriver:
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
         mirror = policy.mirror_turn
-        self.mirror = None if mirror is MirrorTurn.NONE else MirrorLatch(mirror)
+        self.mirror = None if mirror is MirrorTurn.NONE else MirrorLatch(mirror, policy.observation)
         residual = policy.residual
         self.agent: ResidualAgent | None = None
         if residual is not None:

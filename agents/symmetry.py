@@ -1,10 +1,12 @@
-"""The task's left-right symmetry: the mirror image of an ``edges`` observation, and a policy that
-sees every turn of one hand as the mirror image of a turn of the other.
+"""The task's left-right symmetry: the mirror image of an ``edges`` observation or of a ``scan``
+that ends with the loader's state, and a policy that sees every turn of one hand as the mirror
+image of a turn of the other.
 
 The loader, the lidar, the detector and the roadway generator are symmetric under the reflection
 y -> -y: a left turn seen in a mirror is a right turn, with every bearing, angle and lateral
-offset negated and the left and right edges swapped. A policy behind ``CommandMirror`` only has to
-learn one turn; it sees the other as its mirror image, and its steering is mirrored back.
+offset negated and the left and right edges swapped; the lidar's beams, symmetric about its
+heading, come in the reverse order. A policy behind ``CommandMirror`` only has to learn one turn;
+it sees the other as its mirror image, and its steering is mirrored back.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import numpy as np
 
 from mine_nav_common.options import enum_value
 from mine_nav_env import EDGE_BRANCH_LAYOUT as L
+from mine_nav_env import STATE_LAYOUT as S
+from mine_nav_env import ObservationMode
 
 _SWAP = [
     (L.left_valid, L.right_valid),
@@ -55,17 +59,43 @@ def mirror_edges(obs: np.ndarray) -> np.ndarray:
     return out
 
 
+def mirror_scan(obs: np.ndarray) -> np.ndarray:
+    """The ``scan`` observation with ``scan_state`` (ranges, then ``STATE_LAYOUT``; any leading
+    shape) of the mirror-image state: the ranges reversed, the articulation negated, left and right
+    commands swapped. Exact for the full scan; a decimated one (``scan_beams``) mirrors exactly
+    when its groups of beams are symmetric about the heading."""
+    n = obs.shape[-1] - S.size
+    if n < 1:
+        raise ValueError(f"mirror_scan needs ranges followed by the {S.size} state values, got shape {obs.shape}")
+    out = obs.copy()
+    out[..., :n] = obs[..., n - 1 :: -1]
+    state = out[..., n:]
+    state[..., S.articulation] = -state[..., S.articulation]
+    left, right = S.command.start, S.command.start + 2
+    state[..., left], state[..., right] = obs[..., n + right], obs[..., n + left]
+    return out
+
+
 class MirrorLatch:
     """Whether the mirror is up: raised by a command for the ``mirrored`` turn, lowered by one for
     the other turn, and left as it is while the command is straight on. The command turns to
     straight on once the junction's centre is passed, mid-turn: a mirror that followed it would
-    flip the world under the policy halfway round the corner."""
+    flip the world under the policy halfway round the corner. ``observation``: ``edges`` (v2's,
+    with the branch) or ``scan`` (with ``scan_state``)."""
 
-    def __init__(self, mirrored: MirrorTurn | str) -> None:
+    def __init__(self, mirrored: MirrorTurn | str, observation: ObservationMode | str = ObservationMode.EDGES) -> None:
         mirrored = enum_value(MirrorTurn, mirrored, "mirror_turn")
         if mirrored is MirrorTurn.NONE:
             raise ValueError("MirrorLatch needs a turn to mirror: 'left' or 'right'")
-        self._raise, self._lower = (_LEFT, _RIGHT) if mirrored is MirrorTurn.LEFT else (_RIGHT, _LEFT)
+        observation = enum_value(ObservationMode, observation, "observation")
+        if observation is ObservationMode.BOTH:
+            raise ValueError("MirrorLatch mirrors an 'edges' or a 'scan' observation, not 'both'")
+        if observation is ObservationMode.EDGES:
+            self._image, left, right = mirror_edges, _LEFT, _RIGHT
+        else:  # the command's one-hot counted from the end of the scan's state
+            self._image, left = mirror_scan, S.command.start - S.size
+            right = left + 2
+        self._raise, self._lower = (left, right) if mirrored is MirrorTurn.LEFT else (right, left)
         self.up = False
 
     def reset(self) -> None:
@@ -77,7 +107,7 @@ class MirrorLatch:
             self.up = True
         elif obs[self._lower] > 0.5:
             self.up = False
-        return mirror_edges(obs) if self.up else obs
+        return self._image(obs) if self.up else obs
 
     def act(self, action: np.ndarray) -> np.ndarray:
         """The policy's action in the roadway as it is (steering mirrored back while the mirror is up)."""
@@ -91,13 +121,21 @@ class MirrorLatch:
 class CommandMirror(gym.Wrapper):
     """Shows the policy the mirror image of every ``mirrored`` turn (``MirrorLatch``), so that it
     only ever sees the other turn and straight on; its steering is mirrored back. Needs the
-    ``edges`` observation with the branch (``MineNav-v2``)."""
+    ``edges`` observation with the branch (``MineNav-v2``) or the ``scan`` with ``scan_state``."""
 
     def __init__(self, env: gym.Env, mirrored: MirrorTurn | str = MirrorTurn.RIGHT) -> None:
         super().__init__(env)
-        if env.observation_space.shape != (L.size,):
-            raise ValueError(f"CommandMirror needs the {L.size}-value edges observation (v2, branch=True)")
-        self.latch = MirrorLatch(mirrored)
+        config = env.unwrapped.config
+        if config.observation is ObservationMode.EDGES and env.observation_space.shape == (L.size,):
+            observation = ObservationMode.EDGES
+        elif config.observation is ObservationMode.SCAN and config.scan_state:
+            observation = ObservationMode.SCAN
+        else:
+            raise ValueError(
+                f"CommandMirror needs the {L.size}-value edges observation (v2, branch=True) or the scan "
+                "with scan_state=True"
+            )
+        self.latch = MirrorLatch(mirrored, observation)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)

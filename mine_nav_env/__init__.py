@@ -19,7 +19,7 @@ from .config import (
     env_id,
 )
 from .env import MineNavEnv
-from .observation import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT, edge_layout
+from .observation import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT, STATE_LAYOUT, edge_layout
 from .sim.dxf import PlanConfig, PlanError, read_plan
 from .sim.lidar import LidarConfig, LidarPreset
 from .sim.roadways import (
@@ -59,6 +59,7 @@ __all__ = [
     "EDGE_LAYOUT",
     "ENV_ID",
     "FAMILIES",
+    "STATE_LAYOUT",
     "Branch",
     "Command",
     "EnvConfig",

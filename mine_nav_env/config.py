@@ -116,6 +116,10 @@ class EnvConfig:
     """'edges', 'scan' or 'both'."""
     scan_beams: int | None = None
     """Decimate the 'scan' observation to this many beams (min over each group); None: all."""
+    scan_state: bool = False
+    """The 'scan' observation ends with the loader's speed, articulation and route command
+    (``STATE_LAYOUT``, as in 'edges'): without it a scan-only policy knows neither its speed nor
+    which branch to take."""
     branch: bool = True
     """The 'edges' observation carries the commanded branch (``BRANCH_LAYOUT``, since v2)."""
     steering: Steering = Steering.RATE
@@ -136,8 +140,9 @@ class EnvConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "observation", enum_value(ObservationMode, self.observation, "observation"))
         object.__setattr__(self, "steering", enum_value(Steering, self.steering, "steering"))
-        if not isinstance(self.branch, bool):
-            raise ValueError(f"branch must be True or False, got {self.branch!r}")
+        for name in ("branch", "scan_state"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.scan_beams is not None:
             n = self.lidar.n_beams
             if (
@@ -172,6 +177,22 @@ class EnvConfig:
             if name in options:
                 options[name] = build(factory, options[name], name)  # type: ignore[arg-type]
         return cls(**options)
+
+    def with_options(self, options: Mapping[str, Any]) -> EnvConfig:
+        """This config with ``options``: top-level fields, and concerns as mappings of the fields
+        to change (the others kept) or as dataclasses; unknown names raise with the valid ones."""
+        names = [f.name for f in dataclasses.fields(self)]
+        unknown = sorted(set(options) - set(names))
+        if unknown:
+            raise ValueError(f"unknown option(s) {unknown}; valid options: {names}")
+        return dataclasses.replace(self, **{k: _merged(getattr(self, k), v) for k, v in options.items()})
+
+
+def _merged(current: Any, given: Any) -> Any:
+    """A concern's new value: a mapping updates the current dataclass's fields, else taken as it is."""
+    if dataclasses.is_dataclass(current) and isinstance(given, Mapping):
+        return build(type(current), {**dataclasses.asdict(current), **given})
+    return given
 
 
 def default_time_limit(route_length: float, max_speed: float) -> float:

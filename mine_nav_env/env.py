@@ -19,7 +19,8 @@ from .observation import (
     BRANCH_PART,
     DETECTOR_PART,
     EDGE_BRANCH_LAYOUT,
-    EDGE_LAYOUT,
+    STATE_LAYOUT,
+    STATE_PART,
     branch_features,
     commanded_opening,
     edge_layout,
@@ -32,7 +33,6 @@ from .sim.world import Sensed, World
 
 ScenarioSpec = str | os.PathLike | Scenario
 REWARD_TERMS = ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal")
-_SPEED, _ARTICULATION, _COMMAND = EDGE_LAYOUT.speed, EDGE_LAYOUT.articulation, EDGE_LAYOUT.command.start
 
 
 class Outcome(NamedTuple):
@@ -128,7 +128,10 @@ class MineNavEnv(gym.Env):
       line is placed half ``openings.branch_width`` from the branch wall in view.
 
     - ``"scan"``: ``Box(0, 1, (n,), float32)``: ranges / range_max, n = 541 beams by default or
-      ``scan_beams`` (minimum over each group of beams).
+      ``scan_beams`` (minimum over each group of beams). With ``scan_state`` (off by default), n + 5
+      values: the ranges, then ``mine_nav_env.STATE_LAYOUT`` (speed, articulation, route command;
+      the same values as in ``edges``), so that a scan-only policy can tell its speed and which
+      branch to take.
     - ``"both"``: ``Dict(edges=..., scan=...)``.
 
     **Step**, a fixed pipeline: action check, physics (``physics.substeps`` pymunk sub-steps at
@@ -176,7 +179,7 @@ class MineNavEnv(gym.Env):
 
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
     (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``openings``, ``roadway``,
-    ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``;
+    ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``; ``scan_state``;
     ``branch``; ``steering``); unknown names raise with the valid ones listed. ``version=`` (set by the
     registered ID; default the newest): the env version whose defaults fill the fields not given
     (``mine_nav_env.config.VERSIONS``).
@@ -189,11 +192,11 @@ class MineNavEnv(gym.Env):
 
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
-      Later, without a version change (the default behaviour is unchanged): the ``steering``
-      and ``task.start_along_route`` options; the detector's openings defaults changed, and
-      every version fills ``openings`` with the settings v2 was built with
-      (``mine_nav_env.config.V2_OPENINGS``); five new
-      families (``y_junction`` to ``close_junctions``; the existing ones are unchanged).
+      Later, without a version change (the default behaviour is unchanged): the ``steering``,
+      ``task.start_along_route`` and ``scan_state`` options; the detector's openings defaults
+      changed, and every version fills ``openings`` with the settings v2 was built with
+      (``mine_nav_env.config.V2_OPENINGS``); five new families (``y_junction`` to
+      ``close_junctions``; the existing ones are unchanged).
     - v1: the loader placed exactly at the start pose (``physics.exact_placement``; v0 turned
       each body about its centre of mass after placing it, so at any start heading but 0 the
       joint began off the start and the bodies apart); starts within the footprint's clearance
@@ -253,6 +256,9 @@ class MineNavEnv(gym.Env):
         self._n_edges = edge_layout(cfg).size
         edges = spaces.Box(-1.0, 1.0, (self._n_edges,), np.float32)
         scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
+        if cfg.scan_state:
+            low = np.concatenate([np.zeros(self._n_scan), [f.low for f in STATE_LAYOUT.fields for _ in range(f.size)]])
+            scan = spaces.Box(low.astype(np.float32), np.float32(1.0), dtype=np.float32)
         mode = cfg.observation
         self.observation_space = (
             edges
@@ -378,10 +384,10 @@ class MineNavEnv(gym.Env):
         """The observation of the configured mode from a sensed scan."""
         world = self._world
         mode = self._mode
+        command = world.next_command(self._s)
         obs: Any
         if mode is not ObservationMode.SCAN:
             edges = np.empty(self._n_edges, dtype=np.float32)
-            command = world.next_command(self._s)
             if self.config.branch:
                 result = self._detector.detect(sensed.ranges, rng=self.np_random)
                 edges[DETECTOR_PART] = self._detector.last_features
@@ -389,17 +395,26 @@ class MineNavEnv(gym.Env):
                 branch_features(opening, self._detector.heading, self._range_max, edges[BRANCH_PART])
             else:
                 edges[DETECTOR_PART] = self._detector.features(sensed.ranges, rng=self.np_random)
-            # the detector's features lie in [-1, 1] already; np.clip would be slower than these two clamps
-            _, _, heading, rear_heading = world.pose
-            edges[_SPEED] = clamp(world.speed / self._max_speed, -1.0, 1.0)
-            edges[_ARTICULATION] = clamp((heading - rear_heading) / self._max_articulation, -1.0, 1.0)
-            edges[EDGE_LAYOUT.command] = 0.0
-            edges[_COMMAND + command] = 1.0
+            self._write_state(edges[STATE_PART], command)
             obs = edges
         if mode is not ObservationMode.EDGES:
             scan = sensed.scaled if self._groups is None else np.minimum.reduceat(sensed.scaled, self._groups)
+            if self.config.scan_state:
+                ranges, scan = scan, np.empty(self._n_scan + STATE_LAYOUT.size, dtype=np.float32)
+                scan[: self._n_scan] = ranges
+                self._write_state(scan[self._n_scan :], command)
             obs = scan if mode is ObservationMode.SCAN else {"edges": edges, "scan": scan}
         return obs
+
+    def _write_state(self, state: np.ndarray, command: int) -> None:
+        """Write ``STATE_LAYOUT``'s values into ``state`` (a view of the observation)."""
+        world = self._world
+        # np.clip would be slower than these two clamps
+        _, _, heading, rear_heading = world.pose
+        state[STATE_LAYOUT.speed] = clamp(world.speed / self._max_speed, -1.0, 1.0)
+        state[STATE_LAYOUT.articulation] = clamp((heading - rear_heading) / self._max_articulation, -1.0, 1.0)
+        state[STATE_LAYOUT.command] = 0.0
+        state[STATE_LAYOUT.command.start + command] = 1.0
 
     def _outcome(self, sensed: Sensed) -> Outcome:
         task, world = self.config.task, self._world

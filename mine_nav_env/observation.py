@@ -21,13 +21,17 @@ from mine_nav_common.layout import Field, Layout
 if TYPE_CHECKING:
     from .config import EnvConfig
 
-EDGE_LAYOUT = FEATURES + Layout(
+STATE_LAYOUT = Layout(
     [
         Field("speed", -1, 1, "front-axle speed / vehicle.max_speed"),
         Field("articulation", -1, 1, "articulation angle / vehicle.max_articulation"),
         Field("command", 0, 1, "next junction's command, one-hot [left, straight, right]", size=3),
     ]
 )
+"""The loader's own state and the route command: the end of the ``edges`` observation's first part,
+and of the ``scan`` observation with ``scan_state``."""
+
+EDGE_LAYOUT = FEATURES + STATE_LAYOUT
 """The ``edges`` observation (float32) of ``MineNav-v0`` and ``-v1``; detector distances are over ``lidar.range_max``."""
 
 BRANCH_LAYOUT = Layout(
@@ -49,6 +53,9 @@ EDGE_BRANCH_LAYOUT = EDGE_LAYOUT + BRANCH_LAYOUT
 
 DETECTOR_PART = slice(0, FEATURES.size)
 """Where the detector's features lie in the ``edges`` observation."""
+
+STATE_PART = slice(FEATURES.size, EDGE_LAYOUT.size)
+"""Where ``STATE_LAYOUT`` lies in the ``edges`` observation."""
 
 BRANCH_PART = slice(EDGE_LAYOUT.size, EDGE_BRANCH_LAYOUT.size)
 """Where the commanded branch lies in a v2 ``edges`` observation."""
@@ -119,6 +126,8 @@ __all__ = [
     "DETECTOR_PART",
     "EDGE_BRANCH_LAYOUT",
     "EDGE_LAYOUT",
+    "STATE_LAYOUT",
+    "STATE_PART",
     "branch_axis",
     "branch_features",
     "commanded_opening",

@@ -102,7 +102,7 @@ def drive(scenario: str | Scenario, spec: str, seed: int, config: EnvConfig, eve
     ctrl = make_controller(spec, env)
     if getattr(ctrl, "env_options", None):  # a policy drives with the interface it was trained on
         env.close()
-        config = dataclasses.replace(config, **ctrl.env_options)
+        config = config.with_options(ctrl.env_options)
         env = MineNavEnv(scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH))
     tracker = edge_tracker(config)
     rng = np.random.default_rng(seed)

@@ -36,6 +36,9 @@ SCRATCH_N_ENVS = 16
 SCRATCH_SCENARIOS = "turn,intersection,multi_intersection,mixed"
 """``--policy scratch`` trains on these families, one drawn per episode: junctions come up far more
 often than in ``mixed`` roadways alone."""
+SCRATCH_EVAL = (250_000, 20)
+"""``--policy scratch``'s evaluation: every this many steps (at most a quarter of the run), this
+many episodes (a run's ``best/`` is the policy of the best such evaluation)."""
 SCRATCH_PPO = {
     "learning_rate": 3e-4,
     "n_steps": 256,
@@ -47,11 +50,26 @@ SCRATCH_PPO = {
     "mirror_turn": "right",
 }
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
-the settings of the from-scratch runs in the README. ``mirror_turn`` applies to ``edges`` runs
-only: the ``scan`` observation carries no route command to mirror by."""
-SCRATCH_ENV = {"steering": "angle"}
-"""... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which win)."""
+the settings of the from-scratch runs in the README."""
+SCRATCH_ENV = {"steering": "angle", "vehicle": {"max_speed": 2.5}}
+"""... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which win): the
+articulation angle commanded, and a top speed of 2.5 m/s, the PID's cruise speed (the policy
+drives, and is evaluated on, that machine: ``agents.ppo.INTERFACE_OPTIONS``)."""
+SCRATCH_SCAN_ENV = {"scan_state": True}
+"""... and for ``scan`` runs also these: the scan followed by the loader's speed, articulation and
+route command, which the ``edges`` observation carries."""
 FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
+
+
+def _ppo_config(ppo: Any, observation: str, policy: str) -> Any:
+    """The command line's PPOConfig for a run on ``observation``: a ``scan`` run from scratch sees
+    ``SCRATCH_SCAN_ENV`` (and its mirror, like ``edges``); other ``scan`` runs have no route
+    command to mirror by."""
+    if observation == "edges":
+        return ppo
+    if policy == "scratch":
+        return dataclasses.replace(ppo, env_kwargs={**SCRATCH_SCAN_ENV, **ppo.env_kwargs})
+    return dataclasses.replace(ppo, mirror_turn="none")
 
 
 def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str) -> dict:
@@ -69,7 +87,7 @@ def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Pat
         "eval_freq": args.eval_freq,
         "eval_episodes": args.eval_episodes,
         "progress_bar": not args.no_progress,
-        "config": args.ppo if observation == "edges" else dataclasses.replace(args.ppo, mirror_turn="none"),
+        "config": _ppo_config(args.ppo, observation, policy),
         "pretrain": args.dagger if policy in ("dagger", "residual") else None,
         "residual": args.residual if policy == "residual" else None,
     }
@@ -110,9 +128,10 @@ def main_job(args: argparse.Namespace) -> None:
     policy = _train(args, args.observation, args.seed, out)
     minutes = (time.time() - t0) / 60
     print(f"trained {args.timesteps} steps in {minutes:.1f} min -> {policy}")
-    table = _report(
-        out, ["pid", "oracle", f"ppo:{policy}"], args, f"Training: {args.timesteps} steps, {minutes:.1f} min.\n"
-    )
+    controllers = ["pid", "oracle", f"ppo:{policy}"]
+    if args.policy == "scratch" and (out / "best" / "model.zip").is_file():
+        controllers.append(f"ppo:{out / 'best'}")  # the policy of the best evaluation in training
+    table = _report(out, controllers, args, f"Training: {args.timesteps} steps, {minutes:.1f} min.\n")
     print(table)
     print(f"\nreport: {out / 'report.md'}")
 
@@ -164,7 +183,8 @@ def plot_curves(runs: dict[str, list[Path]], path: Path, policy: str = "dagger")
     from .statistics import iqm_estimate
 
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-    for (observation, dirs), colour in zip(runs.items(), ("tab:blue", "tab:orange"), strict=False):
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for (observation, dirs), colour in zip(runs.items(), colours[: len(runs)], strict=True):
         steps, values = _curves(dirs)
         for ax, key in zip(axs, ("success_rate", "mean_return"), strict=True):
             est = np.array([iqm_estimate(values[key][:, j], j) for j in range(len(steps))])
@@ -176,7 +196,8 @@ def plot_curves(runs: dict[str, list[Path]], path: Path, policy: str = "dagger")
         ax.set_xlabel("PPO steps after DAgger (0: the DAgger actor)" if policy == "dagger" else "PPO steps")
         ax.legend()
     start = "from scratch" if policy == "scratch" else "after DAgger"
-    fig.suptitle(f"PPO {start} on {ENV_ID} (mixed roadways): edge features vs raw scan; bands: 95 % bootstrap CI")
+    roadways = "junction-weighted roadways" if policy == "scratch" else "mixed roadways"
+    fig.suptitle(f"PPO {start} on {ENV_ID} ({roadways}): edge features vs raw scan; bands: 95 % bootstrap CI")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -247,9 +268,19 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument("--out", default="runs")
     ap.add_argument("--name", help="run name (default: <observation>-s<seed>)")
     ap.add_argument("--resume", type=Path, help="checkpoint (.zip or policy directory) to continue from")
-    ap.add_argument("--eval-freq", type=int, default=50_000, help="evaluate every this many steps")
+    ap.add_argument(
+        "--eval-freq",
+        type=int,
+        help=f"evaluate every this many steps (default: {SCRATCH_EVAL[0]} for --policy scratch, or a quarter of "
+        "--timesteps when that is less; else 50000)",
+    )
     ap.add_argument("--eval-scenarios", default=FAMILIES6)
-    ap.add_argument("--eval-episodes", type=int, default=10, help="episodes of each evaluation, in training and after")
+    ap.add_argument(
+        "--eval-episodes",
+        type=int,
+        help=f"episodes of each evaluation, in training and after (default: {SCRATCH_EVAL[1]} for --policy "
+        "scratch, else 10)",
+    )
     ap.add_argument(
         "--policy",
         choices=["residual", "dagger", "scratch"],
@@ -283,6 +314,10 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         args.n_envs = SCRATCH_N_ENVS if scratch else 4
     if args.scenarios is None:
         args.scenarios = SCRATCH_SCENARIOS if scratch else "mixed"
+    if args.eval_freq is None:
+        args.eval_freq = min(SCRATCH_EVAL[0], max(args.timesteps // 4, 1)) if scratch else 50_000
+    if args.eval_episodes is None:
+        args.eval_episodes = SCRATCH_EVAL[1] if scratch else 10
     if args.timesteps < 1 or args.n_envs < 1 or not 1 <= args.workers <= args.n_envs:
         ap.error("--timesteps and --n-envs must be >= 1, --workers in [1, --n-envs]")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}

@@ -459,6 +459,25 @@ def test_train_cli_picks_the_policy_by_observation() -> None:
         cli.parse(["--observation", "scan", "--policy", "residual"])
 
 
+def test_a_scratch_scan_run_sees_the_scan_state_and_its_mirror(tmp_path: Path) -> None:
+    from mine_nav_tools.training import SCRATCH_ENV, parse, train_kwargs
+
+    args = parse(["--policy", "scratch"])
+    edges = train_kwargs(args, "edges", 0, tmp_path, "scratch")["config"]
+    scan = train_kwargs(args, "scan", 0, tmp_path, "scratch")["config"]
+    assert edges.mirror_turn.value == "right" and "scan_state" not in edges.env_kwargs
+    assert scan.mirror_turn.value == "right" and scan.env_kwargs == {**SCRATCH_ENV, "scan_state": True}
+    given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"scan_state": false}'])
+    assert train_kwargs(given, "scan", 0, tmp_path, "scratch")["config"].env_kwargs["scan_state"] is False
+    dagger = train_kwargs(parse(["--observation", "scan"]), "scan", 0, tmp_path, "dagger")["config"]
+    assert "scan_state" not in dagger.env_kwargs and dagger.mirror_turn.value == "none"  # as the shipped scan model
+    # the evaluation: every 250k steps, or four times in a shorter run; 20 episodes; the others' defaults
+    assert (args.eval_freq, args.eval_episodes) == (75_000, 20)
+    long = parse(["--policy", "scratch", "--timesteps", "3000000"])
+    assert (long.eval_freq, long.eval_episodes) == (250_000, 20)
+    assert (parse([]).eval_freq, parse([]).eval_episodes) == (50_000, 10)
+
+
 def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
     import importlib.util
 

@@ -50,6 +50,39 @@ def test_spaces() -> None:
     assert env.action_space.shape == (2,)
 
 
+def test_with_options_changes_only_the_fields_given() -> None:
+    from mine_nav_env import EnvConfig
+
+    base = EnvConfig.from_options({"vehicle": {"width": 2.5}})
+    changed = base.with_options({"vehicle": {"max_speed": 2.0}, "steering": "angle"})
+    assert (changed.vehicle.max_speed, changed.vehicle.width, changed.steering.value) == (2.0, 2.5, "angle")
+    assert changed.lidar == base.lidar and base.vehicle.max_speed == 4.0
+    with pytest.raises(ValueError, match=r"unknown option\(s\) \['wheels'\]; valid options: \['observation'"):
+        base.with_options({"wheels": 6})
+    with pytest.raises(ValueError, match=r"VehicleConfig: unknown option\(s\) \['top_speed'\]"):
+        base.with_options({"vehicle": {"top_speed": 2.0}})
+
+
+def test_scan_state_appends_the_edges_state_and_command_to_the_scan() -> None:
+    env = MineNavEnv(scenario="intersection", observation="both", scan_state=True, scan_beams=90)
+    assert env.observation_space["scan"].shape == (95,)
+    assert list(env.observation_space["scan"].low[-6:]) == [0, -1, -1, 0, 0, 0]
+    plain = MineNavEnv(scenario="intersection", observation="both", scan_beams=90)
+    obs, _ = env.reset(seed=5)
+    ref, _ = plain.reset(seed=5)
+    for _ in range(25):
+        assert env.observation_space.contains(obs)
+        np.testing.assert_array_equal(obs["scan"][:90], ref["scan"])  # the ranges are unchanged
+        np.testing.assert_array_equal(obs["scan"][90:], obs["edges"][E.speed : E.command.stop])
+        obs, *_ = env.step(np.array([0.3, 0.6], dtype=np.float32))
+        ref, *_ = plain.step(np.array([0.3, 0.6], dtype=np.float32))
+    assert obs["scan"][90] > 0.2 and obs["scan"][91] > 0.05  # moving, articulated left
+    assert obs["scan"][92:].sum() == 1.0  # a one-hot command
+    assert MineNavEnv(observation="scan", scan_state=True).observation_space.shape == (546,)
+    with pytest.raises(ValueError, match="scan_state must be True or False"):
+        MineNavEnv(scan_state=1)
+
+
 def _rollout(env: gym.Env, seed: int, n: int = 40) -> list[tuple]:
     """Every observation, reward, terminated, truncated and info of a random-action drive with resets."""
     obs, info = env.reset(seed=seed)

@@ -19,8 +19,9 @@ from agents.imitation import DaggerConfig
 from agents.pid import OracleFollower
 from agents.ppo import LoadedPolicy, PPOConfig, train
 from agents.residual import ResidualConfig
-from agents.symmetry import CommandMirror, MirrorLatch, mirror_edges
+from agents.symmetry import CommandMirror, MirrorLatch, mirror_edges, mirror_scan
 from mine_nav_env import EDGE_BRANCH_LAYOUT as L
+from mine_nav_env import STATE_LAYOUT as S
 from mine_nav_env import Command, MineNavEnv
 from mine_nav_env.sim.roadways import generate
 
@@ -168,6 +169,24 @@ def test_a_mirrored_policy_drives_through_its_mirror_and_a_plain_one_does_not() 
     assert mirrored.act(_obs(0))[0] == 1.0 and plain.act(_obs(0))[0] == 1.0
 
 
+class _ScanLeftIsOne:
+    """A stand-in scan network: steers by the left-command flag at the end of the scan's state."""
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        return np.float32([obs[S.command.start - S.size], 0.0]), None
+
+
+def test_a_mirrored_scan_policy_reads_its_command_at_the_end_of_the_scan() -> None:
+    driver = LoadedPolicy(_ScanLeftIsOne(), None, {"observation": "scan", "ppo": {"mirror_turn": "right"}}).driver()
+    driver.reset()
+    assert driver.act(_scan_obs([0.5] * 8, speed=0.0, articulation=0.0, command=2))[0] == -1.0
+    driver.act(_scan_obs([0.5] * 8, speed=0.0, articulation=0.0, command=1))
+    assert driver.mirror.up  # straight on leaves the mirror up
+    assert driver.act(_scan_obs([0.5] * 8, speed=0.0, articulation=0.0, command=0))[0] == 1.0
+    with pytest.raises(ValueError, match="not 'both'"):
+        MirrorLatch("right", "both")
+
+
 def test_mirror_turn_is_checked_where_it_is_set(tmp_path: Path) -> None:
     assert PPOConfig(mirror_turn="left").mirror_turn.value == "left"
     with pytest.raises(ValueError, match=r"PPOConfig\.mirror_turn.*valid options: \['none', 'left', 'right'\]"):
@@ -176,3 +195,60 @@ def test_mirror_turn_is_checked_where_it_is_set(tmp_path: Path) -> None:
         TrainingWrappers(residual=ResidualConfig(), mirror_turn="right")
     with pytest.raises(ValueError, match="DAgger's teacher labels the roadway unmirrored"):
         train(out_dir=tmp_path, config=PPOConfig(mirror_turn="right"), pretrain=DaggerConfig())
+
+
+def _scan_obs(ranges: list[float], speed: float, articulation: float, command: int) -> np.ndarray:
+    state = np.zeros(S.size, dtype=np.float32)
+    state[S.speed], state[S.articulation], state[S.command.start + command] = speed, articulation, 1.0
+    return np.concatenate([np.float32(ranges), state])
+
+
+def test_the_scan_mirror_reverses_the_ranges_negates_the_articulation_and_swaps_the_turns() -> None:
+    m = mirror_scan(_scan_obs([0.1, 0.2, 0.3, 0.9], speed=0.5, articulation=0.25, command=0))
+    np.testing.assert_array_equal(m, _scan_obs([0.9, 0.3, 0.2, 0.1], speed=0.5, articulation=-0.25, command=2))
+    straight = _scan_obs([0.4], speed=0.1, articulation=0.0, command=1)
+    np.testing.assert_array_equal(mirror_scan(straight), straight)
+    with pytest.raises(ValueError, match="ranges followed by the 5 state values"):
+        mirror_scan(np.zeros(S.size))
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.integers(1, 40).flatmap(
+        lambda n: arrays(
+            np.float32, st.sampled_from([(n + S.size,), (2, n + S.size)]), elements=st.floats(-1, 1, width=32)
+        )
+    )
+)
+def test_the_mirror_of_the_mirrored_scan_is_the_scan(obs: np.ndarray) -> None:
+    np.testing.assert_array_equal(mirror_scan(mirror_scan(obs)), obs)
+
+
+def test_the_scan_is_mirror_symmetric_and_its_latch_reads_the_command_at_its_end() -> None:
+    """The loader at the same pose in a roadway and in its mirror image (smooth walls, no range
+    noise): each scan is the other's ``mirror_scan``; behind the latch a right turn reads as left."""
+    rng = np.random.default_rng(7003)
+    config = MineNavEnv().config
+    scenario = next(
+        s for s in (generate("intersection", rng, config.roadway) for _ in range(20)) if s.junctions[0].command == 2
+    )
+    scenario = dataclasses.replace(scenario, roughness=None)
+    options = {
+        "observation": "scan",
+        "scan_state": True,
+        "lidar": {"range_sigma": 0.0},
+        "task": {"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0},
+    }
+    right, left = MineNavEnv(scenario=scenario, **options), MineNavEnv(scenario=_mirrored(scenario), **options)
+    (obs_r, _), (obs_l, _) = right.reset(seed=1), left.reset(seed=1)
+    for _ in range(30):
+        np.testing.assert_allclose(mirror_scan(obs_r), obs_l, atol=1e-4)
+        obs_r, *_ = right.step(np.float32([0.3, 0.5]))
+        obs_l, *_ = left.step(np.float32([-0.3, 0.5]))
+    env = CommandMirror(MineNavEnv(scenario=scenario, **options), "right")
+    shown, info = env.reset(seed=1)
+    assert info["route_command"] == Command.RIGHT and env.latch.up
+    np.testing.assert_array_equal(shown, mirror_scan(right.reset(seed=1)[0]))
+    assert shown[-S.size + S.command.start] == 1.0
+    with pytest.raises(ValueError, match="scan with scan_state=True"):
+        CommandMirror(MineNavEnv(scenario=scenario, observation="scan"))

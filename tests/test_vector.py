@@ -290,18 +290,42 @@ def test_a_cnn_scan_policy_trains_saves_and_drives(tmp_path) -> None:
         PPOConfig(encoder="transformer")
 
 
+def test_the_cnn_passes_the_scan_state_by_the_convolutions() -> None:
+    import torch
+
+    from agents.encoders import ScanCNN
+    from agents.ppo import Encoder, PPOConfig
+
+    space = gym.spaces.Box(0.0, 1.0, (95,), np.float32)
+    cnn = ScanCNN(space, features_dim=16, state_size=5)
+    assert cnn.features_dim == 21
+    obs = torch.rand(3, 95)
+    out = cnn(obs)
+    torch.testing.assert_close(out[:, 16:], obs[:, 90:])  # the state as it is
+    changed = obs.clone()
+    changed[:, 90:] += 1.0
+    torch.testing.assert_close(cnn(changed)[:, :16], out[:, :16])  # the ranges' features ignore it
+    kwargs = PPOConfig(encoder=Encoder.CNN, env_kwargs={"scan_state": True}).policy_kwargs()
+    assert kwargs["features_extractor_kwargs"] == {"state_size": 5}
+    assert PPOConfig(encoder=Encoder.CNN).policy_kwargs()["features_extractor_kwargs"] == {"state_size": 0}
+    with pytest.raises(ValueError, match="at least 32 ranges before 5 state values"):
+        ScanCNN(gym.spaces.Box(0.0, 1.0, (36,), np.float32), state_size=5)
+
+
 def test_a_policy_is_evaluated_with_the_interface_it_was_trained_on(tmp_path) -> None:
     from agents.evaluate import evaluate, make_controller
     from agents.ppo import PPOConfig, load_policy, train
 
-    options = {"steering": "angle", "reward": {"collision": 30.0}}
+    options = {"steering": "angle", "reward": {"collision": 30.0}, "vehicle": {"max_speed": 1.0}}
     cfg = PPOConfig(n_steps=64, batch_size=64, n_epochs=1, env_kwargs=options)
     final = train(scenario="straight", total_timesteps=128, n_envs=2, out_dir=tmp_path, eval_freq=10**9,
                   progress_bar=False, config=cfg)  # fmt: skip
-    assert load_policy(final).env_options == {"steering": "angle"}  # the reward is the evaluation's own
-    assert make_controller(f"ppo:{final}", None).env_options == {"steering": "angle"}
+    interface = {"steering": "angle", "vehicle": {"max_speed": 1.0}}  # the reward is the evaluation's own
+    assert load_policy(final).env_options == interface
+    assert make_controller(f"ppo:{final}", None).env_options == interface
     results = evaluate([f"ppo:{final}"], ["straight"], 1, 0, progress=False)
     assert results["straight"]["ppo-edges"]["episodes"] == 1
+    assert results["straight"]["ppo-edges"]["mean_speed"] <= 1.0 + 1e-6  # it drove the machine it learned on
 
 
 def test_state_dependent_exploration_is_wired_and_validated() -> None:
