@@ -33,6 +33,8 @@ _NEGATE = [
     L.branch_bearing, L.branch_axis, L.branch_line_bearing,
 ]  # fmt: skip
 _LEFT, _STRAIGHT, _RIGHT = range(L.size)[L.command]
+_SCAN_ARTICULATION = S.articulation - S.size  # the scan's state, counted from the end of the scan
+_SCAN_LEFT, _, _SCAN_RIGHT = range(-S.size, 0)[S.command]
 
 
 class MirrorTurn(StrEnum):
@@ -69,10 +71,8 @@ def mirror_scan(obs: np.ndarray) -> np.ndarray:
         raise ValueError(f"mirror_scan needs ranges followed by the {S.size} state values, got shape {obs.shape}")
     out = obs.copy()
     out[..., :n] = obs[..., n - 1 :: -1]
-    state = out[..., n:]
-    state[..., S.articulation] = -state[..., S.articulation]
-    left, right = S.command.start, S.command.start + 2
-    state[..., left], state[..., right] = obs[..., n + right], obs[..., n + left]
+    out[..., _SCAN_ARTICULATION] = -obs[..., _SCAN_ARTICULATION]
+    out[..., _SCAN_LEFT], out[..., _SCAN_RIGHT] = obs[..., _SCAN_RIGHT], obs[..., _SCAN_LEFT]
     return out
 
 
@@ -92,9 +92,8 @@ class MirrorLatch:
             raise ValueError("MirrorLatch mirrors an 'edges' or a 'scan' observation, not 'both'")
         if observation is ObservationMode.EDGES:
             self._image, left, right = mirror_edges, _LEFT, _RIGHT
-        else:  # the command's one-hot counted from the end of the scan's state
-            self._image, left = mirror_scan, S.command.start - S.size
-            right = left + 2
+        else:
+            self._image, left, right = mirror_scan, _SCAN_LEFT, _SCAN_RIGHT
         self._raise, self._lower = (left, right) if mirrored is MirrorTurn.LEFT else (right, left)
         self.up = False
 

@@ -160,10 +160,7 @@ class EnvConfig:
         given as a dataclass is taken whole); None, the newest.
         """
         options = dict(options or {})
-        names = [f.name for f in dataclasses.fields(cls)]
-        unknown = sorted(set(options) - set(names))
-        if unknown:
-            raise ValueError(f"{env_id(version)}: unknown option(s) {unknown}; valid options: {names}")
+        _check_names(options, f"{env_id(version)}: ")
         for concern, defaults in VERSIONS[check_version(version)].items():
             given = options.get(concern, {})
             if not isinstance(defaults, Mapping):  # a plain field
@@ -181,11 +178,16 @@ class EnvConfig:
     def with_options(self, options: Mapping[str, Any]) -> EnvConfig:
         """This config with ``options``: top-level fields, and concerns as mappings of the fields
         to change (the others kept) or as dataclasses; unknown names raise with the valid ones."""
-        names = [f.name for f in dataclasses.fields(self)]
-        unknown = sorted(set(options) - set(names))
-        if unknown:
-            raise ValueError(f"unknown option(s) {unknown}; valid options: {names}")
+        _check_names(options)
         return dataclasses.replace(self, **{k: _merged(getattr(self, k), v) for k, v in options.items()})
+
+
+def _check_names(options: Mapping[str, Any], prefix: str = "") -> None:
+    """Raise unless every name in ``options`` is an ``EnvConfig`` field, listing the valid ones."""
+    names = [f.name for f in dataclasses.fields(EnvConfig)]
+    unknown = sorted(set(options) - set(names))
+    if unknown:
+        raise ValueError(f"{prefix}unknown option(s) {unknown}; valid options: {names}")
 
 
 def _merged(current: Any, given: Any) -> Any:

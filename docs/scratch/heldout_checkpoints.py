@@ -28,8 +28,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=4000)
     args = ap.parse_args()
     points = {}
-    for model in sorted((args.run / "checkpoints").glob("ppo_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1])):
-        steps = int(model.stem.split("_")[1])
+    checkpoints = {int(model.stem.split("_")[1]): model for model in (args.run / "checkpoints").glob("ppo_*_steps.zip")}
+    for steps, model in sorted(checkpoints.items()):
         if steps % args.every:
             continue
         policy = args.run / "heldout" / str(steps)
