@@ -258,7 +258,7 @@ class ImitationRegulariser:
         self.policy, self.vecnorm, self.config = model.policy, vecnorm, config
         self.x, self.y = data
         self.warmup = CriticWarmup(self.policy, config.critic_warmup_steps)
-        self.opt = torch.optim.Adam(_actor_params(self.policy), lr=model.learning_rate)
+        self.opt = torch.optim.Adam(_actor_params(self.policy), lr=model.lr_schedule(1.0))
         self.rng = np.random.default_rng(seed)
 
     def on_step(self, num_timesteps: int) -> None:

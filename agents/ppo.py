@@ -42,12 +42,23 @@ class Encoder(StrEnum):
     """A 1-D CNN over the scan first (``agents.encoders.ScanCNN``; ``scan`` observations only)."""
 
 
+class LRSchedule(StrEnum):
+    """How the learning rate moves over a run."""
+
+    CONSTANT = "constant"
+    """``learning_rate`` throughout."""
+    LINEAR = "linear"
+    """From ``learning_rate`` down to 0 at the run's last step (rl-zoo3's ``lin_`` prefix)."""
+
+
 @dataclass(frozen=True)
 class PPOConfig:
     """All PPO hyperparameters in one place (stable-baselines3's names and meanings)."""
 
     learning_rate: float = 1e-4
     """Adam step size. Small: PPO fine-tunes an actor already fitted to the PID (``agents.imitation``)."""
+    lr_schedule: LRSchedule = LRSchedule.CONSTANT
+    """'constant', or 'linear': ``learning_rate`` falls to 0 by the run's end."""
     n_steps: int = 512
     """Env steps per env between updates (the rollout is n_steps x n_envs)."""
     batch_size: int = 256
@@ -96,6 +107,7 @@ class PPOConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
         object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "PPOConfig.mirror_turn"))
+        object.__setattr__(self, "lr_schedule", enum_value(LRSchedule, self.lr_schedule, "PPOConfig.lr_schedule"))
         positive(self, "learning_rate", "n_steps", "batch_size", "n_epochs", "clip_range", "max_grad_norm")
         positive(self, "ent_coef", "vf_coef", allow_zero=True)
         if not isinstance(self.sde_sample_freq, int) or not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
@@ -136,13 +148,18 @@ class PolicyFileError(ValueError):
     """A saved policy is missing or unreadable."""
 
 
+def _linear(start: float) -> Callable[[float], float]:
+    """SB3's schedule convention: a function of the progress remaining, 1 at the start, 0 at the end."""
+    return lambda progress_remaining: start * progress_remaining
+
+
 def make_model(venv: Any, config: PPOConfig, seed: int, tensorboard_log: str | None = None) -> Any:
     """An SB3 PPO with the MLP policy and these hyperparameters, on the CPU."""
     c = config
     return PPO(
         "MlpPolicy",
         venv,
-        learning_rate=c.learning_rate,
+        learning_rate=c.learning_rate if c.lr_schedule is LRSchedule.CONSTANT else _linear(c.learning_rate),
         n_steps=c.n_steps,
         batch_size=c.batch_size,
         n_epochs=c.n_epochs,

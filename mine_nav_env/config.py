@@ -62,6 +62,9 @@ class RewardConfig:
     """Once, on contact with a wall (a penalty)."""
     off_route: float = 20.0
     """Once, on leaving the roadway (a penalty)."""
+    stall: float = 0.0
+    """Once, on the stall truncation (``task.stall_time``; a penalty, 0 by default): without it
+    stopping costs a policy only the lateral and heading terms, far less than a collision."""
     goal: float = 20.0
     """Once, on reaching the goal (a bonus)."""
 

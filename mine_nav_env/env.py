@@ -32,7 +32,7 @@ from .sim.vehicle import VehicleConfig
 from .sim.world import Sensed, World
 
 ScenarioSpec = str | os.PathLike | Scenario
-REWARD_TERMS = ("progress", "lateral", "heading", "effort", "collision", "off_route", "goal")
+REWARD_TERMS = ("progress", "lateral", "heading", "effort", "collision", "off_route", "stall", "goal")
 
 
 class Outcome(NamedTuple):
@@ -41,6 +41,8 @@ class Outcome(NamedTuple):
     collision: bool
     success: bool
     off_route: bool
+    stalled: bool
+    """Less than 1 m of progress in ``task.stall_time`` s (whether or not the episode also ends)."""
 
 
 def _resolve_scenarios(
@@ -193,7 +195,8 @@ class MineNavEnv(gym.Env):
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
       Later, without a version change (the default behaviour is unchanged): the ``steering``,
-      ``task.start_along_route`` and ``scan_state`` options; the detector's openings defaults
+      ``task.start_along_route`` and ``scan_state`` options; the ``reward.stall`` term (weight 0;
+      ``info["reward_terms"]`` gained its key); the detector's openings defaults
       changed, and every version fills ``openings`` with the settings v2 was built with
       (``mine_nav_env.config.V2_OPENINGS``); five new families (``y_junction`` to
       ``close_junctions``; the existing ones are unchanged).
@@ -320,7 +323,7 @@ class MineNavEnv(gym.Env):
         self._detector.reset()
         sensed = self._sense()
         obs = self._observe(sensed)
-        info = self._info(sensed, Outcome(self._world.collided, False, False), dict.fromkeys(REWARD_TERMS, 0.0), False)
+        info = self._info(sensed, Outcome(self._world.collided, False, False, False), dict.fromkeys(REWARD_TERMS, 0.0))
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -337,9 +340,8 @@ class MineNavEnv(gym.Env):
         terms = self._reward_terms(sensed, outcome, s_before, steer)
         reward = self._reward(terms)
         terminated = self._is_terminated(outcome)
-        stalled = self._is_stalled()
-        truncated = self._is_truncated(terminated, stalled)
-        info = self._info(sensed, outcome, terms, stalled)
+        truncated = self._is_truncated(terminated, outcome.stalled)
+        info = self._info(sensed, outcome, terms)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
@@ -420,14 +422,15 @@ class MineNavEnv(gym.Env):
         task, world = self.config.task, self._world
         collision = world.collided
         success = world.route_length - self._s <= task.goal_tolerance and not collision
-        return Outcome(collision, success, abs(sensed.lateral_error) > task.max_route_deviation)
+        return Outcome(collision, success, abs(sensed.lateral_error) > task.max_route_deviation, self._is_stalled())
 
     def _reward_terms(self, sensed: Sensed, outcome: Outcome, s_before: float, steer: float) -> dict[str, float]:
         """The unweighted reward terms of this step (see the class docstring), by name."""
         return {
             "progress": self._s - s_before, "lateral": abs(sensed.lateral_error),
             "heading": abs(sensed.heading_error), "effort": steer * steer, "collision": float(outcome.collision),
-            "off_route": float(outcome.off_route and not outcome.collision), "goal": float(outcome.success),
+            "off_route": float(outcome.off_route and not outcome.collision),
+            "stall": float(outcome.stalled and not self._is_terminated(outcome)), "goal": float(outcome.success),
         }  # fmt: skip
 
     def _reward(self, t: dict[str, float]) -> float:
@@ -435,7 +438,7 @@ class MineNavEnv(gym.Env):
         return (
             w.progress * t["progress"] - w.lateral * t["lateral"] - w.heading * t["heading"]
             - w.effort * t["effort"] - w.collision * t["collision"] - w.off_route * t["off_route"]
-            + w.goal * t["goal"]
+            - w.stall * t["stall"] + w.goal * t["goal"]
         )  # fmt: skip
 
     def _is_terminated(self, outcome: Outcome) -> bool:
@@ -451,7 +454,7 @@ class MineNavEnv(gym.Env):
     def _is_truncated(self, terminated: bool, stalled: bool) -> bool:
         return not terminated and (self._time >= self._time_limit - 1e-9 or stalled)
 
-    def _info(self, sensed: Sensed, outcome: Outcome, terms: dict[str, float], stalled: bool) -> dict[str, Any]:
+    def _info(self, sensed: Sensed, outcome: Outcome, terms: dict[str, float]) -> dict[str, Any]:
         world = self._world
         s = self._s
         x, y, heading, rear_heading = world.pose
@@ -465,7 +468,7 @@ class MineNavEnv(gym.Env):
             "success": outcome.success,
             "is_success": outcome.success,
             "off_route": outcome.off_route,
-            "stalled": stalled,
+            "stalled": outcome.stalled,
             "true_left_distance": left_d,
             "true_left_angle": left_a,
             "true_right_distance": right_d,

@@ -41,6 +41,7 @@ SCRATCH_EVAL = (250_000, 20)
 many episodes (a run's ``best/`` is the policy of the best such evaluation)."""
 SCRATCH_PPO = {
     "learning_rate": 3e-4,
+    "lr_schedule": "linear",
     "n_steps": 256,
     "batch_size": 512,
     "use_sde": True,
@@ -147,14 +148,18 @@ def _curves(dirs: list[Path]) -> tuple[list[int], dict[str, Any]]:
 
 
 def curve_table(runs: dict[str, list[Path]]) -> str:
-    """Markdown: at every evaluation point, each observation's IQM success rate over seeds with its
-    95 % bootstrap interval, and edges - scan with its interval (significant where it excludes 0)."""
+    """Markdown: at every evaluation point, each of the two groups' IQM success rate over seeds with
+    its 95 % bootstrap interval, and the first minus the second with its interval (significant
+    where it excludes 0). ``runs`` maps a group's name (``edges``, ``scan``) to its runs' directories."""
     from .statistics import iqm_difference, iqm_estimate
 
-    (steps, a), (_, b) = _curves(runs["edges"]), _curves(runs["scan"])
+    if len(runs) != 2:
+        raise ValueError(f"curve_table compares two groups of runs, got {len(runs)}: {list(runs)}")
+    (name_a, dirs_a), (name_b, dirs_b) = runs.items()
+    (steps, a), (_, b) = _curves(dirs_a), _curves(dirs_b)
     n = min(a["success_rate"].shape[1], b["success_rate"].shape[1])
     rows = [
-        "| steps | edges: IQM success [95 % CI] | scan | edges - scan | significant |",
+        f"| steps | {name_a}: IQM success [95 % CI] | {name_b} | {name_a} - {name_b} | significant |",
         "|---|---|---|---|---|",
     ]
     fmt = lambda e: f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"  # noqa: E731
@@ -168,10 +173,11 @@ def curve_table(runs: dict[str, list[Path]]) -> str:
     return "\n".join(rows)
 
 
-def plot_curves(runs: dict[str, list[Path]], path: Path, policy: str = "dagger") -> None:
+def plot_curves(runs: dict[str, list[Path]], path: Path, policy: str = "dagger", what: str | None = None) -> None:
     """Learning curves (success rate and return against PPO steps): the interquartile mean over
-    seeds and its 95 % bootstrap confidence band. ``runs`` maps an observation to its runs'
-    directories (each with ``eval_curve.json``)."""
+    seeds and its 95 % bootstrap confidence band. ``runs`` maps a group's name (an observation) to
+    its runs' directories (each with ``eval_curve.json``); ``what`` names the comparison in the title
+    (default: edge features vs raw scan)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -197,7 +203,8 @@ def plot_curves(runs: dict[str, list[Path]], path: Path, policy: str = "dagger")
         ax.legend()
     start = "from scratch" if policy == "scratch" else "after DAgger"
     roadways = "junction-weighted roadways" if policy == "scratch" else "mixed roadways"
-    fig.suptitle(f"PPO {start} on {ENV_ID} ({roadways}): edge features vs raw scan; bands: 95 % bootstrap CI")
+    what = what or "edge features vs raw scan"
+    fig.suptitle(f"PPO {start} on {ENV_ID} ({roadways}): {what}; bands: 95 % bootstrap CI")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -213,6 +213,16 @@ def test_evaluate_takes_the_pid_gains_and_rejects_bad_ones(capsys) -> None:
     assert evaluate_main(slow)["straight"]["pid"]["mean_speed"] < 1.55  # the default cruises at 2.5 m/s
 
 
+def test_linear_learning_rate_schedule_falls_to_zero() -> None:
+    venv = VecNormalize(make_vec_env("straight", "edges", 1, 0, subprocess=False))
+    constant = make_model(venv, PPOConfig(learning_rate=3e-4), seed=0)
+    linear = make_model(venv, PPOConfig(learning_rate=3e-4, lr_schedule="linear"), seed=0)
+    assert [constant.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == [3e-4] * 3
+    assert [linear.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([3e-4, 1.5e-4, 0.0])
+    with pytest.raises(ValueError, match=r"PPOConfig\.lr_schedule.*'constant'.*'linear'"):
+        PPOConfig(lr_schedule="cosine")
+
+
 def test_dagger_config_validates() -> None:
     with pytest.raises(ValueError, match="beta_decay"):
         DaggerConfig(beta_decay=1.5)
@@ -467,6 +477,9 @@ def test_a_scratch_scan_run_sees_the_scan_state_and_its_mirror(tmp_path: Path) -
     scan = train_kwargs(args, "scan", 0, tmp_path, "scratch")["config"]
     assert edges.mirror_turn.value == "right" and "scan_state" not in edges.env_kwargs
     assert scan.mirror_turn.value == "right" and scan.env_kwargs == {**SCRATCH_ENV, "scan_state": True}
+    assert edges.lr_schedule.value == scan.lr_schedule.value == "linear"
+    assert parse(["--policy", "scratch", "--ppo-lr-schedule", "constant"]).ppo.lr_schedule.value == "constant"
+    assert parse([]).ppo.lr_schedule.value == "constant"  # the residual's fine-tuning, as the shipped model
     given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"scan_state": false}'])
     assert train_kwargs(given, "scan", 0, tmp_path, "scratch")["config"].env_kwargs["scan_state"] is False
     dagger = train_kwargs(parse(["--observation", "scan"]), "scan", 0, tmp_path, "dagger")["config"]

@@ -203,6 +203,23 @@ def test_info_ground_truth_and_goal(drift_file: Path) -> None:
     assert total == pytest.approx(info["progress"], abs=1e-6)
 
 
+def test_stall_truncates_and_is_priced_once(drift_file: Path) -> None:
+    """Standing still: truncated at ``task.stall_time``, the ``stall`` term 1 on that step only,
+    weighted by ``reward.stall`` (0 by default)."""
+    for weight in (0.0, 20.0):
+        env = MineNavEnv(scenario=str(drift_file), task={"stall_time": 3.0}, reward={"stall": weight})
+        env.reset(seed=0)
+        stop = np.array([0.0, -1.0], dtype=np.float32)
+        steps = [env.step(stop) for _ in range(30)]
+        ends = [i for i, (_, _, term, trunc, _) in enumerate(steps) if term or trunc]
+        assert ends == [29], "3 s at 10 Hz: the 30th step truncates"
+        *_, term, trunc, info = steps[29]
+        assert trunc and not term and info["stalled"]
+        assert [s[4]["reward_terms"]["stall"] for s in steps] == [0.0] * 29 + [1.0]
+        others = sum(-w * info["reward_terms"][k] for k, w in (("lateral", 0.1), ("heading", 0.1), ("effort", 0.02)))
+        assert steps[29][1] == pytest.approx(others - weight + info["reward_terms"]["progress"], abs=1e-9)
+
+
 def test_no_tunnelling_at_top_speed(tmp_path: Path) -> None:
     data = dict(STRAIGHT_FILE, route=[[0, 0], [80, 0]])
     data["walls"] = [[[-8, 2.5], [100, 2.5]], [[-8, -2.5], [100, -2.5]], [[30, -3], [30, 3]], [[-8, -2.5], [-8, 2.5]]]

@@ -5,6 +5,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -55,5 +56,8 @@ def test_the_curve_table_and_plot_compare_the_observations_point_by_point(tmp_pa
     table = curve_table(runs).splitlines()
     assert len(table) == 4 and table[2].startswith("| 100 | 0.45 ") and table[3].startswith("| 200 | 0.90 ")
     assert table[3].endswith("| yes |")
+    assert curve_table({"a": runs["scan"], "b": runs["edges"]}).splitlines()[0].startswith("| steps | a: IQM")
+    with pytest.raises(ValueError, match="two groups of runs, got 1"):
+        curve_table({"edges": runs["edges"]})
     plot_curves(runs, tmp_path / "curves.png", "scratch")
     assert (tmp_path / "curves.png").stat().st_size > 10_000
