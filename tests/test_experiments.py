@@ -46,7 +46,8 @@ def test_a_trial_through_ray_gives_the_sequential_curve(local_ray, tmp_path: Pat
 
 @pytest.mark.slow
 def test_a_killed_trial_resumes_from_its_checkpoint_and_ends_at_the_same_step_count(local_ray, tmp_path: Path) -> None:
-    args = parse([*TINY, "--ray", "--timesteps", "768"])
+    # long enough for the kill to land mid-run on a fast machine (the first checkpoint is at 256 steps)
+    args = parse([*TINY, "--ray", "--timesteps", "2560"])
     spec = {"observation": "edges", "seed": 0, "policy": "dagger", "dir": "edges-s0"}
     outcome: dict = {}
     runner = threading.Thread(target=lambda: outcome.update(r=run_trials(args, {"trial": spec}, tmp_path, name="kill")))
@@ -68,9 +69,9 @@ def test_a_killed_trial_resumes_from_its_checkpoint_and_ends_at_the_same_step_co
     assert not runner.is_alive()
     (result,) = outcome["r"]
     assert int((trial_dirs[0] / "worker.pid").read_text()) != killed, "a new worker took the trial over"
-    assert result.metrics["steps"] == 768
+    assert result.metrics["steps"] == 2560
     curve = json.loads((tmp_path / "edges-s0" / "eval_curve.json").read_text())
-    assert [p["steps"] for p in curve] == [0, 256, 512, 768]
+    assert [p["steps"] for p in curve] == list(range(0, 2561, 256))
 
 
 def test_an_unreachable_address_fails_fast() -> None:

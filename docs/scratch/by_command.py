@@ -1,10 +1,12 @@
-"""Intersection success of a PPO checkpoint by the junction's command and branch count.
+"""Intersection success of a PPO checkpoint by the junction's command and branch count (and the
+side of a single branch).
 
     python docs/scratch/by_command.py CHECKPOINT.zip VECNORMALIZE.pkl [EPISODES] [ENV_KWARGS_JSON] [--mirror left|right]
 
 Episodes are seeds 7000, 7001, ... of the intersection family; ``--mirror right`` drives the
 policy behind ``agents.symmetry.MirrorLatch``, which shows every right turn as the mirror-image
-left turn (``PPOConfig.mirror_turn``; ``left`` the other way round).
+left turn (``PPOConfig.mirror_turn``; ``left`` the other way round). A scan policy trained with
+``scan_state`` needs ``{"observation": "scan", "scan_state": true, ...}`` in ENV_KWARGS_JSON.
 """
 
 import collections
@@ -22,16 +24,18 @@ from mine_nav_env import MineNavEnv
 
 def main() -> None:
     args = sys.argv[1:]
-    latch = None
+    mirror = None
     if "--mirror" in args:
         at = args.index("--mirror")
-        latch = MirrorLatch(args[at + 1])
+        mirror = args[at + 1]
         del args[at : at + 2]
     torch.set_num_threads(1)
     model = PPO.load(args[0], device="cpu")
     stats = pickle.load(open(args[1], "rb"))
     episodes = int(args[2]) if len(args) > 2 else 40
-    env = MineNavEnv(scenario="intersection", **(json.loads(args[3]) if len(args) > 3 else {}))
+    env_kwargs = json.loads(args[3]) if len(args) > 3 else {}
+    env = MineNavEnv(scenario="intersection", **env_kwargs)
+    latch = None if mirror is None else MirrorLatch(mirror, env_kwargs.get("observation", "edges"))
     results = collections.defaultdict(collections.Counter)
     for ep in range(episodes):
         obs, info = env.reset(seed=7000 + ep)
@@ -47,7 +51,14 @@ def main() -> None:
                 break
         outcome = "success" if info["success"] else "collision" if info["collision"] else \
             "off_route" if info["off_route"] else "truncated"  # fmt: skip
-        results[("left", "straight on", "right")[int(junction.command)], len(junction.branches)][outcome] += 1
+        side = (
+            ""
+            if len(junction.branches) != 1
+            else (" (to the left)" if junction.branches[0].side > 0 else " (to the right)")
+        )
+        results[("left", "straight on", "right")[int(junction.command)], f"{len(junction.branches)}{side}"][
+            outcome
+        ] += 1
     for (command, branches), counts in sorted(results.items()):
         print(f"{command}, {branches}-branch: {counts['success']}/{sum(counts.values())} {dict(counts)}")
 
