@@ -51,16 +51,12 @@ def main() -> None:
                 break
         outcome = "success" if info["success"] else "collision" if info["collision"] else \
             "off_route" if info["off_route"] else "truncated"  # fmt: skip
-        side = (
-            ""
-            if len(junction.branches) != 1
-            else (" (to the left)" if junction.branches[0].side > 0 else " (to the right)")
-        )
-        results[("left", "straight on", "right")[int(junction.command)], f"{len(junction.branches)}{side}"][
-            outcome
-        ] += 1
-    for (command, branches), counts in sorted(results.items()):
-        print(f"{command}, {branches}-branch: {counts['success']}/{sum(counts.values())} {dict(counts)}")
+        kind = f"{len(junction.branches)}-branch"
+        if len(junction.branches) == 1:
+            kind += " (to the left)" if junction.branches[0].side > 0 else " (to the right)"
+        results[("left", "straight on", "right")[int(junction.command)], kind][outcome] += 1
+    for (command, kind), counts in sorted(results.items()):
+        print(f"{command}, {kind}: {counts['success']}/{sum(counts.values())} {dict(counts)}")
 
 
 if __name__ == "__main__":
