@@ -150,6 +150,7 @@ class PolicyFileError(ValueError):
 
 def _linear(start: float) -> Callable[[float], float]:
     """SB3's schedule convention: a function of the progress remaining, 1 at the start, 0 at the end."""
+    # written out because SB3's get_linear_fn warns that it is deprecated in the releases we install
     return lambda progress_remaining: start * progress_remaining
 
 

@@ -1,0 +1,56 @@
+"""The README's held-out table rows, and the IQM difference of final policies between groups.
+
+    python docs/scratch/heldout_table.py lin scanm stall both     # a best and a final row per group
+    python docs/scratch/heldout_table.py lin --against scanm      # lin's finals - scanm's finals (and - its best)
+
+A group is the ``docs/scratch/heldout_GROUP-sN.json`` files (``python -m agents.evaluate
+--controller ppo:RUN/best --controller ppo:RUN/final ... --json``), one per seed, in seed order.
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from mine_nav_tools.statistics import iqm_difference
+
+HERE = Path(__file__).parent
+FAMILIES = ("straight", "turn", "intersection", "multi_intersection")
+
+
+def success(group: str, family: str, best: bool) -> np.ndarray:
+    """Each seed's success rate on ``family``, of its ``best/`` or its final policy."""
+    rates = []
+    for path in sorted(HERE.glob(f"heldout_{group}-s*.json"), key=lambda p: int(p.stem.rsplit("-s", 1)[1])):
+        results = json.loads(path.read_text())["results"][family]
+        (key,) = [k for k in results if k.endswith("-best") == best]
+        rates.append(results[key]["success_rate"])
+    if not rates:
+        raise SystemExit(f"no docs/scratch/heldout_{group}-s*.json")
+    return np.array(rates)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("groups", nargs="+")
+    ap.add_argument("--against", help="print each group's finals minus this group's finals and best")
+    args = ap.parse_args()
+    for group in args.groups:
+        if args.against:
+            for best in (False, True):
+                for family in FAMILIES:
+                    d = iqm_difference(success(group, family, False), success(args.against, family, best), seed=0)
+                    print(f"{group} final - {args.against} {'best' if best else 'final'}, {family}: "
+                          f"{d.value:+.2f} [{d.low:+.2f}, {d.high:+.2f}] {'significant' if d.significant else ''}")  # fmt: skip
+            continue
+        for best in (True, False):
+            cells = []
+            for family in FAMILIES:
+                rates = [round(100 * r) for r in success(group, family, best)]
+                cells.append(" / ".join(map(str, rates)) + f" (**{np.mean(rates):.0f}**)")
+            print(f"| {group}, {'best' if best else 'final'} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
