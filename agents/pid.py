@@ -133,6 +133,13 @@ class PIDGains:
     chamber_width: float = 1.5
     """Straight on, an opening ahead is steered for when the walls are this many design widths
     apart or not both in view (a stope's exit), times ``default_width``."""
+    lone_wall_jump: float = 1.5
+    """Following the centre with one wall in view: a wall farther than the half-width estimate
+    plus this is not followed (the roadway widened on its side: a chamber, a junction's bell); the
+    follower holds its heading along it, m. 0: always followed."""
+    handover_free: float = 1.5
+    """A junction plan ends, past its corner, once both walls are in view, aligned with the
+    heading and running on at least this far ahead of the sensor, m."""
 
     def __post_init__(self) -> None:
         positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
@@ -141,10 +148,21 @@ class PIDGains:
         )
         positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
+        positive(self, "lone_wall_jump", "handover_free", allow_zero=True)
         positive(self, "turn_shift", "line_lead", "turn_radius", allow_zero=True)
         in_range(self, "square_cone_deg", 0.0, 90.0)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
+
+    @classmethod
+    def from_saved(cls, saved: dict[str, float]) -> PIDGains:
+        """Gains saved with a model; the fields it predates keep their values of then (``GAINS_BEFORE``)."""
+        return cls(**{**GAINS_BEFORE, **saved})
+
+
+GAINS_BEFORE: dict[str, float] = {"lone_wall_jump": 0.0, "handover_free": 2.0}
+"""``PIDGains`` fields added after models were first saved with their gains, at the values that
+reproduce the follower of those models (``PIDGains.from_saved``)."""
 
 
 def articulation_for_curvature(curvature: float, l1: float, l2: float) -> float:
@@ -296,7 +314,7 @@ class PIDFollower:
         # v2 observations carry the commanded branch; without it the turn is planned at 90 deg
         sighting = self._sighting(o) if o.shape[0] >= E.size and self.mode is FollowMode.CENTRE else None
         if self.plan is not None:
-            aligned = lv and rv and abs(heading) < 0.15 and min(ahead_l, ahead_r) > 2.0 * g.mouth_ahead
+            aligned = lv and rv and abs(heading) < 0.15 and min(ahead_l, ahead_r) > g.handover_free
             if aligned and self._past_corner():
                 self.plan = None
                 self.reset_loop()
@@ -335,9 +353,9 @@ class PIDFollower:
         if mode is FollowMode.CENTRE:
             if lv and rv:
                 error = 0.5 * (dl - dr)
-            elif lv:
+            elif lv and not self._widened(dl):
                 error = dl - self.half_width
-            elif rv:
+            elif rv and not self._widened(dr):
                 error = self.half_width - dr
             else:
                 error = 0.0
@@ -348,6 +366,11 @@ class PIDFollower:
         error += g.look_ahead * math.sin(heading)
         steer, speed = self._pid(error, articulation, heading, lv and rv)
         return np.array([steer, speed], dtype=np.float32)
+
+    def _widened(self, distance: float) -> bool:
+        """Does a lone wall stand too far to follow (``lone_wall_jump``)?"""
+        jump = self.gains.lone_wall_jump
+        return jump > 0 and distance > self.half_width + jump
 
     def _advance(self, speed: float, articulation: float) -> None:
         """Dead-reckon the front axle in the plan frame from speed and articulation (kinematics)."""

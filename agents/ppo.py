@@ -250,7 +250,7 @@ class PolicyDriver:
         if residual is not None:
             env_cfg = EnvConfig.from_options(dict(policy.meta.get("ppo", {}).get("env_kwargs", {})))
             gains = policy.meta.get("pid_gains")  # the PID the residual was trained on
-            self.agent = ResidualAgent(PIDFollower.for_config(env_cfg, PIDGains(**gains) if gains else None), residual)
+            self.agent = ResidualAgent(PIDFollower.for_config(env_cfg, PIDGains.from_saved(gains or {})), residual)
 
     def reset(self) -> None:
         if self.agent is not None:

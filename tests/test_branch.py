@@ -156,25 +156,66 @@ def test_the_square_branch_option_turns_into_slashed_crosscuts(name: str) -> Non
     assert not any(run_episode(env, default, seed)["success"] for seed in range(3))
 
 
-def _successes(env_id: str, family: str, seeds: range) -> int:
+def _successes(env_id: str, family: str, seeds: range, gains: PIDGains | None = None) -> int:
     env = gym.make(env_id, scenario=family)
-    pid = make_controller("pid", env)
+    pid = make_controller("pid", env, gains)
     return sum(run_episode(env, pid, seed)["success"] for seed in seeds)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("family", "v1_at_most", "v2_at_least"), [("irregular_intersection", 14, 18), ("stope", 14, 18)]
-)
-def test_the_pid_takes_oblique_branches_and_crosses_stopes_with_the_branch_in_view(
-    family: str, v1_at_most: int, v2_at_least: int
-) -> None:
-    """Seeds 3000-3019 (tuning seeds): on v1's observation the PID plans a 90 deg turn and drives
-    a chamber blind; with v2's commanded branch it turns along the branch and aims at the exit."""
+def test_the_pid_takes_oblique_branches_with_the_branch_in_view() -> None:
+    """Seeds 3000-3019 (tuning seeds): on v1's observation the PID plans a 90 deg turn; with v2's
+    commanded branch it turns along the branch."""
     seeds = range(3000, 3020)
-    assert _successes("MineNav-v1", family, seeds) <= v1_at_most
-    assert _successes("MineNav-v2", family, seeds) >= v2_at_least
+    assert _successes("MineNav-v1", "irregular_intersection", seeds) <= 14
+    assert _successes("MineNav-v2", "irregular_intersection", seeds) >= 18
+
+
+@pytest.mark.slow
+def test_the_pid_crosses_stopes_without_chasing_a_lone_chamber_wall() -> None:
+    """Seeds 3000-3019: following the one chamber wall in view at half a drift width, the PID
+    veers into the chamber's far wall; holding its heading there, it crosses, on v1 (blind to
+    the exit) and on v2 (aiming at it)."""
+    seeds = range(3000, 3020)
+    assert _successes("MineNav-v1", "stope", seeds, PIDGains(lone_wall_jump=0.0)) <= 14
+    assert _successes("MineNav-v1", "stope", seeds) >= 18
+    assert _successes("MineNav-v2", "stope", seeds) >= 18
 
 
 def test_the_branch_part_follows_the_v1_fields() -> None:
     assert BRANCH_PART == slice(EDGE_LAYOUT.size, B.size) and B.branch_valid == EDGE_LAYOUT.size
+
+
+def _chamber_observation(left: float) -> np.ndarray:
+    """Straight on with only the left wall in view, ``left`` m away and parallel, both drift walls seen before."""
+    obs = np.zeros(B.size, dtype=np.float32)
+    obs[B.left_valid], obs[B.left_distance], obs[B.left_free_ahead] = 1.0, left / 20.0, 0.5
+    obs[B.speed] = 0.6
+    obs[B.command] = (0.0, 1.0, 0.0)
+    return obs
+
+
+def test_a_lone_wall_far_beyond_the_drift_is_not_followed() -> None:
+    """Entering a chamber, one wall stands 6.7 m off and the other is out of view: the follower
+    holds its heading instead of closing to half a drift width of the wall it sees."""
+    both = np.zeros(B.size, dtype=np.float32)
+    both[[B.left_valid, B.right_valid]] = 1.0
+    both[[B.left_distance, B.right_distance]] = 2.5 / 20.0
+    both[B.command] = (0.0, 1.0, 0.0)
+    for gains, steers_left in ((PIDGains(), False), (PIDGains(lone_wall_jump=0.0), True)):
+        pid = PIDFollower(gains)
+        pid.act(both)  # a 5 m drift: half-width 2.5 m
+        action = pid.act(_chamber_observation(6.7))
+        assert bool(action[0] > 0.5) == steers_left, action
+    pid = PIDFollower()
+    pid.act(both)
+    assert pid.act(_chamber_observation(3.0))[0] > 0.1  # within the jump: followed as before
+
+
+def test_gains_saved_before_a_field_existed_keep_its_value_of_then() -> None:
+    saved = {k: v for k, v in PIDGains().__dict__.items() if k not in ("lone_wall_jump", "handover_free")}
+    old = PIDGains.from_saved(saved)
+    assert (old.lone_wall_jump, old.handover_free) == (0.0, 2.0)
+    assert PIDGains.from_saved(PIDGains(handover_free=3.0).__dict__) == PIDGains(handover_free=3.0)
+    with pytest.raises(TypeError):
+        PIDGains.from_saved({"not_a_gain": 1.0})
