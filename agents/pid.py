@@ -110,7 +110,7 @@ class PIDGains:
     mouth_slack: float = 0.5
     """With the commanded branch observed (v2): the commanded side counts as open only when the
     observed mouth's near end also lies within ``mouth_ahead`` plus this of the sensor, m."""
-    turn_shift: float = 0.5
+    turn_shift: float = 0.65
     """With the branch's walls in view (v2): the corner moves along the drift by this fraction of
     the change of the route's arc tangent from a 90 deg turn's (earlier for shallower turns)."""
     line_lead: float = 4.0

@@ -176,7 +176,7 @@ def main() -> None:
             for v in q[:, 1:].T:
                 v = v[np.isfinite(v)]
                 med = np.median(v) if len(v) else math.nan
-                cells.append(f"{med:+.1f} ± {np.median(np.abs(v - med)) if len(v) else math.nan:.1f}")
+                cells.append(f"{med:+.1f} ± {np.median(np.abs(v - med)):.1f}" if len(v) else "-")
             seen = np.isfinite(q[:, 3]).mean()
             print(f"| {name.split('/')[-1]} | {lo}-{hi} ({len(q)}) | {' | '.join(cells)} | {100 * seen:.0f} % |")
 
