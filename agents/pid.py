@@ -29,7 +29,7 @@ import numpy as np
 
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.layout import Field, Layout
-from mine_nav_common.options import enum_value, in_range, positive
+from mine_nav_common.options import build, enum_value, in_range, positive
 from mine_nav_env import EDGE_BRANCH_LAYOUT as E
 
 HALF_PI = 0.5 * math.pi
@@ -157,7 +157,7 @@ class PIDGains:
     @classmethod
     def from_saved(cls, saved: dict[str, float]) -> PIDGains:
         """Gains saved with a model; the fields it predates keep their values of then (``GAINS_BEFORE``)."""
-        return cls(**{**GAINS_BEFORE, **saved})
+        return build(cls, {**GAINS_BEFORE, **saved}, "saved PID gains")
 
 
 GAINS_BEFORE: dict[str, float] = {"lone_wall_jump": 0.0, "handover_free": 2.0}

@@ -187,7 +187,7 @@ def test_the_branch_part_follows_the_v1_fields() -> None:
 
 
 def _chamber_observation(left: float) -> np.ndarray:
-    """Straight on with only the left wall in view, ``left`` m away and parallel, both drift walls seen before."""
+    """Straight on, with only the left wall in view, ``left`` m off and parallel."""
     obs = np.zeros(B.size, dtype=np.float32)
     obs[B.left_valid], obs[B.left_distance], obs[B.left_free_ahead] = 1.0, left / 20.0, 0.5
     obs[B.speed] = 0.6
@@ -217,5 +217,5 @@ def test_gains_saved_before_a_field_existed_keep_its_value_of_then() -> None:
     old = PIDGains.from_saved(saved)
     assert (old.lone_wall_jump, old.handover_free) == (0.0, 2.0)
     assert PIDGains.from_saved(PIDGains(handover_free=3.0).__dict__) == PIDGains(handover_free=3.0)
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match=r"unknown option\(s\) \['not_a_gain'\]; valid options: \['kp'"):
         PIDGains.from_saved({"not_a_gain": 1.0})
