@@ -37,6 +37,7 @@ from .config import EnvConfig, ObservationMode
 from .env import MineNavEnv
 from .observation import edge_tracker
 from .sim.dxf import PlanConfig
+from .sim.geometry import cumulative_length
 from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, ScenarioError, load_scenario
 from .sim.vehicle import VehicleConfig, body_corners
 from .sim.world import sensor_pose
@@ -169,7 +170,7 @@ def _draw_scenario(ax: Any, scenario: Scenario, vehicle: VehicleConfig, config: 
         ax.plot(wall[:, 0], wall[:, 1], color="0.25", lw=1.2)
     route = scenario.route
     ax.plot(route[:, 0], route[:, 1], "--", color="tab:blue", lw=1, label="route")
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
+    s = cumulative_length(route)
     for j in scenario.junctions:
         jx, jy = np.interp(j.s, s, route[:, 0]), np.interp(j.s, s, route[:, 1])
         ax.plot(jx, jy, "D", color="tab:purple", ms=6)

@@ -26,22 +26,18 @@ import mine_nav_env
 from agents.evaluate import Controller, run_episode
 from agents.pid import PIDFollower, PIDGains, Sighting
 from mine_nav_env import EDGE_BRANCH_LAYOUT as E
-
-RANGE = 20.0  # the lidar's range, which scales the observation's lengths
-SENSOR_AHEAD = 4.0  # the lidar's mount ahead of the joint, m
+from mine_nav_env.sim.geometry import pose_on_route
 
 
 def true_corner(env: gym.Env, progress: float) -> tuple[np.ndarray, float] | None:
     """(corner, axis) of the next junction turn on the route after ``progress``, world frame; None without one."""
     scenario = env.unwrapped.scenario
-    route = scenario.route
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
     turns = [j for j in scenario.junctions if j.s > progress - 2.0 and j.command.name != "STRAIGHT"]
     if not turns:
         return None
 
     def at(q: float) -> np.ndarray:
-        return np.array([np.interp(q, s, route[:, 0]), np.interp(q, s, route[:, 1])])
+        return np.array(pose_on_route(scenario.route, q, 0.0, 0.0)[:2])
 
     sj = turns[0].s
     a0, a1, b0, b1 = at(sj - 16.0), at(sj - 12.0), at(sj + 12.0), at(sj + 16.0)
@@ -53,19 +49,16 @@ def true_corner(env: gym.Env, progress: float) -> tuple[np.ndarray, float] | Non
 class TrueCornerPID(PIDFollower):
     """The PID follower whose junction plan takes the true corner (moved ``shift`` m) and axis."""
 
-    def __init__(self, env: gym.Env, shift: float) -> None:
-        cfg = env.unwrapped.config
-        super().__init__(
-            PIDGains(turn_radius=8.0),
-            range_scale=cfg.lidar.range_max,
-            max_speed=cfg.vehicle.max_speed,
-            max_articulation=cfg.vehicle.max_articulation,
-            dt=cfg.physics.dt,
-            default_width=cfg.roadway.width,
-            axles=(cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint),
-            sensor_ahead=cfg.lidar.mount_x,
-        )
-        self.env, self.shift, self.info = env, shift, None
+    env: gym.Env
+    shift: float = 0.0
+    info: dict | None = None
+
+    @classmethod
+    def on(cls, env: gym.Env, shift: float) -> TrueCornerPID:
+        """The follower for ``env`` (its turns rounded on 8 m), the corner moved ``shift`` m."""
+        pid = cls.for_env(env, PIDGains(turn_radius=8.0))
+        pid.env, pid.shift = env, shift
+        return pid
 
     def reset(self) -> None:
         super().reset()
@@ -91,7 +84,7 @@ class TrueCornerPID(PIDFollower):
 def drive(job: tuple[str, list[int], float]) -> tuple[str, list[bool]]:
     scenario, seeds, shift = job
     env = gym.make(mine_nav_env.ENV_ID, scenario=scenario)
-    pid = TrueCornerPID(env, shift)
+    pid = TrueCornerPID.on(env, shift)
 
     def act(obs: np.ndarray, info: dict) -> np.ndarray:
         pid.info = info
@@ -101,10 +94,10 @@ def drive(job: tuple[str, list[int], float]) -> tuple[str, list[bool]]:
     return scenario, [run_episode(env, ctrl, seed)["success"] for seed in seeds]
 
 
-def _point(sensor: np.ndarray, heading: float, bearing: float, rng: float) -> np.ndarray:
-    """World point of a (bearing / pi, range / RANGE) pair of the observation."""
+def _point(sensor: np.ndarray, heading: float, bearing: float, rng: float, scale: float) -> np.ndarray:
+    """World point of a (bearing / pi, range / scale) pair of the observation."""
     a = heading + bearing * math.pi
-    return sensor + rng * RANGE * np.array([math.cos(a), math.sin(a)])
+    return sensor + rng * scale * np.array([math.cos(a), math.sin(a)])
 
 
 def estimates(job: tuple[str, list[int], float]) -> list[tuple]:
@@ -113,6 +106,7 @@ def estimates(job: tuple[str, list[int], float]) -> list[tuple]:
     scenario, seeds, _ = job
     env = gym.make(mine_nav_env.ENV_ID, scenario=scenario)
     pid = PIDFollower.for_env(env)
+    scale = pid.range_scale  # the lidar's range, which scales the observation's lengths
     rows = []
     for seed in seeds:
         obs, info = env.reset(seed=seed)
@@ -122,18 +116,17 @@ def estimates(job: tuple[str, list[int], float]) -> list[tuple]:
             if truth is not None and obs[E.branch_valid] > 0.5:
                 x, y, th = info["pose"]
                 d = np.array([math.cos(th), math.sin(th)])
-                sensor = np.array([x, y]) + SENSOR_AHEAD * d
-
-                mouth = _point(sensor, th, obs[E.branch_bearing], obs[E.branch_range])
+                sensor = np.array([x, y]) + pid.sensor_ahead * d  # the lidar's mount ahead of the joint
+                mouth = _point(sensor, th, obs[E.branch_bearing], obs[E.branch_range], scale)
                 centre = float((mouth - truth[0]) @ d)
-                half = 0.5 * obs[E.branch_width] * RANGE
+                half = 0.5 * obs[E.branch_width] * scale
                 line = math.nan
                 if obs[E.branch_axis_walls] > 0.5:
                     axis = th + obs[E.branch_axis] * math.pi
                     a = np.array([math.cos(axis), math.sin(axis)])
                     den = d[0] * a[1] - d[1] * a[0]
                     if abs(den) > 0.34:  # more than 20 deg off the drift, as the PID takes it
-                        p = _point(sensor, th, obs[E.branch_line_bearing], obs[E.branch_line_range])
+                        p = _point(sensor, th, obs[E.branch_line_bearing], obs[E.branch_line_range], scale)
                         line = float(((p - truth[0]) @ np.array([a[1], -a[0]])) / den)
                 rows.append((scenario, float((truth[0] - sensor) @ d), centre - half, centre, line))
             obs, _, term, trunc, info = env.step(pid.act(obs))
