@@ -27,5 +27,25 @@ def sample(fn: Callable[[], object], repeats: int, warmup: int = 20) -> np.ndarr
     return out
 
 
+def sample_interleaved(
+    fns: dict[str, tuple[Callable[[], object], int]], rounds: int, warmup: int = 20
+) -> dict[str, np.ndarray]:
+    """Per-call wall times in microseconds of several functions, ``fns[name] = (fn, calls per
+    round)``, taken in turns round after round: a machine whose speed drifts over seconds then
+    slows every function alike, and their ratios hold."""
+    for fn, _ in fns.values():
+        for _ in range(warmup):
+            fn()
+    out = {name: np.empty(rounds * calls) for name, (_, calls) in fns.items()}
+    for r in range(rounds):
+        for name, (fn, calls) in fns.items():
+            times = out[name]
+            for i in range(r * calls, (r + 1) * calls):
+                t = time.perf_counter_ns()
+                fn()
+                times[i] = (time.perf_counter_ns() - t) / 1e3
+    return out
+
+
 def summary(name: str, us: np.ndarray) -> str:
     return f"{name:44s} median {np.median(us):9.1f} us   p99 {np.percentile(us, 99):9.1f} us"

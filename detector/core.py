@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from mine_nav_common.options import build
@@ -227,6 +228,17 @@ def _seed(rng: SeedLike) -> int:
     raise TypeError(f"rng must be a numpy Generator, an int seed or None, got {type(rng).__name__}")
 
 
+@numba.njit(cache=True)
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    # np.array_equal allocates a mask and costs more than the rest of a cached lookup
+    if a.shape[0] != b.shape[0]:
+        return False
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return False
+    return True
+
+
 class _TrigCache:
     """Cosines and sines of the last beam-angle array seen (scans of one sensor share them)."""
 
@@ -235,7 +247,7 @@ class _TrigCache:
         self.cos = self.sin = np.empty(0)
 
     def __call__(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if angles.shape != self.angles.shape or not np.array_equal(angles, self.angles):
+        if not _same(angles, self.angles):
             self.angles = angles.copy()
             self.cos, self.sin = np.cos(angles), np.sin(angles)
         return self.cos, self.sin

@@ -22,6 +22,7 @@ Works on plain arrays in the sensor frame, like ``detect``::
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from enum import StrEnum
@@ -41,6 +42,11 @@ _UNKNOWN, _WALL, _SHORT, _THROUGH = 0, 1, 2, 3
 # gap record fields (one row per gap found by the kernel)
 G_REGION, G_DIR, G_TA, G_TB, G_K0, G_K1, G_NTHROUGH, G_BOUNDED, G_NX, G_NY, G_C, G_DEPTH = range(12)
 GAP_FIELDS = 12  # NX, NY, C: the reference line n.p = c, n pointing from the sensor towards it
+# OpeningsConfig.as_array's fields (lengths in m, angles in rad)
+(
+    P_MARGIN, P_SLACK, P_LINE_LENGTH, P_WIDTH, P_LINE_DISTANCE, P_END_FIT, P_DEPTH, P_SLOPE, P_MAX_RANGE,
+    P_AXIS_LENGTH, P_AXIS_ANGLE, P_BRANCH_WIDTH, P_AHEAD, P_COS_AHEAD, P_MERGE,
+) = range(15)  # fmt: skip
 
 
 class Side(StrEnum):
@@ -107,6 +113,19 @@ class OpeningsConfig:
         )
         in_range(self, "ahead_angle_deg", 1.0, 89.0)
         in_range(self, "axis_min_angle_deg", 0.0, 89.0)
+
+    @functools.cached_property
+    def as_array(self) -> np.ndarray:
+        """The parameters in the order the compiled kernels read them (``P_*``; cached)."""
+        ahead = math.radians(self.ahead_angle_deg)
+        return np.array(
+            [
+                *(self.through_margin, self.corner_slack, self.min_line_length, self.min_width),
+                *(self.min_line_distance, self.end_fit_length, self.min_depth, self.grazing_slope),
+                *(self.max_range, self.axis_min_length, math.radians(self.axis_min_angle_deg)),
+                *(self.branch_width, ahead, math.cos(ahead), self.merge_distance),
+            ]
+        )
 
 
 @dataclass(frozen=True)
@@ -216,18 +235,16 @@ def _end_line(ranges, cos_a, sin_a, lo, hi, e, inward, rmin, rmax, length):
 
 
 @numba.njit(cache=True)
-def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, out):
+def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, rmin, rmax, out):
     """Walk outward from both ends of every region's wall; record each run of passing beams that
     spans ``min_width`` along the wall's line and is deep enough beyond it.
 
-    ``prm``: rmin, rmax, margin, corner_slack, min_line_length, min_width, min_line_distance,
-    end_fit_length (0: the region's RANSAC line, from the end of its inliers), min_depth,
-    grazing_slope.
+    ``prm``: ``OpeningsConfig.as_array``; ``rmin``, ``rmax``: the range limits of a return.
     ``out`` rows: the ``G_*`` fields. Returns the number of gaps.
     """
-    rmin, rmax, margin, slack, min_len, min_w = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5]
-    min_c = prm[6]
-    end_fit, min_depth, slope = prm[7], prm[8], prm[9]
+    margin, slack, min_len, min_w = prm[P_MARGIN], prm[P_SLACK], prm[P_LINE_LENGTH], prm[P_WIDTH]
+    min_c = prm[P_LINE_DISTANCE]
+    end_fit, min_depth, slope = prm[P_END_FIT], prm[P_DEPTH], prm[P_SLOPE]
     n = ranges.shape[0]
     ng = 0
     for g in range(nreg):
@@ -373,11 +390,10 @@ def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, mi
     return mean, max(math.sqrt(spread / m), math.radians(10.0)), -1
 
 
-def _axis_crossing(
-    wall: np.ndarray, axis: float, nx: float, ny: float, c: float, branch_width: float
-) -> tuple[float, float] | None:
-    """Where the branch's centre line, half ``branch_width`` from the ``wall`` region's line on the
-    sensor's side, crosses the mouth's line n.p = c (None when they are within 12 deg of parallel)."""
+@numba.njit(cache=True)
+def _axis_crossing(wall, axis, nx, ny, c, branch_width):
+    """(x, y, ok): where the branch's centre line, half ``branch_width`` from the ``wall`` region's
+    line on the sensor's side, crosses the mouth's line n.p = c (not ok within 12 deg of parallel)."""
     x0, y0 = wall[3 + K.L_X0], wall[3 + K.L_Y0]
     ax, ay = math.cos(axis), math.sin(axis)
     mx, my = -ay, ax
@@ -386,73 +402,113 @@ def _axis_crossing(
     px, py = x0 + 0.5 * branch_width * mx, y0 + 0.5 * branch_width * my
     den = nx * ax + ny * ay
     if abs(den) < 0.2:
-        return None
+        return 0.0, 0.0, False
     t = (c - nx * px - ny * py) / den
-    return float(px + t * ax), float(py + t * ay)
+    return px + t * ax, py + t * ay, True
 
 
-_DEFAULT = OpeningsConfig()
+# opening record fields (one row per opening reported, nearest first)
+(
+    O_BEARING, O_RANGE, O_WIDTH, O_SIDE, O_AXIS, O_SIGMA, O_WALLS, O_AX, O_AY, O_BX, O_BY, O_BOUNDED,
+    O_SUPPORT, O_CROSS_X, O_CROSS_Y, O_DEPTH,
+) = range(16)  # fmt: skip
+OPENING_FIELDS = 16
+SIDES = (Side.LEFT, Side.AHEAD, Side.RIGHT)
+"""``O_SIDE``'s codes."""
 
 
-def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = None) -> tuple[Opening, ...]:
-    """The openings of the scan behind ``result`` (see the module docstring), nearest first."""
-    cfg = _DEFAULT if config is None else build(OpeningsConfig, config, "OpeningsConfig")
-    regions = np.ascontiguousarray(result.region_records)
-    det = result.config
-    reach = min(det.range_max, cfg.max_range + 10.0)
-    prm = np.array(
-        [
-            *(det.range_min, reach, cfg.through_margin, cfg.corner_slack),
-            *(
-                cfg.min_line_length,
-                cfg.min_width,
-                cfg.min_line_distance,
-                cfg.end_fit_length,
-                cfg.min_depth,
-                cfg.grazing_slope,
-            ),
-        ]
-    )
-    gaps = np.empty((2 * len(regions) + 1, GAP_FIELDS))
-    ranges = np.ascontiguousarray(result.ranges, dtype=np.float64)
-    cos_a, sin_a = beam_trig(result.angles)
-    ng = gaps_kernel(ranges, cos_a, sin_a, regions, len(regions), prm, gaps)
-    min_angle = math.radians(cfg.axis_min_angle_deg)
-    found: list[Opening] = []
-    ahead = math.radians(cfg.ahead_angle_deg)
-    hc, hs = math.cos(result.heading), math.sin(result.heading)
-    for gap in gaps[:ng].tolist():  # Python floats: the same arithmetic, without numpy's per-scalar cost
+@numba.njit(cache=True)
+def openings_kernel(ranges, cos_a, sin_a, regions, prm, range_min, range_max, heading):
+    """The openings of a scan as ``O_*`` records, merged and nearest first. ``prm``:
+    ``OpeningsConfig.as_array``; ``range_min``, ``range_max``: the detector's; ``heading``: the
+    sensor's forward direction in the scan frame, rad."""
+    max_range, min_len, min_angle = prm[P_MAX_RANGE], prm[P_AXIS_LENGTH], prm[P_AXIS_ANGLE]
+    branch_width, ahead, cos_ahead, merge = prm[P_BRANCH_WIDTH], prm[P_AHEAD], prm[P_COS_AHEAD], prm[P_MERGE]
+    hc, hs = math.cos(heading), math.sin(heading)
+    gaps = np.empty((2 * regions.shape[0] + 1, GAP_FIELDS))
+    reach = min(range_max, max_range + 10.0)
+    ng = gaps_kernel(ranges, cos_a, sin_a, regions, regions.shape[0], prm, range_min, reach, gaps)
+    found = np.empty((ng, OPENING_FIELDS))
+    nf = 0
+    for i in range(ng):
+        gap = gaps[i]
         nx, ny, c = gap[G_NX], gap[G_NY], gap[G_C]
         tx, ty = -ny, nx
         ax, ay = c * nx + gap[G_TA] * tx, c * ny + gap[G_TA] * ty
         bx, by = c * nx + gap[G_TB] * tx, c * ny + gap[G_TB] * ty
         cx, cy = 0.5 * (ax + bx), 0.5 * (ay + by)
-        rng_ = float(np.hypot(cx, cy))
-        if rng_ > cfg.max_range:
+        rng_ = math.hypot(cx, cy)
+        if rng_ > max_range:
             continue
-        k0, k1 = sorted((int(gap[G_K0]), int(gap[G_K1])))
+        k0, k1 = int(gap[G_K0]), int(gap[G_K1])
+        if k1 < k0:
+            k0, k1 = k1, k0
         axis, sigma, wall = _axis_kernel(
-            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, det.range_max, cfg.axis_min_length, min_angle
+            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, range_max, min_len, min_angle
         )
-        walls = wall >= 0
-        crossing = (cx, cy)
-        if walls:  # where the branch leads, and its centre line from the wall in view
-            crossing = _axis_crossing(regions[wall], axis, nx, ny, c, cfg.branch_width) or crossing
-            rel = wrap_angle(axis - result.heading)
-            side = Side.AHEAD if abs(rel) < ahead else Side.LEFT if rel > 0 else Side.RIGHT
+        o = found[nf]
+        o[O_CROSS_X], o[O_CROSS_Y] = cx, cy
+        if wall >= 0:  # where the branch leads, and its centre line from the wall in view
+            px, py, ok = _axis_crossing(regions[wall], axis, nx, ny, c, branch_width)
+            if ok:
+                o[O_CROSS_X], o[O_CROSS_Y] = px, py
+            rel = wrap_angle(axis - heading)
+            o[O_SIDE] = 1.0 if abs(rel) < ahead else 0.0 if rel > 0 else 2.0
         else:  # which wall it is a gap in
-            across = abs(tx * hc + ty * hs) < math.cos(ahead)
-            side = Side.AHEAD if across else Side.LEFT if -hs * cx + hc * cy > 0 else Side.RIGHT
-        opening = Opening(
-            math.atan2(cy, cx), rng_, abs(gap[G_TB] - gap[G_TA]), side, axis, sigma, walls,
-            (ax, ay), (bx, by), bool(gap[G_BOUNDED]), int(gap[G_NTHROUGH]), crossing, gap[G_DEPTH],
-        )  # fmt: skip
-        found.append(opening)
-    merged: list[Opening] = []
-    for o in sorted(found, key=lambda o: -o.support):  # the best-supported of near duplicates stays
-        if all(math.dist(o.centre, m.centre) > cfg.merge_distance for m in merged):
-            merged.append(o)
-    return tuple(sorted(merged, key=lambda o: o.range))
+            across = abs(tx * hc + ty * hs) < cos_ahead
+            o[O_SIDE] = 1.0 if across else 0.0 if -hs * cx + hc * cy > 0 else 2.0
+        o[O_BEARING], o[O_RANGE], o[O_WIDTH] = math.atan2(cy, cx), rng_, abs(gap[G_TB] - gap[G_TA])
+        o[O_AXIS], o[O_SIGMA], o[O_WALLS] = axis, sigma, 1.0 if wall >= 0 else 0.0
+        o[O_AX], o[O_AY], o[O_BX], o[O_BY] = ax, ay, bx, by
+        o[O_BOUNDED], o[O_SUPPORT], o[O_DEPTH] = gap[G_BOUNDED], gap[G_NTHROUGH], gap[G_DEPTH]
+        nf += 1
+    # the best-supported of near duplicates stays (stable: ties keep the walk's order)
+    kept = np.empty(nf, dtype=np.int64)
+    nk = 0
+    for i in np.argsort(-found[:nf, O_SUPPORT], kind="mergesort"):
+        cx = 0.5 * (found[i, O_AX] + found[i, O_BX])
+        cy = 0.5 * (found[i, O_AY] + found[i, O_BY])
+        alone = True
+        for q in range(nk):
+            m = found[kept[q]]
+            if math.hypot(cx - 0.5 * (m[O_AX] + m[O_BX]), cy - 0.5 * (m[O_AY] + m[O_BY])) <= merge:
+                alone = False
+                break
+        if alone:
+            kept[nk] = i
+            nk += 1
+    kept = kept[:nk]
+    return found[kept[np.argsort(found[kept, O_RANGE], kind="mergesort")]]
+
+
+_DEFAULT = OpeningsConfig()
+
+
+def opening_records(result: EdgeResult, config: OpeningsConfig | dict | None = None) -> np.ndarray:
+    """The openings of the scan behind ``result`` as an (n, ``OPENING_FIELDS``) array of ``O_*``
+    records, nearest first: ``find_openings`` without building its objects."""
+    cfg = _DEFAULT if config is None else build(OpeningsConfig, config, "OpeningsConfig")
+    det = result.config
+    cos_a, sin_a = beam_trig(result.angles)
+    regions = np.ascontiguousarray(result.region_records)
+    ranges = np.ascontiguousarray(result.ranges, dtype=np.float64)
+    return openings_kernel(ranges, cos_a, sin_a, regions, cfg.as_array, det.range_min, det.range_max, result.heading)
+
+
+def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = None) -> tuple[Opening, ...]:
+    """The openings of the scan behind ``result`` (see the module docstring), nearest first."""
+    # rows of Python floats, as the dataclass holds them
+    return tuple(_opening(*r) for r in opening_records(result, config).tolist())
+
+
+def _opening(
+    bearing, rng, width, side, axis, sigma, walls, ax, ay, bx, by, bounded, support, cross_x, cross_y, depth
+) -> Opening:
+    """An ``Opening`` from an ``O_*`` record's values."""
+    return Opening(
+        bearing, rng, width, SIDES[int(side)], axis, sigma, walls > 0.0, (ax, ay), (bx, by), bounded > 0.0,
+        int(support), (cross_x, cross_y), depth,
+    )  # fmt: skip
 
 
 def plot_openings(result: EdgeResult, openings: tuple[Opening, ...], path: str | Path, title: str = "") -> None:

@@ -9,8 +9,8 @@ Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader
 line of sight, and not yet entered (the sensor at least 0.5 m on the drift's side of the mouth's
 line) is judged (the detection rate is also given for the mouths within 10 m, and for those
 whose both ends lie in the field of view): detected when a reported opening's centre lies within
-max(1.5 m, a quarter of the mouth's width) of the true centre; then the bearing error of the
-centre and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error and
+max(1.5 m, a quarter of the mouth's width) of the true centre; then the centre's distance from
+the true one and the bearing error of the centre (also for the mouths at least 5 m away) and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error and
 the distance of ``Opening.axis_crossing`` from where the true branch axis crosses the drift's
 wall line.
 
@@ -48,7 +48,13 @@ JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersecti
 PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
 JUDGED_WITHIN = 15.0  # m from the sensor
 NEAR = 10.0  # m: the detection rate is also given for the mouths this close
+ABEAM = 5.0  # m: the bearing error is also given for the mouths at least this far (closer, a
+# metre along a 12 m mouth beside the sensor turns its centre's bearing by tens of degrees)
 MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
+
+
+def _rms_deg(errors: list[float]) -> float:
+    return math.degrees(float(np.sqrt(np.mean(np.square(errors))))) if errors else math.nan
 
 
 def _to_sensor(pose: tuple[float, float, float], xy: tuple[float, float]) -> np.ndarray:
@@ -119,6 +125,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
     rng = np.random.default_rng(seed)
     judged = detected = judged_near = detected_near = judged_whole = detected_whole = 0
     bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
+    bearing_far, centre_err = [], []
     example = None
     for _ in range(poses):
         scenario = generate(family, rng)
@@ -155,6 +162,9 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             detected_near += r <= NEAR
             detected_whole += whole
             bearing_err.append(wrap_angle(best.bearing - bearing))
+            if r >= ABEAM:
+                bearing_far.append(bearing_err[-1])
+            centre_err.append(math.dist(best.centre, centre))
             if best.axis_from_walls:
                 with_walls += 1
                 axis_err.append(wrap_angle(best.axis - wrap_angle(mouth.axis - pose[2])))
@@ -169,9 +179,11 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
         "detected_rate": detected / judged if judged else math.nan,
         "detected_within_10m_rate": detected_near / judged_near if judged_near else math.nan,
         "detected_whole_in_view_rate": detected_whole / judged_whole if judged_whole else math.nan,
-        "bearing_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(bearing_err))))) if bearing_err else math.nan,
+        "bearing_rms_deg": _rms_deg(bearing_err),
+        "bearing_rms_from_5m_deg": _rms_deg(bearing_far),
+        "centre_error_median_m": float(np.median(centre_err)) if centre_err else math.nan,
         "axis_from_walls_rate": with_walls / detected if detected else math.nan,
-        "axis_rms_deg": math.degrees(float(np.sqrt(np.mean(np.square(axis_err))))) if axis_err else math.nan,
+        "axis_rms_deg": _rms_deg(axis_err),
         "axis_median_deg": math.degrees(float(np.median(np.abs(axis_err)))) if axis_err else math.nan,
         "centre_line_median_m": float(np.median(crossing_err)) if crossing_err else math.nan,
         "false_opening_scan_rate": false_scans / poses,
@@ -225,8 +237,8 @@ def main(argv: list[str] | None = None) -> dict:
     out: dict = {"config": asdict(config), "junctions": {}, "plain": {}}
     print(f"Branch mouths within {JUDGED_WITHIN:g} m, at least {MIN_BRANCH:.1f} m wide, in line of sight")
     print(
-        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'<=10 m':>7s} {'bearing RMS':>12s} {'axis RMS':>9s} {'walls':>6s}"
-        f" {'false':>6s} {'centre line':>12s}"
+        f"{'family':24s} {'branches':>8s} {'detected':>9s} {'<=10 m':>7s} {'bearing RMS':>12s} {'>=5 m':>9s}"
+        f" {'centre':>7s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s} {'centre line':>12s}"
     )
     for k, family in enumerate(JUNCTION_FAMILIES):
         r = judge_junctions(family, args.poses, args.seed + k, lidar, config)
@@ -235,6 +247,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(
             f"{family:24s} {r['branches_judged']:8d} {100 * r['detected_rate']:8.1f}%"
             f" {100 * r['detected_within_10m_rate']:6.1f}% {r['bearing_rms_deg']:10.2f} deg"
+            f" {r['bearing_rms_from_5m_deg']:5.2f} deg {r['centre_error_median_m']:5.2f} m"
             f" {r['axis_rms_deg']:5.2f} deg {100 * r['axis_from_walls_rate']:5.0f}% {100 * r['false_opening_scan_rate']:5.1f}%"
             f" {r['centre_line_median_m']:8.2f} m"
         )

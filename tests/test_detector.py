@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from detector import DetectorConfig, EdgeDetector, EdgeTracker, TrackingConfig, detect, detect_batch, detect_scan
+from detector.core import beam_trig
 from detector.synthetic import corridor_scan
 
 
@@ -289,3 +290,13 @@ def test_tracker_detect_is_features_with_the_full_result() -> None:
         np.testing.assert_array_equal(res.lines, by_features.last_lines)
         assert by_detect.gate == by_features.gate
     assert res.left is not None and res.left.angle == pytest.approx(-math.radians(30.0), abs=math.radians(1.0))
+
+
+def test_beam_trig_follows_an_angle_array_changed_in_place() -> None:
+    angles = np.linspace(-1.0, 1.0, 9)
+    cos_a, _ = beam_trig(angles)
+    assert np.array_equal(cos_a, np.cos(angles)) and beam_trig(angles.copy())[0] is cos_a
+    angles[3] += 0.5
+    cos_b, sin_b = beam_trig(angles)
+    assert np.array_equal(cos_b, np.cos(angles)) and np.array_equal(sin_b, np.sin(angles))
+    assert np.array_equal(beam_trig(angles[:5])[0], np.cos(angles[:5]))

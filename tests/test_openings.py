@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from detector import OpeningsConfig, Side, detect, find_openings
+from detector import openings as O
 from detector.synthetic import segments_scan
 from mine_nav_env.config import V2_OPENINGS
 
@@ -139,6 +140,29 @@ def test_a_mouth_begins_where_the_wall_ends_not_where_its_inliers_do() -> None:
         }
         assert len(starts["new"]) == 1 and starts["new"][0] == pytest.approx(4.0, abs=0.4)
         assert all(x < 3.5 for x in starts["v2"])
+
+
+def test_the_records_are_the_openings_merged_and_nearest_first() -> None:
+    segs, _ = _drift_with_branches(JUNCTIONS["cross"])
+    ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
+    result = detect(ranges, angles, rng=1)
+    openings, records = find_openings(result), O.opening_records(result)
+    # each mouth is found from the walls on both its sides (and the drift's end from both walls)
+    assert [o.side for o in openings] == [Side.RIGHT, Side.LEFT, Side.AHEAD]
+    assert records.shape == (3, O.OPENING_FIELDS) and np.all(np.diff(records[:, O.O_RANGE]) >= 0)
+    for o, r in zip(openings, records, strict=True):
+        assert (o.bearing, o.range, o.width, o.axis, o.depth) == (
+            r[O.O_BEARING],
+            r[O.O_RANGE],
+            r[O.O_WIDTH],
+            r[O.O_AXIS],
+            r[O.O_DEPTH],
+        )
+        assert o.start == (r[O.O_AX], r[O.O_AY]) and o.end == (r[O.O_BX], r[O.O_BY]) and o.support == r[O.O_SUPPORT]
+    for i, a in enumerate(openings):
+        assert all(math.dist(a.centre, b.centre) > OpeningsConfig().merge_distance for b in openings[i + 1 :])
+    cfg = OpeningsConfig(merge_distance=0.7)
+    assert cfg.as_array[O.P_MERGE] == 0.7 and cfg.as_array is cfg.as_array
 
 
 def test_openings_config_validates() -> None:
