@@ -62,24 +62,27 @@ class Side(StrEnum):
 
 @dataclass(frozen=True)
 class OpeningsConfig:
-    """How openings are found (lengths in m, angles in deg)."""
+    """How openings are found (lengths in m, angles in deg). The defaults of ``through_margin``,
+    ``corner_slack``, ``min_line_length``, ``min_line_distance``, ``merge_distance``,
+    ``end_fit_length``, ``min_depth`` and ``grazing_slope`` were chosen by a random search on
+    roadways other than the README's (``docs/scratch/openings_search.py``)."""
 
     min_width: float = 3.2
     """The narrowest mouth reported, m: the loader's width (2.7 m) plus a margin."""
-    through_margin: float = 0.5
+    through_margin: float = 0.65
     """A return farther than this beyond a reference line's extension passes through it; within
     it, the wall goes on, m. Above range noise and wall roughness."""
-    corner_slack: float = 1.5
+    corner_slack: float = 2.25
     """The passing beams must start within this distance of the end of the line's inliers
     (rounded corners, break points), m."""
-    min_line_length: float = 1.5
+    min_line_length: float = 0.95
     """Reference lines whose inliers span less are not used, m."""
-    min_line_distance: float = 1.0
+    min_line_distance: float = 0.95
     """Reference lines passing closer than this to the sensor are not used (everything lies beyond them), m."""
     max_range: float = 15.0
     """Openings whose mouth centre lies farther from the sensor are not reported, m (near the
     scanner's range limit every gap is seen at a grazing angle)."""
-    merge_distance: float = 1.5
+    merge_distance: float = 1.1
     """Openings found from different reference lines whose centres lie this close are one, m."""
     ahead_angle_deg: float = 20.0
     """An opening whose branch axis (seen in its walls) lies within this angle of the heading is ahead;
@@ -90,16 +93,16 @@ class OpeningsConfig:
     """... and lie at least this far from the reference line's direction, deg."""
     branch_width: float = 5.0
     """The width taken for a branch of which one wall is in view, to place its centre line, m."""
-    end_fit_length: float = 3.0
+    end_fit_length: float = 4.0
     """Each wall's end is walked from along the line through its region's returns within this
     distance of the end, m: the wall's own direction where it ends (a RANSAC line fitted on
     the whole region drifts off a long grazing wall's far end, or a bell's). 0: the region's RANSAC
     line from the end of its inliers (``MineNav-v2``'s commanded branch)."""
-    min_depth: float = 1.5
+    min_depth: float = 1.75
     """The deepest return through a mouth must lie at least this far beyond its line, m (a beam
     without a return counts to the range limit): a rough wall's hollows are no opening. 0: no
     test (``MineNav-v2``'s commanded branch)."""
-    grazing_slope: float = 2.0
+    grazing_slope: float = 0.6
     """... or, at least ``through_margin`` deep, its returns must rise from the line this steeply
     (their spread across the line over their spread along it): a branch seen from far along
     the drift shows only the edge of its far wall, a rough wall's returns lie along the line.

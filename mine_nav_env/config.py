@@ -208,7 +208,17 @@ def default_time_limit(route_length: float, max_speed: float) -> float:
 LATEST_VERSION = 2
 """The newest env version: ``MineNav-v2``."""
 
-V2_OPENINGS: dict[str, Any] = {"end_fit_length": 0.0, "min_depth": 0.0, "max_range": 20.0}
+V2_OPENINGS: dict[str, Any] = {
+    "end_fit_length": 0.0,
+    "min_depth": 0.0,
+    "max_range": 20.0,
+    "through_margin": 0.5,
+    "corner_slack": 1.5,
+    "min_line_length": 1.5,
+    "min_line_distance": 1.0,
+    "merge_distance": 1.5,
+    "grazing_slope": 2.0,
+}
 """The openings finder as ``MineNav-v2`` was built and its models trained with; the detector's
 defaults have found fewer false openings since, and the next env version takes them."""
 
