@@ -8,11 +8,13 @@ from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 de
 Every branch mouth within 15 m of the sensor, at least 1 m wider than the loader, in the lidar's
 line of sight, and not yet entered (the sensor at least 0.5 m on the drift's side of the mouth's
 line) is judged (the detection rate is also given for the mouths within 10 m, and for those
-whose both ends lie in the field of view): detected when a reported opening's centre lies within
-max(1.5 m, a quarter of the mouth's width) of the true centre; then the centre's distance from
-the true one and the bearing error of the centre (also for the mouths at least 5 m away) and, when the branch walls are in view (``Opening.axis_from_walls``), the axis error and
-the distance of ``Opening.axis_crossing`` from where the true branch axis crosses the drift's
-wall line.
+whose both ends lie in the field of view). It is detected when a reported opening whose mouth
+runs within 45 deg of the true mouth's line (the drift's wall line: an opening across the drift,
+as the drift going on beyond a crossing, is another gap) has its centre within max(1.5 m, a
+quarter of the mouth's width) of the true centre. Then come the centre's distance from the true
+one, the bearing error of the centre (also for the mouths at least 5 m away) and, when the branch
+walls are in view (``Opening.axis_from_walls``), the axis error and the distance of
+``Opening.axis_crossing`` from where the true branch axis crosses the drift's wall line.
 
 Plain drifts (straight and turn families, and straight drifts with 0.2 m rough walls):
 ``--poses`` random poses each; a scan has a false opening when the space just beyond a reported
@@ -48,9 +50,16 @@ JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersecti
 PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
 JUDGED_WITHIN = 15.0  # m from the sensor
 NEAR = 10.0  # m: the detection rate is also given for the mouths this close
+LINE_WITHIN_DEG = 45.0  # an opening whose mouth runs farther off the true mouth's line is another gap
 ABEAM = 5.0  # m: the bearing error is also given for the mouths at least this far (closer, a
 # metre along a 12 m mouth beside the sensor turns its centre's bearing by tens of degrees)
 MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
+
+
+def line_angle(o: Opening, direction: float) -> float:
+    """The angle between an opening's mouth line and a direction, as lines (0 to pi/2), rad."""
+    a = math.atan2(o.end[1] - o.start[1], o.end[0] - o.start[0])
+    return abs(wrap_angle(2.0 * (a - direction))) / 2.0
 
 
 def _rms_deg(errors: list[float]) -> float:
@@ -155,7 +164,9 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             judged_near += r <= NEAR
             whole = _whole_in_view(mouth, junction_of[mouth], pose, lidar)
             judged_whole += whole
-            best = min(openings, key=lambda o: math.dist(o.centre, centre), default=None)
+            along = wrap_angle(junction_of[mouth].heading - pose[2])  # the mouth's line, sensor frame
+            same_line = [o for o in openings if line_angle(o, along) <= math.radians(LINE_WITHIN_DEG)]
+            best = min(same_line, key=lambda o: math.dist(o.centre, centre), default=None)
             if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
                 continue
             detected += 1

@@ -244,3 +244,16 @@ def test_the_judge_reports_each_family_with_the_settings_asked_for(tmp_path) -> 
     assert out["config"]["min_depth"] == OpeningsConfig().min_depth
     v2 = judge(["--poses", "2", "--v2", "--openings-min-width", "4"])["config"]
     assert {k: v2[k] for k in V2_OPENINGS} == V2_OPENINGS and v2["min_width"] == 4.0
+
+
+def test_the_judge_matches_a_mouth_only_with_openings_along_its_line() -> None:
+    from detector import Opening
+    from mine_nav_tools.openings import line_angle
+
+    def gap(start, end):
+        return Opening(0.0, 5.0, 6.0, Side.LEFT, 1.5, 0.1, False, start, end, True, 10, (5.0, 2.5), 2.0)
+
+    along, across = gap((2.0, 2.5), (8.0, 2.5)), gap((10.0, 3.0), (10.0, -3.0))
+    assert line_angle(along, 0.0) == pytest.approx(0.0) and line_angle(along, math.pi) == pytest.approx(0.0, abs=1e-12)
+    assert line_angle(across, 0.0) == pytest.approx(math.pi / 2) and line_angle(across, -math.pi / 2) < 1e-12
+    assert line_angle(along, math.radians(30.0)) == pytest.approx(math.radians(30.0))
