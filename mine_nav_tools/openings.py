@@ -222,6 +222,14 @@ def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarCon
     return {"poses": poses, "false_opening_scan_rate": false_scans / poses, "_example": example}
 
 
+def judge_all(poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> tuple[dict, dict]:
+    """Every junction family's and plain drift's figures (``judge_junctions``, ``judge_plain``),
+    each family on its own seed: ``seed`` + its index, plus 10 for the plain drifts."""
+    junctions = {f: judge_junctions(f, poses, seed + k, lidar, config) for k, f in enumerate(JUNCTION_FAMILIES)}
+    plain = {n: judge_plain(n, rd, poses, seed + 10 + k, lidar, config) for k, (n, rd) in enumerate(PLAIN.items())}
+    return junctions, plain
+
+
 def plot_example(name: str, example: tuple, path: Path) -> None:
     from detector.openings import plot_openings
 
@@ -251,8 +259,8 @@ def main(argv: list[str] | None = None) -> dict:
         f"{'family':24s} {'branches':>8s} {'detected':>9s} {'<=10 m':>7s} {'bearing RMS':>12s} {'>=5 m':>9s}"
         f" {'centre':>7s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s} {'centre line':>12s}"
     )
-    for k, family in enumerate(JUNCTION_FAMILIES):
-        r = judge_junctions(family, args.poses, args.seed + k, lidar, config)
+    junctions, plain = judge_all(args.poses, args.seed, lidar, config)
+    for family, r in junctions.items():
         ex = r.pop("_example")
         out["junctions"][family] = r
         print(
@@ -266,8 +274,7 @@ def main(argv: list[str] | None = None) -> dict:
             args.plots.mkdir(parents=True, exist_ok=True)
             plot_example(family, ex, args.plots / f"openings_{family}.png")
     print("\nPlain drifts: scans with a false opening")
-    for k, (name, roadway) in enumerate(PLAIN.items()):
-        r = judge_plain(name, roadway, args.poses, args.seed + 10 + k, lidar, config)
+    for k, (name, r) in enumerate(plain.items()):
         ex = r.pop("_example")
         out["plain"][name] = r
         print(f"{name:24s} {100 * r['false_opening_scan_rate']:5.1f}% of {r['poses']} scans")

@@ -29,8 +29,8 @@ POSES = 200
 def evaluate(job: tuple[dict, int]) -> dict:
     settings, seed = job
     cfg, lidar = OpeningsConfig(**settings), LidarConfig()
-    junctions = [judge.judge_junctions(f, POSES, seed + k, lidar, cfg) for k, f in enumerate(judge.JUNCTION_FAMILIES)]
-    plain = [judge.judge_plain(n, r, POSES, seed + 10 + k, lidar, cfg) for k, (n, r) in enumerate(judge.PLAIN.items())]
+    by_family, by_drift = judge.judge_all(POSES, seed, lidar, cfg)
+    junctions, plain = list(by_family.values()), list(by_drift.values())
     return {
         "settings": settings,
         "detected": [j["detected_rate"] for j in junctions],
