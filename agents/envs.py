@@ -66,6 +66,8 @@ class TrainingWrappers:
     """The PID follower's action plus a learned correction (``PIDResidual``); None: not."""
     mirror_turn: MirrorTurn = MirrorTurn.NONE
     """The policy sees this turn in a mirror (``agents.symmetry.CommandMirror``)."""
+    mirror_start_up: float = 0.0
+    """The probability that the mirror starts an episode up, 0-1."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "mirror_turn"))
@@ -81,7 +83,7 @@ class TrainingWrappers:
         if self.residual is not None:
             env = PIDResidual(env, self.residual)
         if self.mirror_turn is not MirrorTurn.NONE:
-            env = CommandMirror(env, self.mirror_turn)
+            env = CommandMirror(env, self.mirror_turn, self.mirror_start_up)
         return env
 
 

@@ -10,7 +10,7 @@ import json
 import pickle
 import zipfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, is_dataclass
+from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
@@ -96,6 +96,9 @@ class PPOConfig:
     """Scale rewards by the running return's standard deviation (``VecNormalize``)."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Env options for training and evaluation (``MineNav`` keywords, e.g. ``{"reward": {"collision": 50}}``)."""
+    training_only_env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Env options for the training envs only, over ``env_kwargs`` (merged option by option), e.g.
+    ``{"roadway": {"side_branch_straight": 0.8}}``: more of one manoeuvre than evaluation shows."""
     mirror_turn: MirrorTurn = MirrorTurn.NONE
     """'left' or 'right': the policy sees every such turn as the mirror image of the other
     (``agents.symmetry``), in training and when it drives, and so learns one turn for both;
@@ -103,6 +106,10 @@ class PPOConfig:
     start_along_route: float = 0.0
     """Training envs only (``task.start_along_route``): the probability that an episode starts at
     rest at a point drawn along the route rather than at its start, 0-1. Evaluation starts at the start."""
+    mirror_start_up: float = 0.0
+    """Training envs only, with ``mirror_turn``: the probability that an episode starts with the
+    mirror up, 0-1. The latch only moves on a turn command, so with 0 a straight-on pass before the
+    first turn is only ever seen unmirrored. Evaluation and driving start it down."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
@@ -114,17 +121,23 @@ class PPOConfig:
             raise ValueError(f"PPOConfig.sde_sample_freq must be -1 or an integer >= 1, got {self.sde_sample_freq!r}")
         in_range(self, "gamma", 0.0, 1.0)
         in_range(self, "start_along_route", 0.0, 1.0)
+        in_range(self, "mirror_start_up", 0.0, 1.0)
+        if self.mirror_start_up and self.mirror_turn is MirrorTurn.NONE:
+            raise ValueError("PPOConfig.mirror_start_up needs a mirror_turn ('left' or 'right')")
         in_range(self, "gae_lambda", 0.0, 1.0)
         if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
             raise ValueError(f"PPOConfig.net_arch must be positive integers, got {self.net_arch!r}")
 
     def training_env_kwargs(self) -> dict[str, Any]:
-        """``env_kwargs`` with ``start_along_route`` set in the task (when it is not 0)."""
-        if not self.start_along_route:
-            return self.env_kwargs
-        task = self.env_kwargs.get("task") or {}
-        task = asdict(task) if is_dataclass(task) else dict(task)
-        return {**self.env_kwargs, "task": {**task, "start_along_route": self.start_along_route}}
+        """``env_kwargs`` with ``training_only_env_kwargs`` over them and ``start_along_route`` set
+        in the task (when it is not 0)."""
+        extra = dict(self.training_only_env_kwargs)
+        if self.start_along_route:
+            extra["task"] = {**_as_dict(extra.get("task")), "start_along_route": self.start_along_route}
+        out = dict(self.env_kwargs)
+        for key, value in extra.items():
+            out[key] = {**_as_dict(out.get(key)), **_as_dict(value)} if isinstance(value, dict) else value
+        return out
 
     @property
     def scan_state(self) -> bool:
@@ -137,6 +150,11 @@ class PPOConfig:
             kwargs["features_extractor_class"] = ScanCNN
             kwargs["features_extractor_kwargs"] = {"state_size": STATE_LAYOUT.size if self.scan_state else 0}
         return kwargs
+
+
+def _as_dict(options: Any) -> dict[str, Any]:
+    """An env option given as a config dataclass, a mapping or None, as a dict."""
+    return asdict(options) if is_dataclass(options) else dict(options or {})
 
 
 INTERFACE_OPTIONS = ("steering", "branch", "scan_beams", "scan_state", "vehicle")
@@ -476,8 +494,9 @@ def train(
     kind = vec_env_kind(vec_env, pretrain is not None or residual is not None, n_envs)
     train_kwargs = cfg.training_env_kwargs()
     wrappers = TrainingWrappers(residual=residual, mirror_turn=cfg.mirror_turn)
-    venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, wrappers, **train_kwargs)
-    # one env, wrapped as the training envs are, for VecNormalize's statistics to sync
+    training_wrappers = replace(wrappers, mirror_start_up=cfg.mirror_start_up)
+    venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, training_wrappers, **train_kwargs)
+    # one env, wrapped as the training envs are (but starting as a driver does), for VecNormalize's statistics to sync
     eval_kind = VecEnvKind.NATIVE if kind is VecEnvKind.NATIVE else VecEnvKind.IN_PROCESS
     eval_env = make_training_vec_env(eval_kind, scenario, observation, 1, eval_seed, 1, wrappers, **cfg.env_kwargs)
     if resume is not None:

@@ -120,10 +120,16 @@ class MirrorLatch:
 class CommandMirror(gym.Wrapper):
     """Shows the policy the mirror image of every ``mirrored`` turn (``MirrorLatch``), so that it
     only ever sees the other turn and straight on; its steering is mirrored back. Needs the
-    ``edges`` observation with the branch (``MineNav-v2``) or the ``scan`` with ``scan_state``."""
+    ``edges`` observation with the branch (``MineNav-v2``) or the ``scan`` with ``scan_state``.
+    ``start_up``: the probability that an episode starts with the mirror up (drawn from the env's
+    generator after its reset), so that what comes before the first turn command, such as a
+    straight-on pass of a junction, is seen in both orientations; 0: down, as a driver starts."""
 
-    def __init__(self, env: gym.Env, mirrored: MirrorTurn | str = MirrorTurn.RIGHT) -> None:
+    def __init__(self, env: gym.Env, mirrored: MirrorTurn | str = MirrorTurn.RIGHT, start_up: float = 0.0) -> None:
         super().__init__(env)
+        if not 0.0 <= start_up <= 1.0:
+            raise ValueError(f"CommandMirror's start_up is a probability, 0-1, got {start_up!r}")
+        self.start_up = start_up
         config = env.unwrapped.config
         if config.observation is ObservationMode.EDGES and env.observation_space.shape == (L.size,):
             observation = ObservationMode.EDGES
@@ -139,6 +145,8 @@ class CommandMirror(gym.Wrapper):
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
         self.latch.reset()
+        if self.start_up:
+            self.latch.up = bool(self.env.unwrapped.np_random.random() < self.start_up)
         return self.latch.show(obs), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

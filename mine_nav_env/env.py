@@ -44,6 +44,11 @@ class Outcome(NamedTuple):
     stalled: bool
     """Less than 1 m of progress in ``task.stall_time`` s (whether or not the episode also ends)."""
 
+    @property
+    def terminated(self) -> bool:
+        """The episode ends in a terminal state: a collision, the goal or off the route."""
+        return self.collision or self.success or self.off_route
+
 
 def _resolve_scenarios(
     spec: ScenarioSpec | Sequence[ScenarioSpec], vehicle: VehicleConfig | None = None
@@ -339,7 +344,7 @@ class MineNavEnv(gym.Env):
         outcome = self._outcome(sensed)
         terms = self._reward_terms(sensed, outcome, s_before, steer)
         reward = self._reward(terms)
-        terminated = self._is_terminated(outcome)
+        terminated = outcome.terminated
         truncated = self._is_truncated(terminated, outcome.stalled)
         info = self._info(sensed, outcome, terms)
         if self.render_mode == "human":
@@ -430,7 +435,7 @@ class MineNavEnv(gym.Env):
             "progress": self._s - s_before, "lateral": abs(sensed.lateral_error),
             "heading": abs(sensed.heading_error), "effort": steer * steer, "collision": float(outcome.collision),
             "off_route": float(outcome.off_route and not outcome.collision),
-            "stall": float(outcome.stalled and not self._is_terminated(outcome)), "goal": float(outcome.success),
+            "stall": float(outcome.stalled and not outcome.terminated), "goal": float(outcome.success),
         }  # fmt: skip
 
     def _reward(self, t: dict[str, float]) -> float:
@@ -440,9 +445,6 @@ class MineNavEnv(gym.Env):
             - w.effort * t["effort"] - w.collision * t["collision"] - w.off_route * t["off_route"]
             - w.stall * t["stall"] + w.goal * t["goal"]
         )  # fmt: skip
-
-    def _is_terminated(self, outcome: Outcome) -> bool:
-        return outcome.collision or outcome.success or outcome.off_route
 
     def _is_stalled(self) -> bool:
         """Less than 1 m of progress in ``task.stall_time`` s (and the stall mark moves on)."""

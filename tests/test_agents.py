@@ -151,6 +151,17 @@ def test_start_along_route_reaches_the_training_envs_task_only() -> None:
     assert typed["task"]["stall_time"] == 10.0 and typed["task"]["start_along_route"] == 0.5
     with pytest.raises(ValueError, match=r"PPOConfig\.start_along_route must lie in \[0\.0, 1\.0\]"):
         PPOConfig(start_along_route=-0.1)
+    extra = dataclasses.replace(
+        plain,
+        start_along_route=0.5,
+        training_only_env_kwargs={"roadway": {"side_branch_straight": 0.8}, "task": {"stall_time": 5.0}},
+    )
+    assert extra.training_env_kwargs() == {
+        "task": {"stall_time": 5.0, "start_along_route": 0.5},
+        "steering": "angle",
+        "roadway": {"side_branch_straight": 0.8},
+    }
+    assert extra.env_kwargs == plain.env_kwargs  # evaluation's options stay as they are
 
 
 def test_bad_model_path_gives_clear_error(tmp_path: Path) -> None:

@@ -193,6 +193,20 @@ def test_roadway_width_parameter() -> None:
         generate("spiral", np.random.default_rng(0))
 
 
+def test_side_branch_straight_sets_how_often_a_side_t_is_passed_straight_on() -> None:
+    def straight_share(family: str, p: float | None) -> float:
+        rng = np.random.default_rng(0)
+        config = RoadwayConfig() if p is None else RoadwayConfig(side_branch_straight=p)
+        side_ts = [j for _ in range(200) for j in generate(family, rng, config).junctions if len(j.branches) == 1]
+        return np.mean([j.command == Command.STRAIGHT for j in side_ts])
+
+    for family in ("intersection", "multi_intersection"):
+        assert straight_share(family, 0.0) == 0.0 and straight_share(family, 1.0) == 1.0
+        assert 0.4 < straight_share(family, None) < 0.6
+    with pytest.raises(ValueError, match="side_branch_straight"):
+        RoadwayConfig(side_branch_straight=1.5)
+
+
 def test_roughness_has_the_requested_sigma() -> None:
     sc = generate("straight", np.random.default_rng(3), {"roughness": 0.2, "straight_length": (80.0, 80.0)})
     nominal = sc.wall_segments(rough=False)

@@ -153,6 +153,27 @@ def test_behind_the_mirror_a_right_turn_is_a_left_one_until_the_next_left() -> N
         CommandMirror(gym.make("MineNav-v1"))
 
 
+def test_a_mirror_that_starts_up_shows_a_straight_run_mirrored_on_about_that_share_of_episodes() -> None:
+    scenario = generate("straight", np.random.default_rng(0), MineNavEnv().config.roadway)
+    plain, wrapped = MineNavEnv(scenario=scenario), CommandMirror(MineNavEnv(scenario=scenario), "right", 0.3)
+    ups = []
+    for seed in range(200):
+        obs, _ = wrapped.reset(seed=seed)
+        ups.append(wrapped.latch.up)
+        seen = plain.reset(seed=seed)[0]
+        np.testing.assert_array_equal(obs, mirror_edges(seen) if wrapped.latch.up else seen)
+        # the coin is the env's generator's (as Gymnasium's StickyAction draws), so only reset is compared;
+        # through the mirror the policy's steering turns the loader its own way
+        assert wrapped.step(np.float32([0.8, 0.5]))[0][L.articulation] > 0.0
+    assert 0.2 < np.mean(ups) < 0.4  # binomial(200, 0.3): 4.6 standard deviations either side
+    down = CommandMirror(MineNavEnv(scenario=scenario), "right")
+    assert not any(down.reset(seed=seed) and down.latch.up for seed in range(20))
+    with pytest.raises(ValueError, match="probability, 0-1"):
+        CommandMirror(MineNavEnv(scenario=scenario), "right", 1.5)
+    with pytest.raises(ValueError, match="needs a mirror_turn"):
+        PPOConfig(mirror_start_up=0.5)
+
+
 class _LeftIsOne:
     """A stand-in network: steers by the left-command flag it sees."""
 

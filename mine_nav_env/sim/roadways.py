@@ -543,9 +543,13 @@ class RoadwayConfig:
     """In mixed roadways, after a junction into a branch of another width, the roadway goes back to
     its design width for the pieces that follow (a narrow branch would make their curves too
     tight for the loader); False in ``MineNav-v0``, where they keep the branch's width."""
+    side_branch_straight: float = 0.5
+    """The probability that the route passes a single side branch straight on (the side T's of
+    the intersection and multi-intersection families), 0-1; otherwise it turns into it."""
 
     def __post_init__(self) -> None:
         in_range(self, "width", 4.0, 7.0)
+        in_range(self, "side_branch_straight", 0.0, 1.0)
         in_range(self, "roughness", 0.0, 0.3)
         positive(self, "correlation_length", "branch_length")
         positive(self, "turn_widening", "exit_widening", allow_zero=True)
@@ -824,7 +828,7 @@ def _turn_angle(rng: np.random.Generator, lo: float = 30.0, hi: float = 120.0) -
     return math.radians(rng.uniform(lo, hi)) * rng.choice([-1.0, 1.0])
 
 
-def _intersection(b: _Builder, rng: np.random.Generator, kind: str | None = None) -> None:
+def _intersection(b: _Builder, rng: np.random.Generator, kind: str | None = None, straight: float = 0.5) -> None:
     w = b.width
     kind = kind or str(rng.choice(["side_t", "end_t", "cross"]))
     left, right = (math.pi / 2, w), (-math.pi / 2, w)
@@ -834,7 +838,7 @@ def _intersection(b: _Builder, rng: np.random.Generator, kind: str | None = None
         b.junction([left, right], take=int(rng.integers(2)), through=False)
     else:
         branch = left if rng.random() < 0.5 else right
-        b.junction([branch], take=None if rng.random() < 0.5 else 0)
+        b.junction([branch], take=None if rng.random() < straight else 0)
 
 
 def _irregular(b: _Builder, rng: np.random.Generator) -> None:
@@ -865,13 +869,13 @@ def _lay_turn(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig | None =
 
 def _lay_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
     b.straight(8.0)
-    _intersection(b, rng)
+    _intersection(b, rng, straight=cfg.side_branch_straight)
 
 
 def _lay_multi_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
     b.straight(8.0)
     for k in range(int(rng.integers(3, 5))):
-        _intersection(b, rng, kind="cross" if k % 2 else "side_t")
+        _intersection(b, rng, kind="cross" if k % 2 else "side_t", straight=cfg.side_branch_straight)
         b.straight(float(rng.uniform(8.0, 20.0)))
 
 
