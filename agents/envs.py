@@ -21,7 +21,7 @@ from mine_nav_env.vector import MineNavVectorEnv
 
 from .pid import OracleFollower
 from .residual import PIDResidual, ResidualConfig
-from .symmetry import CommandMirror, MirrorTurn
+from .symmetry import CommandMirror, MirrorStraight, MirrorTurn
 
 
 class OracleLabels(gym.Wrapper):
@@ -68,9 +68,12 @@ class TrainingWrappers:
     """The policy sees this turn in a mirror (``agents.symmetry.CommandMirror``)."""
     mirror_start_up: float = 0.0
     """The probability that the mirror starts an episode up, 0-1."""
+    mirror_straight: MirrorStraight = MirrorStraight.LATCH
+    """What the mirror does while the command is straight on (``agents.symmetry.MirrorStraight``)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "mirror_turn"))
+        object.__setattr__(self, "mirror_straight", enum_value(MirrorStraight, self.mirror_straight, "mirror_straight"))
         if self.residual is not None and self.mirror_turn is not MirrorTurn.NONE:
             raise ValueError("mirror_turn needs a policy that drives alone, not a residual on the PID")
 
@@ -83,7 +86,7 @@ class TrainingWrappers:
         if self.residual is not None:
             env = PIDResidual(env, self.residual)
         if self.mirror_turn is not MirrorTurn.NONE:
-            env = CommandMirror(env, self.mirror_turn, self.mirror_start_up)
+            env = CommandMirror(env, self.mirror_turn, self.mirror_start_up, self.mirror_straight)
         return env
 
 

@@ -30,7 +30,7 @@ from .envs import TrainingWrappers, VecEnvKind, make_training_vec_env
 from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
 from .pid import PIDFollower, PIDGains
 from .residual import ResidualAgent, ResidualConfig
-from .symmetry import MirrorLatch, MirrorTurn
+from .symmetry import MirrorLatch, MirrorStraight, MirrorTurn
 
 
 class Encoder(StrEnum):
@@ -110,11 +110,18 @@ class PPOConfig:
     """Training envs only, with ``mirror_turn``: the probability that an episode starts with the
     mirror up, 0-1. The latch only moves on a turn command, so with 0 a straight-on pass before the
     first turn is only ever seen unmirrored. Evaluation and driving start it down."""
+    mirror_straight: MirrorStraight = MirrorStraight.LATCH
+    """With ``mirror_turn``, what the mirror does while the command is straight on: 'latch' (stays
+    as the last turn left it) or 'open_side' (shows the scan's roomier half on the unmirrored
+    turn's side; ``scan`` only), in training and when the policy drives."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
         object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "PPOConfig.mirror_turn"))
         object.__setattr__(self, "lr_schedule", enum_value(LRSchedule, self.lr_schedule, "PPOConfig.lr_schedule"))
+        object.__setattr__(
+            self, "mirror_straight", enum_value(MirrorStraight, self.mirror_straight, "PPOConfig.mirror_straight")
+        )
         positive(self, "learning_rate", "n_steps", "batch_size", "n_epochs", "clip_range", "max_grad_norm")
         positive(self, "ent_coef", "vf_coef", allow_zero=True)
         if not isinstance(self.sde_sample_freq, int) or not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
@@ -124,6 +131,13 @@ class PPOConfig:
         in_range(self, "mirror_start_up", 0.0, 1.0)
         if self.mirror_start_up and self.mirror_turn is MirrorTurn.NONE:
             raise ValueError("PPOConfig.mirror_start_up needs a mirror_turn ('left' or 'right')")
+        if self.mirror_straight is not MirrorStraight.LATCH:
+            if self.mirror_turn is MirrorTurn.NONE:
+                raise ValueError("PPOConfig.mirror_straight needs a mirror_turn ('left' or 'right')")
+            if self.mirror_start_up:
+                raise ValueError(
+                    "PPOConfig.mirror_start_up is for mirror_straight='latch': 'open_side' sets the mirror itself"
+                )
         in_range(self, "gae_lambda", 0.0, 1.0)
         if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
             raise ValueError(f"PPOConfig.net_arch must be positive integers, got {self.net_arch!r}")
@@ -244,6 +258,11 @@ class LoadedPolicy:
         """The turn the policy was trained to see in a mirror (``PPOConfig.mirror_turn``)."""
         return MirrorTurn((self.meta.get("ppo") or {}).get("mirror_turn", "none"))
 
+    @property
+    def mirror_straight(self) -> MirrorStraight:
+        """What its mirror does while the command is straight on (``PPOConfig.mirror_straight``)."""
+        return MirrorStraight((self.meta.get("ppo") or {}).get("mirror_straight", "latch"))
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The network's deterministic output for its own observation (for a residual policy,
         the edges observation followed by the PID's action and memory; for a mirrored one, the
@@ -262,7 +281,9 @@ class PolicyDriver:
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
         mirror = policy.mirror_turn
-        self.mirror = None if mirror is MirrorTurn.NONE else MirrorLatch(mirror, policy.observation)
+        self.mirror = (
+            None if mirror is MirrorTurn.NONE else MirrorLatch(mirror, policy.observation, policy.mirror_straight)
+        )
         residual = policy.residual
         self.agent: ResidualAgent | None = None
         if residual is not None:
@@ -493,7 +514,7 @@ def train(
     tensorboard_log = str(out_dir / "tb")
     kind = vec_env_kind(vec_env, pretrain is not None or residual is not None, n_envs)
     train_kwargs = cfg.training_env_kwargs()
-    wrappers = TrainingWrappers(residual=residual, mirror_turn=cfg.mirror_turn)
+    wrappers = TrainingWrappers(residual=residual, mirror_turn=cfg.mirror_turn, mirror_straight=cfg.mirror_straight)
     training_wrappers = replace(wrappers, mirror_start_up=cfg.mirror_start_up)
     venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, training_wrappers, **train_kwargs)
     # one env, wrapped as the training envs are (but starting as a driver does), for VecNormalize's statistics to sync

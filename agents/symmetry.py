@@ -6,7 +6,9 @@ The loader, the lidar, the detector and the roadway generator are symmetric unde
 y -> -y: a left turn seen in a mirror is a right turn, with every bearing, angle and lateral
 offset negated and the left and right edges swapped; the lidar's beams, symmetric about its
 heading, come in the reverse order. A policy behind ``CommandMirror`` only has to learn one turn;
-it sees the other as its mirror image, and its steering is mirrored back.
+it sees the other as its mirror image, and its steering is mirrored back. With
+``MirrorStraight.OPEN_SIDE`` it also sees every straight-on stretch with the roomier half of the
+scan on that turn's side, so a lone branch passed straight on, or a bend, comes in one hand only.
 """
 
 from __future__ import annotations
@@ -48,6 +50,18 @@ class MirrorTurn(StrEnum):
     """Every right turn, shown as the mirror-image left turn."""
 
 
+class MirrorStraight(StrEnum):
+    """What the mirror does while the route command is straight on."""
+
+    LATCH = "latch"
+    """It stays as the last turn command left it."""
+    OPEN_SIDE = "open_side"
+    """It shows the half of the scan with more room (the larger sum of ranges, beams left of the
+    heading against beams right of it) on the side of the turn it does not mirror: a function of
+    the observation alone. At the end of a turn, once the command is straight on, the roomier side
+    is the branch's, so the mirror stays as the turn left it. ``scan`` observations only."""
+
+
 def mirror_edges(obs: np.ndarray) -> np.ndarray:
     """The ``edges`` observation (``EDGE_BRANCH_LAYOUT``, any leading shape) of the mirror-image state."""
     if obs.shape[-1] != L.size:
@@ -81,10 +95,17 @@ class MirrorLatch:
     the other turn, and left as it is while the command is straight on. The command turns to
     straight on once the junction's centre is passed, mid-turn: a mirror that followed it would
     flip the world under the policy halfway round the corner. ``observation``: ``edges`` (v2's,
-    with the branch) or ``scan`` (with ``scan_state``)."""
+    with the branch) or ``scan`` (with ``scan_state``). ``straight``: while the command is
+    straight on, hold (``latch``) or show the roomier side as the unmirrored turn's (``open_side``)."""
 
-    def __init__(self, mirrored: MirrorTurn | str, observation: ObservationMode | str = ObservationMode.EDGES) -> None:
+    def __init__(
+        self,
+        mirrored: MirrorTurn | str,
+        observation: ObservationMode | str = ObservationMode.EDGES,
+        straight: MirrorStraight | str = MirrorStraight.LATCH,
+    ) -> None:
         mirrored = enum_value(MirrorTurn, mirrored, "mirror_turn")
+        self.straight = enum_value(MirrorStraight, straight, "mirror_straight")
         if mirrored is MirrorTurn.NONE:
             raise ValueError("MirrorLatch needs a turn to mirror: 'left' or 'right'")
         observation = enum_value(ObservationMode, observation, "observation")
@@ -94,7 +115,12 @@ class MirrorLatch:
             self._image, left, right = mirror_edges, _LEFT, _RIGHT
         else:
             self._image, left, right = mirror_scan, _SCAN_LEFT, _SCAN_RIGHT
+        if self.straight is MirrorStraight.OPEN_SIDE and observation is not ObservationMode.SCAN:
+            raise ValueError(
+                "mirror_straight='open_side' compares the scan's two halves: it needs the 'scan' observation"
+            )
         self._raise, self._lower = (left, right) if mirrored is MirrorTurn.LEFT else (right, left)
+        self._mirrored = mirrored
         self.up = False
 
     def reset(self) -> None:
@@ -106,6 +132,11 @@ class MirrorLatch:
             self.up = True
         elif obs[self._lower] > 0.5:
             self.up = False
+        elif self.straight is MirrorStraight.OPEN_SIDE:
+            n = obs.shape[-1] - S.size
+            half = n // 2  # the beams are in ascending bearing, right to left; an odd scan's middle one is dead ahead
+            left, right = float(obs[n - half : n].sum()), float(obs[:half].sum())
+            self.up = right > left if self._mirrored is MirrorTurn.RIGHT else left > right
         return self._image(obs) if self.up else obs
 
     def act(self, action: np.ndarray) -> np.ndarray:
@@ -123,9 +154,16 @@ class CommandMirror(gym.Wrapper):
     ``edges`` observation with the branch (``MineNav-v2``) or the ``scan`` with ``scan_state``.
     ``start_up``: the probability that an episode starts with the mirror up (drawn from the env's
     generator after its reset), so that what comes before the first turn command, such as a
-    straight-on pass of a junction, is seen in both orientations; 0: down, as a driver starts."""
+    straight-on pass of a junction, is seen in both orientations; 0: down, as a driver starts.
+    ``straight``: ``MirrorLatch``'s."""
 
-    def __init__(self, env: gym.Env, mirrored: MirrorTurn | str = MirrorTurn.RIGHT, start_up: float = 0.0) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        mirrored: MirrorTurn | str = MirrorTurn.RIGHT,
+        start_up: float = 0.0,
+        straight: MirrorStraight | str = MirrorStraight.LATCH,
+    ) -> None:
         super().__init__(env)
         if not 0.0 <= start_up <= 1.0:
             raise ValueError(f"CommandMirror's start_up is a probability, 0-1, got {start_up!r}")
@@ -140,7 +178,7 @@ class CommandMirror(gym.Wrapper):
                 f"CommandMirror needs the {L.size}-value edges observation (v2, branch=True) or the scan "
                 "with scan_state=True"
             )
-        self.latch = MirrorLatch(mirrored, observation)
+        self.latch = MirrorLatch(mirrored, observation, straight)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)

@@ -49,9 +49,11 @@ SCRATCH_PPO = {
     "log_std_init": -2.0,
     "start_along_route": 0.5,
     "mirror_turn": "right",
+    "mirror_straight": "open_side",
 }
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
-the settings of the from-scratch runs in the README."""
+the settings of the from-scratch runs in the README. ``mirror_straight`` 'open_side' compares the
+scan's two halves, so ``edges`` runs keep the latch."""
 SCRATCH_ENV = {"steering": "angle", "vehicle": {"max_speed": 2.5}}
 """... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which win): the
 articulation angle commanded, and a top speed of 2.5 m/s, the PID's cruise speed (the policy
@@ -64,13 +66,24 @@ FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersectio
 
 def _ppo_config(ppo: Any, observation: str, policy: str) -> Any:
     """The command line's PPOConfig for a run on ``observation``: a ``scan`` run from scratch sees
-    ``SCRATCH_SCAN_ENV`` (and its mirror, like ``edges``); other ``scan`` runs have no route
-    command to mirror by."""
+    ``SCRATCH_SCAN_ENV`` (and its mirror, like ``edges``, which keeps the latch while the command
+    is straight on); other ``scan`` runs have no route command to mirror by."""
     if observation == "edges":
-        return ppo
+        return dataclasses.replace(ppo, mirror_straight="latch") if policy == "scratch" else ppo
     if policy == "scratch":
         return dataclasses.replace(ppo, env_kwargs={**SCRATCH_SCAN_ENV, **ppo.env_kwargs})
     return dataclasses.replace(ppo, mirror_turn="none")
+
+
+def _scratch_ppo_defaults(args: argparse.Namespace, from_file: dict[str, Any]) -> dict[str, Any]:
+    """``SCRATCH_PPO`` under the config file's PPO values; without a mirror, no ``mirror_straight``."""
+    defaults = {**SCRATCH_PPO, **from_file}
+    if (
+        str(vars(args).get("ppo__mirror_turn", defaults["mirror_turn"])) == "none"
+        and "mirror_straight" not in from_file
+    ):
+        del defaults["mirror_straight"]
+    return defaults
 
 
 def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Path, policy: str) -> dict:
@@ -331,13 +344,16 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     for prefix, cls in configs.items():
         defaults = from_file.get(prefix)
         if scratch and prefix == "ppo":  # plain PPO's own defaults under the file's and the command line's
-            defaults = {**SCRATCH_PPO, **(defaults or {})}
+            defaults = _scratch_ppo_defaults(args, defaults or {})
         try:
             setattr(args, prefix, config_from_arguments(args, cls, prefix, defaults))
         except (TypeError, ValueError) as exc:
             ap.error(f"{args.config}: {exc}" if prefix in from_file else str(exc))
     if scratch:
         args.ppo = dataclasses.replace(args.ppo, env_kwargs={**SCRATCH_ENV, **args.ppo.env_kwargs})
+        if args.mode == "train" and args.observation == "edges" and args.ppo.mirror_straight.value == "open_side":
+            if "ppo__mirror_straight" in vars(args) or "mirror_straight" in from_file.get("ppo", {}):
+                ap.error("--ppo-mirror-straight open_side compares the scan's halves: it needs --observation scan")
     if args.mode == "sweep" and not (args.space or args.resume_sweep):
         ap.error("sweep needs --space FILE.yaml (or --resume-sweep DIR)")
     if args.ray or args.address or args.resume_sweep or args.mode == "sweep":

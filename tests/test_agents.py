@@ -489,6 +489,13 @@ def test_a_scratch_scan_run_sees_the_scan_state_and_its_mirror(tmp_path: Path) -
     assert edges.mirror_turn.value == "right" and "scan_state" not in edges.env_kwargs
     assert scan.mirror_turn.value == "right" and scan.env_kwargs == {**SCRATCH_ENV, "scan_state": True}
     assert edges.lr_schedule.value == scan.lr_schedule.value == "linear"
+    # the open-side mirror compares the scan's halves: edges runs keep the latch, and say so when asked for it
+    assert scan.mirror_straight.value == "open_side" and edges.mirror_straight.value == "latch"
+    assert parse(["--policy", "scratch", "--ppo-mirror-turn", "none"]).ppo.mirror_straight.value == "latch"
+    with pytest.raises(SystemExit):
+        parse(["--policy", "scratch", "--observation", "edges", "--ppo-mirror-straight", "open_side"])
+    with pytest.raises(SystemExit):  # the start-up coin is the latch's
+        parse(["--policy", "scratch", "--observation", "scan", "--ppo-mirror-start-up", "0.5"])
     assert parse(["--policy", "scratch", "--ppo-lr-schedule", "constant"]).ppo.lr_schedule.value == "constant"
     assert parse([]).ppo.lr_schedule.value == "constant"  # the residual's fine-tuning, as the shipped model
     given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"scan_state": false}'])

@@ -19,7 +19,7 @@ from agents.imitation import DaggerConfig
 from agents.pid import OracleFollower
 from agents.ppo import LoadedPolicy, PPOConfig, train
 from agents.residual import ResidualConfig
-from agents.symmetry import CommandMirror, MirrorLatch, mirror_edges, mirror_scan
+from agents.symmetry import CommandMirror, MirrorLatch, MirrorStraight, mirror_edges, mirror_scan
 from mine_nav_env import EDGE_BRANCH_LAYOUT as L
 from mine_nav_env import STATE_LAYOUT as S
 from mine_nav_env import Command, MineNavEnv
@@ -273,3 +273,71 @@ def test_the_scan_is_mirror_symmetric_and_its_latch_reads_the_command_at_its_end
     assert shown[-S.size + S.command.start] == 1.0
     with pytest.raises(ValueError, match="scan with scan_state=True"):
         CommandMirror(MineNavEnv(scenario=scenario, observation="scan"))
+
+
+def test_the_open_side_mirror_shows_the_roomier_half_of_the_scan_on_the_unmirrored_side() -> None:
+    roomy_right, roomy_left = [0.9, 0.9, 0.9, 0.5, 0.2, 0.2, 0.2], [0.2, 0.2, 0.2, 0.5, 0.9, 0.9, 0.9]
+    latch = MirrorLatch("right", "scan", "open_side")
+    shown = latch.show(_scan_obs(roomy_right, speed=0.0, articulation=0.1, command=1))
+    assert latch.up and shown[:7].tolist() == pytest.approx(roomy_left)
+    assert latch.act(np.float32([0.5, 0.2])).tolist() == [-0.5, pytest.approx(0.2)]
+    latch.show(_scan_obs(roomy_left, speed=0.0, articulation=0.1, command=1))
+    assert not latch.up
+    latch.show(_scan_obs(roomy_left, speed=0.0, articulation=0.0, command=2))
+    assert latch.up  # a turn command sets the mirror whatever the scan
+    left_handed = MirrorLatch("left", "scan", "open_side")
+    left_handed.show(_scan_obs(roomy_left, speed=0.0, articulation=0.0, command=1))
+    assert left_handed.up
+    plain = MirrorLatch("right", "scan")
+    plain.show(_scan_obs(roomy_right, speed=0.0, articulation=0.0, command=1))
+    assert plain.straight is MirrorStraight.LATCH and not plain.up
+    with pytest.raises(ValueError, match="needs the 'scan' observation"):
+        MirrorLatch("right", "edges", "open_side")
+    with pytest.raises(ValueError, match=r"mirror_straight.*valid options: \['latch', 'open_side'\]"):
+        MirrorLatch("right", "scan", "roomy")
+    driver = LoadedPolicy(
+        _ScanLeftIsOne(), None, {"observation": "scan", "ppo": {"mirror_turn": "right", "mirror_straight": "open_side"}}
+    ).driver()
+    driver.reset()
+    driver.act(_scan_obs(roomy_right, speed=0.0, articulation=0.0, command=1))
+    assert driver.mirror.up
+
+
+def test_at_the_end_of_every_turn_the_open_side_mirror_stays_as_the_turn_left_it() -> None:
+    """The command turns straight on mid-turn; the open-side mirror must not flip the world there.
+    The oracle's drives through ten intersections with a turn, the scan's two mirrors side by side."""
+    env = gym.make("MineNav-v2", observation="scan", scan_state=True, scenario="intersection")
+    oracle = OracleFollower.for_env(env)
+    n_turns = 0
+    for seed in range(7000, 7020):
+        obs, info = env.reset(seed=seed)
+        oracle.reset()
+        latch, open_side = MirrorLatch("right", "scan"), MirrorLatch("right", "scan", "open_side")
+        since_turn = None
+        while True:
+            command = int(np.argmax(obs[-S.size :][S.command]))
+            latch.show(obs)
+            open_side.show(obs)
+            if command != 1:
+                since_turn = 0
+            elif since_turn is not None and since_turn < 50:  # 5 s on from the junction's centre
+                assert open_side.up == latch.up, (seed, since_turn)
+                since_turn += 1
+                n_turns += since_turn == 50
+            obs, _, terminated, truncated, info = env.step(oracle.act_info(obs, info))
+            if terminated or truncated:
+                break
+        assert info["success"]
+    assert n_turns >= 10
+
+
+def test_mirror_straight_is_checked_where_it_is_set() -> None:
+    assert PPOConfig(mirror_turn="right", mirror_straight="open_side").mirror_straight is MirrorStraight.OPEN_SIDE
+    with pytest.raises(ValueError, match="mirror_straight needs a mirror_turn"):
+        PPOConfig(mirror_straight="open_side")
+    with pytest.raises(ValueError, match="mirror_start_up is for mirror_straight='latch'"):
+        PPOConfig(mirror_turn="right", mirror_straight="open_side", mirror_start_up=0.5)
+    wrapped = TrainingWrappers(mirror_turn="right", mirror_straight="open_side").wrap(
+        gym.make("MineNav-v2", observation="scan", scan_state=True)
+    )
+    assert wrapped.latch.straight is MirrorStraight.OPEN_SIDE

@@ -1,6 +1,7 @@
 """Intersection success of a PPO checkpoint by the junction's command and branch count (and the
 side of a single branch).
 
+    python docs/scratch/by_command.py RUN/final [EPISODES]      # a saved policy, driven as it was trained
     python docs/scratch/by_command.py CHECKPOINT.zip VECNORMALIZE.pkl [EPISODES] [ENV_KWARGS_JSON] [--mirror left|right]
 
 Episodes are seeds 7000, 7001, ... of the intersection family; ``--mirror right`` drives the
@@ -13,13 +14,32 @@ import collections
 import json
 import pickle
 import sys
+from pathlib import Path
 
 import numpy as np
 import torch
 from stable_baselines3 import PPO
 
+from agents.ppo import load_policy
 from agents.symmetry import MirrorLatch
 from mine_nav_env import MineNavEnv
+
+
+class _Driver:
+    """A bare checkpoint and its normalisation statistics, behind an optional mirror."""
+
+    def __init__(self, model: PPO, stats: object, latch: MirrorLatch | None) -> None:
+        self.model, self.stats, self.latch = model, stats, latch
+
+    def reset(self) -> None:
+        if self.latch is not None:
+            self.latch.reset()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        o = obs if self.latch is None else self.latch.show(obs)
+        o = np.clip((o - self.stats.obs_rms.mean) / np.sqrt(self.stats.obs_rms.var + 1e-8), -10, 10)
+        action, _ = self.model.predict(o, deterministic=True)
+        return action if self.latch is None else self.latch.act(action)
 
 
 def main() -> None:
@@ -30,23 +50,27 @@ def main() -> None:
         mirror = args[at + 1]
         del args[at : at + 2]
     torch.set_num_threads(1)
-    model = PPO.load(args[0], device="cpu")
-    stats = pickle.load(open(args[1], "rb"))
-    episodes = int(args[2]) if len(args) > 2 else 40
-    env_kwargs = json.loads(args[3]) if len(args) > 3 else {}
-    env = MineNavEnv(scenario="intersection", **env_kwargs)
-    latch = None if mirror is None else MirrorLatch(mirror, env_kwargs.get("observation", "edges"))
+    if Path(args[0]).is_dir():
+        policy = load_policy(args[0])
+        driver = policy.driver()
+        episodes = int(args[1]) if len(args) > 1 else 40
+        env = MineNavEnv(scenario="intersection", observation=policy.observation, **policy.env_options)
+    else:
+        model = PPO.load(args[0], device="cpu")
+        stats = pickle.load(open(args[1], "rb"))
+        episodes = int(args[2]) if len(args) > 2 else 40
+        env_kwargs = json.loads(args[3]) if len(args) > 3 else {}
+        env = MineNavEnv(scenario="intersection", **env_kwargs)
+        driver = _Driver(
+            model, stats, None if mirror is None else MirrorLatch(mirror, env_kwargs.get("observation", "edges"))
+        )
     results = collections.defaultdict(collections.Counter)
     for ep in range(episodes):
         obs, info = env.reset(seed=7000 + ep)
         junction = env.scenario.junctions[0]
-        if latch is not None:
-            latch.reset()
+        driver.reset()
         while True:
-            o = obs if latch is None else latch.show(obs)
-            o = np.clip((o - stats.obs_rms.mean) / np.sqrt(stats.obs_rms.var + 1e-8), -10, 10)
-            action, _ = model.predict(o, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action if latch is None else latch.act(action))
+            obs, _, terminated, truncated, info = env.step(driver.act(obs))
             if terminated or truncated:
                 break
         outcome = "success" if info["success"] else "collision" if info["collision"] else \
