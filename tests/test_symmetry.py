@@ -305,7 +305,7 @@ def test_the_open_side_mirror_shows_the_roomier_half_of_the_scan_on_the_unmirror
 
 def test_at_the_end_of_every_turn_the_open_side_mirror_stays_as_the_turn_left_it() -> None:
     """The command turns straight on mid-turn; the open-side mirror must not flip the world there.
-    The oracle's drives through ten intersections with a turn, the scan's two mirrors side by side."""
+    The oracle drives twenty intersections (ten or more with a turn), the scan's two mirrors side by side."""
     env = gym.make("MineNav-v2", observation="scan", scan_state=True, scenario="intersection")
     oracle = OracleFollower.for_env(env)
     n_turns = 0
