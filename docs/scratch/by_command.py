@@ -16,30 +16,11 @@ import pickle
 import sys
 from pathlib import Path
 
-import numpy as np
 import torch
 from stable_baselines3 import PPO
 
-from agents.ppo import load_policy
-from agents.symmetry import MirrorLatch
+from agents.ppo import LoadedPolicy, load_policy
 from mine_nav_env import MineNavEnv
-
-
-class _Driver:
-    """A bare checkpoint and its normalisation statistics, behind an optional mirror."""
-
-    def __init__(self, model: PPO, stats: object, latch: MirrorLatch | None) -> None:
-        self.model, self.stats, self.latch = model, stats, latch
-
-    def reset(self) -> None:
-        if self.latch is not None:
-            self.latch.reset()
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        o = obs if self.latch is None else self.latch.show(obs)
-        o = np.clip((o - self.stats.obs_rms.mean) / np.sqrt(self.stats.obs_rms.var + 1e-8), -10, 10)
-        action, _ = self.model.predict(o, deterministic=True)
-        return action if self.latch is None else self.latch.act(action)
 
 
 def main() -> None:
@@ -61,9 +42,8 @@ def main() -> None:
         episodes = int(args[2]) if len(args) > 2 else 40
         env_kwargs = json.loads(args[3]) if len(args) > 3 else {}
         env = MineNavEnv(scenario="intersection", **env_kwargs)
-        driver = _Driver(
-            model, stats, None if mirror is None else MirrorLatch(mirror, env_kwargs.get("observation", "edges"))
-        )
+        meta = {"observation": env_kwargs.get("observation", "edges"), "ppo": {"mirror_turn": mirror or "none"}}
+        driver = LoadedPolicy(model, stats, meta).driver()
     results = collections.defaultdict(collections.Counter)
     for ep in range(episodes):
         obs, info = env.reset(seed=7000 + ep)
