@@ -113,17 +113,26 @@ def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, pol
     return train(**train_kwargs(args, observation, seed, out, policy or args.policy))
 
 
-def _report(out: Path, controllers: list[str], args: argparse.Namespace, extra: str = "") -> str:
-    from agents.evaluate import evaluate, markdown_table
+def _evaluate(out: Path, controllers: list[str], args: argparse.Namespace, plots: bool = True) -> dict:
+    """The controllers on the evaluation families, ``args.eval_episodes`` each from seed 1000;
+    one trajectory plot per family under ``out/plots`` if ``plots``."""
+    from agents.evaluate import evaluate
 
-    results = evaluate(
+    return evaluate(
         controllers,
         args.eval_scenarios.split(","),
         args.eval_episodes,
         1_000,
-        out / "plots",
+        out / "plots" if plots else None,
         progress=not args.no_progress,
     )
+
+
+def _report(out: Path, results: dict, args: argparse.Namespace, extra: str = "") -> str:
+    """Write ``report.md`` (the command, the results table, ``extra``, the plots) and
+    ``results.json``; returns the table."""
+    from agents.evaluate import markdown_table
+
     table = markdown_table(results)
     (out / "results.json").write_text(json.dumps(results, indent=1))
     plots = "\n".join(f"![{p.stem}](plots/{p.name})" for p in sorted((out / "plots").glob("*.png")))
@@ -145,7 +154,8 @@ def main_job(args: argparse.Namespace) -> None:
     controllers = ["pid", "oracle", f"ppo:{policy}"]
     if args.policy == "scratch" and (out / "best" / "model.zip").is_file():
         controllers.append(f"ppo:{out / 'best'}")  # the policy of the best evaluation in training
-    table = _report(out, controllers, args, f"Training: {args.timesteps} steps, {minutes:.1f} min.\n")
+    results = _evaluate(out, controllers, args)
+    table = _report(out, results, args, f"Training: {args.timesteps} steps, {minutes:.1f} min.\n")
     print(table)
     print(f"\nreport: {out / 'report.md'}")
 
@@ -158,6 +168,10 @@ def _curves(dirs: list[Path]) -> tuple[list[int], dict[str, Any]]:
     n = min(len(c) for c in curves)
     steps = [int(p["steps"]) for p in curves[0][:n]]
     return steps, {k: np.array([[p[k] for p in c[:n]] for c in curves]) for k in ("success_rate", "mean_return")}
+
+
+def _ci(e: Any) -> str:
+    return f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"
 
 
 def curve_table(runs: dict[str, list[Path]]) -> str:
@@ -175,12 +189,11 @@ def curve_table(runs: dict[str, list[Path]]) -> str:
         f"| steps | {name_a}: IQM success [95 % CI] | {name_b} | {name_a} - {name_b} | significant |",
         "|---|---|---|---|---|",
     ]
-    fmt = lambda e: f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"  # noqa: E731
     for j in range(n):
         x, y = a["success_rate"][:, j], b["success_rate"][:, j]
         d = iqm_difference(x, y, seed=j)
         rows.append(
-            f"| {steps[j]:,} | {fmt(iqm_estimate(x, j))} | {fmt(iqm_estimate(y, j))} | {fmt(d)} | "
+            f"| {steps[j]:,} | {_ci(iqm_estimate(x, j))} | {_ci(iqm_estimate(y, j))} | {_ci(d)} | "
             f"{'yes' if d.significant else 'no'} |"
         )
     return "\n".join(rows)
@@ -242,12 +255,54 @@ def compare(args: argparse.Namespace) -> None:
     plot_curves(dirs, out / "learning_curves.png", args.compare_policy)
     curves = curve_table(dirs)
     (out / "curves.md").write_text(curves + "\n")
-    controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in ("edges", "scan")]
-    extra = f"![learning curves](learning_curves.png)\n\nSuccess on the evaluation episodes, over seeds:\n\n{curves}\n"
-    table = _report(out, controllers, args, extra)
-    print(curves)
-    print(table)
+    controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in finals]
+    results = _evaluate(out, controllers, args)  # the baselines and seed 0's policies, with plots
+    rates = {o: [_success_by_family(results, f"ppo-{o}")] for o in finals}
+    for o, paths in finals.items():
+        for path in paths[1:]:
+            rates[o].append(_success_by_family(_evaluate(out, [f"ppo:{path}"], args, plots=False), f"ppo-{o}"))
+    baselines = {c: _success_by_family(results, c) for c in ("pid", "oracle")}
+    seeds = final_table(baselines, {o: {f: [r[f] for r in rs] for f in rs[0]} for o, rs in rates.items()})
+    (out / "final.md").write_text(seeds + "\n")
+    extra = (
+        f"![learning curves](learning_curves.png)\n\nSuccess on the evaluation episodes, over seeds:\n\n{curves}\n\n"
+        f"Final policies, every seed ({args.eval_episodes} episodes per family and seed):\n\n{seeds}\n\n"
+        f"Seed 0's final policies in detail:\n"
+    )
+    table = _report(out, results, args, extra)
+    print(curves, seeds, table, sep="\n\n")
     print(f"\nreport: {out / 'report.md'}")
+
+
+def _success_by_family(results: dict, controller: str) -> dict[str, float]:
+    return {family: r[controller]["success_rate"] for family, r in results.items()}
+
+
+def final_table(baselines: dict[str, dict[str, float]], groups: dict[str, dict[str, list[float]]]) -> str:
+    """Markdown, a column per family: each baseline's success rate (``baselines``: controller ->
+    family -> rate), each group's IQM over its seeds with the 95 % bootstrap interval (``groups``:
+    name -> family -> a rate per seed), and the first group minus the second with its interval,
+    marked where it excludes 0."""
+    from .statistics import iqm_difference, iqm_estimate
+
+    if len(groups) != 2:
+        raise ValueError(f"final_table compares two groups of policies, got {len(groups)}: {list(groups)}")
+    (name_a, a), (name_b, b) = groups.items()
+    if set(a) != set(b) or any(set(v) != set(a) for v in baselines.values()):
+        raise ValueError("final_table needs the same families for every row")
+    families = list(a)
+    rows = ["| | " + " | ".join(families) + " |", "|---" * (len(families) + 1) + "|"]
+    for name, rates in baselines.items():
+        rows.append(f"| {name} | " + " | ".join(f"{rates[f]:.2f}" for f in families) + " |")
+    for name, rates in groups.items():
+        cells = [_ci(iqm_estimate(rates[f], j)) for j, f in enumerate(families)]
+        rows.append(f"| {name}: IQM (n = {len(rates[families[0]])}) | " + " | ".join(cells) + " |")
+    cells = []
+    for j, f in enumerate(families):
+        d = iqm_difference(a[f], b[f], seed=j)
+        cells.append(_ci(d) + (" (significant)" if d.significant else ""))
+    rows.append(f"| {name_a} - {name_b} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
 
 
 def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Namespace:

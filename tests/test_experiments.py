@@ -175,4 +175,5 @@ def test_an_interrupted_comparison_resumes_with_resume_sweep(tmp_path: Path) -> 
     for run in ("edges-s0", "scan-s0"):
         curve = json.loads((tmp_path / "compare" / run / "eval_curve.json").read_text())
         assert [p["steps"] for p in curve] == [0, 256, 512, 768]
-    assert (tmp_path / "compare" / "report.md").is_file()
+    report = (tmp_path / "compare" / "report.md").read_text()
+    assert "| edges: IQM (n = 1) |" in report and "| edges - scan |" in report  # the final policies' table

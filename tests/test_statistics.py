@@ -1,4 +1,4 @@
-"""Statistics over seeds (IQM, bootstrap intervals) and the comparison's curve table and plot."""
+"""Statistics over seeds (IQM, bootstrap intervals) and the comparison's curve table, plot and final table."""
 
 import json
 import math
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mine_nav_tools.statistics import iqm, iqm_difference, iqm_estimate
-from mine_nav_tools.training import curve_table, plot_curves
+from mine_nav_tools.training import curve_table, final_table, plot_curves
 
 
 def test_the_iqm_is_the_mean_of_the_middle_half() -> None:
@@ -61,3 +61,22 @@ def test_the_curve_table_and_plot_compare_the_observations_point_by_point(tmp_pa
         curve_table({"edges": runs["edges"]})
     plot_curves(runs, tmp_path / "curves.png", "scratch")
     assert (tmp_path / "curves.png").stat().st_size > 10_000
+
+
+def test_the_final_table_gives_the_baselines_each_groups_iqm_and_the_difference() -> None:
+    baselines = {"pid": {"turn": 0.98, "stope": 1.0}, "oracle": {"turn": 1.0, "stope": 1.0}}
+    groups = {
+        "edges": {"turn": [0.9, 0.8, 1.0, 0.9], "stope": [0.5, 0.5, 0.5, 0.5]},
+        "scan": {"turn": [0.1, 0.2, 0.0, 0.1], "stope": [0.4, 0.6, 0.5, 0.5]},
+    }
+    rows = final_table(baselines, groups).splitlines()
+    assert rows[0] == "| | turn | stope |" and rows[2] == "| pid | 0.98 | 1.00 |"
+    assert rows[4].startswith("| edges: IQM (n = 4) | 0.90 [") and "| 0.50 [0.50, 0.50] |" in rows[4]
+    assert rows[5].startswith("| scan: IQM (n = 4) | 0.10 [")
+    turn, stope = rows[6].removeprefix("| edges - scan | ").removesuffix(" |").split(" | ")
+    assert turn.startswith("0.80 [") and turn.endswith("(significant)")
+    assert stope.startswith("0.00 [") and "significant" not in stope
+    with pytest.raises(ValueError, match="two groups of policies, got 1"):
+        final_table(baselines, {"edges": groups["edges"]})
+    with pytest.raises(ValueError, match="same families"):
+        final_table({"pid": {"turn": 1.0}}, groups)
