@@ -70,6 +70,8 @@ class TrainingWrappers:
     """The probability that the mirror starts an episode up, 0-1."""
     mirror_straight: MirrorStraight = MirrorStraight.LATCH
     """What the mirror does while the command is straight on (``agents.symmetry.MirrorStraight``)."""
+    mirror_margin: float = 0.0
+    """How much roomier the other half of the scan must be before the open-side mirror changes hand (``MirrorLatch``)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mirror_turn", enum_value(MirrorTurn, self.mirror_turn, "mirror_turn"))
@@ -86,7 +88,7 @@ class TrainingWrappers:
         if self.residual is not None:
             env = PIDResidual(env, self.residual)
         if self.mirror_turn is not MirrorTurn.NONE:
-            env = CommandMirror(env, self.mirror_turn, self.mirror_start_up, self.mirror_straight)
+            env = CommandMirror(env, self.mirror_turn, self.mirror_start_up, self.mirror_straight, self.mirror_margin)
         return env
 
 

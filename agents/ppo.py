@@ -114,6 +114,10 @@ class PPOConfig:
     """With ``mirror_turn``, what the mirror does while the command is straight on: 'latch' (stays
     as the last turn left it) or 'open_side' (shows the scan's roomier half on the unmirrored
     turn's side; ``scan`` only), in training and when the policy drives."""
+    mirror_margin: float = 0.0
+    """With mirror_straight 'open_side': the open side changes hand only when the other half of the
+    scan is roomier by more than this share of the halves' summed ranges, 0-1 (``MirrorLatch``);
+    0: at every crossing of a straight drift's centre line."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "encoder", enum_value(Encoder, self.encoder, "PPOConfig.encoder"))
@@ -138,6 +142,9 @@ class PPOConfig:
                 raise ValueError(
                     "PPOConfig.mirror_start_up is for mirror_straight='latch': 'open_side' sets the mirror itself"
                 )
+        in_range(self, "mirror_margin", 0.0, 1.0)
+        if self.mirror_margin and self.mirror_straight is not MirrorStraight.OPEN_SIDE:
+            raise ValueError("PPOConfig.mirror_margin is for mirror_straight='open_side'")
         in_range(self, "gae_lambda", 0.0, 1.0)
         if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
             raise ValueError(f"PPOConfig.net_arch must be positive integers, got {self.net_arch!r}")
@@ -263,6 +270,11 @@ class LoadedPolicy:
         """What its mirror does while the command is straight on (``PPOConfig.mirror_straight``)."""
         return MirrorStraight((self.meta.get("ppo") or {}).get("mirror_straight", "latch"))
 
+    @property
+    def mirror_margin(self) -> float:
+        """How much roomier the other side must be before its open-side mirror changes hand (``PPOConfig.mirror_margin``)."""
+        return float((self.meta.get("ppo") or {}).get("mirror_margin", 0.0))
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The network's deterministic output for its own observation (for a residual policy,
         the edges observation followed by the PID's action and memory; for a mirrored one, the
@@ -282,7 +294,9 @@ class PolicyDriver:
         self.policy = policy
         mirror = policy.mirror_turn
         self.mirror = (
-            None if mirror is MirrorTurn.NONE else MirrorLatch(mirror, policy.observation, policy.mirror_straight)
+            None
+            if mirror is MirrorTurn.NONE
+            else MirrorLatch(mirror, policy.observation, policy.mirror_straight, policy.mirror_margin)
         )
         residual = policy.residual
         self.agent: ResidualAgent | None = None
@@ -514,7 +528,12 @@ def train(
     tensorboard_log = str(out_dir / "tb")
     kind = vec_env_kind(vec_env, pretrain is not None or residual is not None, n_envs)
     train_kwargs = cfg.training_env_kwargs()
-    wrappers = TrainingWrappers(residual=residual, mirror_turn=cfg.mirror_turn, mirror_straight=cfg.mirror_straight)
+    wrappers = TrainingWrappers(
+        residual=residual,
+        mirror_turn=cfg.mirror_turn,
+        mirror_straight=cfg.mirror_straight,
+        mirror_margin=cfg.mirror_margin,
+    )
     training_wrappers = replace(wrappers, mirror_start_up=cfg.mirror_start_up)
     venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, training_wrappers, **train_kwargs)
     # one env, wrapped as the training envs are (but starting as a driver does), for VecNormalize's statistics to sync

@@ -59,7 +59,8 @@ class MirrorStraight(StrEnum):
     """It shows the half of the scan with more room (the larger sum of ranges, beams left of the
     heading against beams right of it) on the side of the turn it does not mirror: a function of
     the observation alone. At the end of a turn, once the command is straight on, the roomier side
-    is the branch's, so the mirror stays as the turn left it. ``scan`` observations only."""
+    is the branch's, so the mirror stays as the turn left it. ``scan`` observations only. With a
+    ``margin`` it changes hand only when the other half is roomier by more than the margin."""
 
 
 def mirror_edges(obs: np.ndarray) -> np.ndarray:
@@ -96,16 +97,29 @@ class MirrorLatch:
     straight on once the junction's centre is passed, mid-turn: a mirror that followed it would
     flip the world under the policy halfway round the corner. ``observation``: ``edges`` (v2's,
     with the branch) or ``scan`` (with ``scan_state``). ``straight``: while the command is
-    straight on, hold (``latch``) or show the roomier side as the unmirrored turn's (``open_side``)."""
+    straight on, hold (``latch``) or show the roomier side as the unmirrored turn's (``open_side``).
+    ``margin`` (``open_side`` only, 0-1): the mirror changes hand only when the other half is the
+    roomier by more than this share of the two halves' summed ranges, |R - L| / (R + L); the first
+    choice of an episode takes the roomier half. With 0 it changes hand whenever the roomier half
+    does, so on a straight drift at every crossing of the centre line, and a policy behind it
+    sees only one side of the centre line and may learn to steer bang-bang across it."""
 
     def __init__(
         self,
         mirrored: MirrorTurn | str,
         observation: ObservationMode | str = ObservationMode.EDGES,
         straight: MirrorStraight | str = MirrorStraight.LATCH,
+        margin: float = 0.0,
     ) -> None:
         mirrored = enum_value(MirrorTurn, mirrored, "mirror_turn")
         self.straight = enum_value(MirrorStraight, straight, "mirror_straight")
+        if not 0.0 <= margin <= 1.0:
+            raise ValueError(
+                f"the open-side mirror's margin is a share of the scan's summed ranges, 0-1, got {margin!r}"
+            )
+        if margin and self.straight is not MirrorStraight.OPEN_SIDE:
+            raise ValueError("a mirror margin is for mirror_straight='open_side'")
+        self.margin = margin
         if mirrored is MirrorTurn.NONE:
             raise ValueError("MirrorLatch needs a turn to mirror: 'left' or 'right'")
         observation = enum_value(ObservationMode, observation, "observation")
@@ -122,9 +136,11 @@ class MirrorLatch:
         self._raise, self._lower = (left, right) if mirrored is MirrorTurn.LEFT else (right, left)
         self._mirrored = mirrored
         self.up = False
+        self._chosen = False  # has the open side chosen in this episode yet?
 
     def reset(self) -> None:
         self.up = False
+        self._chosen = False
 
     def show(self, obs: np.ndarray) -> np.ndarray:
         """The observation the policy sees (the latch moves on with ``obs``'s command)."""
@@ -136,7 +152,13 @@ class MirrorLatch:
             n = obs.shape[-1] - S.size
             half = n // 2  # the beams are in ascending bearing, right to left; an odd scan's middle one is dead ahead
             left, right = float(obs[n - half : n].sum()), float(obs[:half].sum())
-            self.up = right > left if self._mirrored is MirrorTurn.RIGHT else left > right
+            total = left + right
+            roomier_right = (right - left) / total if total > 0.0 else 0.0  # in [-1, 1]
+            if self._mirrored is MirrorTurn.LEFT:
+                roomier_right = -roomier_right  # > 0: the mirror should be up
+            if not self._chosen or abs(roomier_right) > self.margin:
+                self.up = roomier_right > 0.0
+        self._chosen = True
         return self._image(obs) if self.up else obs
 
     def act(self, action: np.ndarray) -> np.ndarray:
@@ -155,7 +177,7 @@ class CommandMirror(gym.Wrapper):
     ``start_up``: the probability that an episode starts with the mirror up (drawn from the env's
     generator after its reset), so that what comes before the first turn command, such as a
     straight-on pass of a junction, is seen in both orientations; 0: down, as a driver starts.
-    ``straight``: ``MirrorLatch``'s."""
+    ``straight`` and ``margin``: ``MirrorLatch``'s."""
 
     def __init__(
         self,
@@ -163,6 +185,7 @@ class CommandMirror(gym.Wrapper):
         mirrored: MirrorTurn | str = MirrorTurn.RIGHT,
         start_up: float = 0.0,
         straight: MirrorStraight | str = MirrorStraight.LATCH,
+        margin: float = 0.0,
     ) -> None:
         super().__init__(env)
         if not 0.0 <= start_up <= 1.0:
@@ -178,7 +201,7 @@ class CommandMirror(gym.Wrapper):
                 f"CommandMirror needs the {L.size}-value edges observation (v2, branch=True) or the scan "
                 "with scan_state=True"
             )
-        self.latch = MirrorLatch(mirrored, observation, straight)
+        self.latch = MirrorLatch(mirrored, observation, straight, margin)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)

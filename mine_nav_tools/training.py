@@ -69,7 +69,7 @@ def _ppo_config(ppo: Any, observation: str, policy: str) -> Any:
     ``SCRATCH_SCAN_ENV`` (and its mirror, like ``edges``, which keeps the latch while the command
     is straight on); other ``scan`` runs have no route command to mirror by."""
     if observation == "edges":
-        return dataclasses.replace(ppo, mirror_straight="latch") if policy == "scratch" else ppo
+        return dataclasses.replace(ppo, mirror_straight="latch", mirror_margin=0.0) if policy == "scratch" else ppo
     if policy == "scratch":
         return dataclasses.replace(ppo, env_kwargs={**SCRATCH_SCAN_ENV, **ppo.env_kwargs})
     return dataclasses.replace(ppo, mirror_turn="none")

@@ -303,6 +303,42 @@ def test_the_open_side_mirror_shows_the_roomier_half_of_the_scan_on_the_unmirror
     assert driver.mirror.up
 
 
+def test_with_a_margin_the_open_side_changes_hand_only_when_the_other_half_is_clearly_roomier() -> None:
+    # (R - L) / (R + L) of these seven-beam scans (beams right to left, the middle one ahead): +0.1, -0.1, -0.3
+    slightly_right, slightly_left = [0.55, 0.55, 0.55, 0.5, 0.45, 0.45, 0.45], [0.45, 0.45, 0.45, 0.5, 0.55, 0.55, 0.55]
+    clearly_left = [0.35, 0.35, 0.35, 0.5, 0.65, 0.65, 0.65]
+    latch = MirrorLatch("right", "scan", "open_side", margin=0.2)
+    straight = lambda ranges: _scan_obs(ranges, speed=0.0, articulation=0.0, command=1)  # noqa: E731
+    latch.show(straight(slightly_right))
+    assert latch.up, "the episode's first choice takes the roomier half"
+    latch.show(straight(slightly_left))
+    assert latch.up, "0.1 roomier on the left is within the margin"
+    latch.show(straight(clearly_left))
+    assert not latch.up
+    latch.show(straight(slightly_right))
+    assert not latch.up
+    latch.reset()
+    latch.show(_scan_obs(slightly_left, speed=0.0, articulation=0.0, command=2))
+    latch.show(straight(slightly_left))
+    assert latch.up, "after a right turn the mirror holds until the left is clearly roomier"
+    plain = MirrorLatch("right", "scan", "open_side")
+    plain.show(straight(slightly_right))
+    plain.show(straight(slightly_left))
+    assert not plain.up
+    with pytest.raises(ValueError, match="margin is a share of the scan's summed ranges, 0-1"):
+        MirrorLatch("right", "scan", "open_side", margin=1.5)
+    with pytest.raises(ValueError, match="a mirror margin is for mirror_straight='open_side'"):
+        MirrorLatch("right", "scan", margin=0.1)
+    with pytest.raises(ValueError, match="mirror_margin is for mirror_straight='open_side'"):
+        PPOConfig(mirror_turn="right", mirror_margin=0.1)
+    driver = LoadedPolicy(
+        _ScanLeftIsOne(),
+        None,
+        {"observation": "scan", "ppo": {"mirror_turn": "right", "mirror_straight": "open_side", "mirror_margin": 0.2}},
+    ).driver()
+    assert driver.mirror.margin == 0.2
+
+
 def test_at_the_end_of_every_turn_the_open_side_mirror_stays_as_the_turn_left_it() -> None:
     """The command turns straight on mid-turn; the open-side mirror must not flip the world there.
     The oracle drives twenty intersections (ten or more with a turn), the scan's two mirrors side by side."""
@@ -313,15 +349,17 @@ def test_at_the_end_of_every_turn_the_open_side_mirror_stays_as_the_turn_left_it
         obs, info = env.reset(seed=seed)
         oracle.reset()
         latch, open_side = MirrorLatch("right", "scan"), MirrorLatch("right", "scan", "open_side")
+        with_margin = MirrorLatch("right", "scan", "open_side", margin=0.05)
         since_turn = None
         while True:
             command = int(np.argmax(obs[-S.size :][S.command]))
             latch.show(obs)
             open_side.show(obs)
+            with_margin.show(obs)
             if command != 1:
                 since_turn = 0
             elif since_turn is not None and since_turn < 50:  # 5 s on from the junction's centre
-                assert open_side.up == latch.up, (seed, since_turn)
+                assert open_side.up == latch.up == with_margin.up, (seed, since_turn)
                 since_turn += 1
                 n_turns += since_turn == 50
             obs, _, terminated, truncated, info = env.step(oracle.act_info(obs, info))
