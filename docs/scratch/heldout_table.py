@@ -3,6 +3,7 @@
     python docs/scratch/heldout_table.py lin scanm stall both     # a best and a final row per group
     python docs/scratch/heldout_table.py lin --against scanm      # lin's finals - scanm's finals (and - its best)
     python docs/scratch/heldout_table.py lin msu --plot OUT.png    # and each seed's final policy, a dot per seed
+    python docs/scratch/heldout_table.py lin cos --metric articulation_effort   # another column of the JSONs
 
 A group is the ``docs/scratch/heldout_GROUP-sN.json`` files (``python -m agents.evaluate
 --controller ppo:RUN/best --controller ppo:RUN/final ... --json``), one per seed, in seed order.
@@ -21,13 +22,14 @@ FAMILIES = ("straight", "turn", "intersection", "multi_intersection")
 TARGETS = (0.98, 0.98, 0.90, 0.90)
 
 
-def success(group: str, family: str, best: bool) -> np.ndarray:
-    """Each seed's success rate on ``family``, of its ``best/`` or its final policy."""
+def success(group: str, family: str, best: bool, metric: str = "success_rate") -> np.ndarray:
+    """Each seed's success rate (or another ``metric`` of the JSONs) on ``family``, of its ``best/``
+    or its final policy."""
     rates = []
     for path in sorted(HERE.glob(f"heldout_{group}-s*.json"), key=lambda p: int(p.stem.rsplit("-s", 1)[1])):
         results = json.loads(path.read_text())["results"][family]
         (key,) = [k for k in results if k.endswith("-best") == best]
-        rates.append(results[key]["success_rate"])
+        rates.append(results[key][metric])
     if not rates:
         raise SystemExit(f"no docs/scratch/heldout_{group}-s*.json")
     return np.array(rates)
@@ -38,7 +40,16 @@ def main() -> None:
     ap.add_argument("groups", nargs="+")
     ap.add_argument("--against", help="print each group's finals minus this group's finals and best")
     ap.add_argument("--plot", help="draw each seed's final policy, per family and group, with the IQM and the targets")
+    ap.add_argument(
+        "--metric", default="success_rate", help="the rows' metric (e.g. articulation_effort: mean |steering action|)"
+    )
     args = ap.parse_args()
+    if args.metric != "success_rate":
+        for group in args.groups:
+            for best in (True, False):
+                cells = [" / ".join(f"{v:.2f}" for v in success(group, f, best, args.metric)) for f in FAMILIES]
+                print(f"| {group}, {'best' if best else 'final'}, {args.metric} | " + " | ".join(cells) + " |")
+        return
     if args.plot:
         plot(args.groups, args.plot)
     for group in args.groups:
