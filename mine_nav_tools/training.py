@@ -113,6 +113,43 @@ def _train(args: argparse.Namespace, observation: str, seed: int, out: Path, pol
     return train(**train_kwargs(args, observation, seed, out, policy or args.policy))
 
 
+def finished_run(kwargs: dict[str, Any]) -> Path | None:
+    """``out_dir/final`` when it holds a policy ``agents.ppo.train(**kwargs)`` would train (the same
+    env ID, observation, roadways, seed, envs and configs) and its curve, trained to at least
+    ``total_timesteps``; None when there is no finished policy there. Raises ``ExperimentError``
+    naming the settings that differ when there is one of other settings."""
+    from dataclasses import asdict
+
+    from mine_nav_env import ENV_ID
+
+    from .experiments import ExperimentError
+
+    run = Path(kwargs["out_dir"])
+    meta_file = run / "final" / "meta.json"
+    if not (meta_file.is_file() and (run / "eval_curve.json").is_file()):
+        return None
+    meta = json.loads(meta_file.read_text())
+    wanted = {
+        "env_id": ENV_ID,
+        "observation": kwargs["observation"],
+        "scenario": kwargs["scenario"],
+        "seed": kwargs["seed"],
+        "n_envs": kwargs["n_envs"],
+        "ppo": asdict(kwargs["config"]),
+        "pretrain": asdict(kwargs["pretrain"]) if kwargs["pretrain"] is not None else None,
+        "residual": asdict(kwargs["residual"]) if kwargs["residual"] is not None else None,
+    }
+    wanted = json.loads(json.dumps(wanted, default=str))  # as meta.json writes them
+    differ = sorted(k for k, v in wanted.items() if meta.get(k) != v)
+    if meta.get("steps", 0) < kwargs["total_timesteps"]:
+        differ.append(f"steps ({meta.get('steps', 0)} < {kwargs['total_timesteps']})")
+    if differ:
+        raise ExperimentError(
+            f"{run} holds a run of other settings ({', '.join(differ)}): remove it or choose another --out/--name"
+        )
+    return run / "final"
+
+
 def _evaluate(out: Path, controllers: list[str], args: argparse.Namespace, plots: bool = True) -> dict:
     """The controllers on the evaluation families, ``args.eval_episodes`` each from seed 1000;
     one trajectory plot per family under ``out/plots`` if ``plots``."""
@@ -247,10 +284,16 @@ def compare(args: argparse.Namespace) -> None:
 
         finals = compare_on_ray(args, out, seeds)
     else:
-        for observation in ("edges", "scan"):
-            for seed in seeds:
-                run = out / f"{observation}-s{seed}"
-                finals[observation].append(_train(args, observation, seed, run, args.compare_policy))
+        from agents.ppo import train
+
+        for seed in seeds:  # seed by seed, so that a stopped comparison leaves pairs of runs
+            for observation in ("edges", "scan"):
+                kwargs = train_kwargs(args, observation, seed, out / f"{observation}-s{seed}", args.compare_policy)
+                if (final := finished_run(kwargs)) is not None:
+                    print(f"{observation}-s{seed}: reusing the finished run in {final.parent}")
+                else:
+                    final = train(**kwargs)
+                finals[observation].append(final)
     dirs = {o: [p.parent for p in paths] for o, paths in finals.items()}
     plot_curves(dirs, out / "learning_curves.png", args.compare_policy)
     curves = curve_table(dirs)

@@ -80,3 +80,28 @@ def test_the_final_table_gives_the_baselines_each_groups_iqm_and_the_difference(
         final_table(baselines, {"edges": groups["edges"]})
     with pytest.raises(ValueError, match="same families"):
         final_table({"pid": {"turn": 1.0}}, groups)
+
+
+@pytest.mark.slow
+def test_a_comparison_reuses_its_finished_runs_and_refuses_runs_of_other_settings(tmp_path: Path, monkeypatch) -> None:
+    import agents.ppo
+    from mine_nav_tools.experiments import ExperimentError
+    from mine_nav_tools.training import compare, parse
+
+    tiny = [
+        "compare", "--policy", "scratch", "--seeds", "0", "--timesteps", "256", "--eval-freq", "256",
+        "--n-envs", "1", "--ppo-n-steps", "128", "--ppo-batch-size", "64", "--scenarios", "straight",
+        "--eval-scenarios", "straight", "--eval-episodes", "1", "--no-progress", "--out", str(tmp_path),
+    ]  # fmt: skip
+    compare(parse(tiny))
+    runs = tmp_path / "compare"
+    models = {run: (runs / run / "final" / "model.zip").read_bytes() for run in ("edges-s0", "scan-s0")}
+    (runs / "report.md").unlink()
+    monkeypatch.setattr(agents.ppo, "train", lambda **_: pytest.fail("a finished run was trained again"))
+    compare(parse(tiny))
+    assert "| edges - scan |" in (runs / "report.md").read_text()
+    assert models == {run: (runs / run / "final" / "model.zip").read_bytes() for run in models}
+    with pytest.raises(ExperimentError, match=r"edges-s0 holds a run of other settings \(steps \(256 < 512\)\)"):
+        compare(parse([*tiny, "--timesteps", "512"]))
+    with pytest.raises(ExperimentError, match=r"other settings \(ppo\)"):
+        compare(parse([*tiny, "--ppo-gamma", "0.95"]))
