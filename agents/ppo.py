@@ -476,6 +476,29 @@ def vec_env_kind(vec_env: VecEnvKind | str | None, wrapped: bool, n_envs: int) -
         raise ValueError(f"vec_env: {vec_env!r} is not valid; valid options: {[k.value for k in VecEnvKind]}") from None
 
 
+def policy_settings(
+    observation: str,
+    scenario: str | list[str],
+    seed: int,
+    n_envs: int,
+    config: PPOConfig,
+    pretrain: DaggerConfig | None,
+    residual: ResidualConfig | None,
+) -> dict[str, Any]:
+    """The settings that make a run's policy, as its ``meta.json`` records them (with the env ID,
+    the stepping of the envs and the PID gains beside them)."""
+    return {
+        "env_id": ENV_ID,
+        "observation": observation,
+        "scenario": scenario,
+        "seed": seed,
+        "n_envs": n_envs,
+        "ppo": asdict(config),
+        "pretrain": asdict(pretrain) if pretrain is not None else None,
+        "residual": asdict(residual) if residual is not None else None,
+    }
+
+
 def train(
     *,
     observation: str = "edges",
@@ -555,16 +578,9 @@ def train(
         warmup = _start_at_zero(model, residual)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
-        "env_id": ENV_ID,
-        "observation": observation,
-        "scenario": scenario,
-        "seed": seed,
-        "n_envs": n_envs,
+        **policy_settings(observation, scenario, seed, n_envs, cfg, pretrain if resume is None else None, residual),
         "vec_env": kind.value,
         "workers": workers if kind is VecEnvKind.NATIVE else None,
-        "ppo": asdict(cfg),
-        "pretrain": asdict(pretrain) if pretrain is not None and resume is None else None,
-        "residual": asdict(residual) if residual is not None else None,
         "pid_gains": asdict(PIDGains()) if residual is not None else None,
     }
     initial: list[dict[str, float]] = []

@@ -118,9 +118,7 @@ def finished_run(kwargs: dict[str, Any]) -> Path | None:
     env ID, observation, roadways, seed, envs and configs) and its curve, trained to at least
     ``total_timesteps``; None when there is no finished policy there. Raises ``ExperimentError``
     naming the settings that differ when there is one of other settings."""
-    from dataclasses import asdict
-
-    from mine_nav_env import ENV_ID
+    from agents.ppo import policy_settings
 
     from .experiments import ExperimentError
 
@@ -129,16 +127,8 @@ def finished_run(kwargs: dict[str, Any]) -> Path | None:
     if not (meta_file.is_file() and (run / "eval_curve.json").is_file()):
         return None
     meta = json.loads(meta_file.read_text())
-    wanted = {
-        "env_id": ENV_ID,
-        "observation": kwargs["observation"],
-        "scenario": kwargs["scenario"],
-        "seed": kwargs["seed"],
-        "n_envs": kwargs["n_envs"],
-        "ppo": asdict(kwargs["config"]),
-        "pretrain": asdict(kwargs["pretrain"]) if kwargs["pretrain"] is not None else None,
-        "residual": asdict(kwargs["residual"]) if kwargs["residual"] is not None else None,
-    }
+    settings = ("observation", "scenario", "seed", "n_envs", "config", "pretrain", "residual")
+    wanted = policy_settings(*(kwargs[k] for k in settings))
     wanted = json.loads(json.dumps(wanted, default=str))  # as meta.json writes them
     differ = sorted(k for k, v in wanted.items() if meta.get(k) != v)
     if meta.get("steps", 0) < kwargs["total_timesteps"]:

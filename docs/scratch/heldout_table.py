@@ -44,12 +44,9 @@ def main() -> None:
         "--metric", default="success_rate", help="the rows' metric (e.g. articulation_effort: mean |steering action|)"
     )
     args = ap.parse_args()
-    if args.metric != "success_rate":
-        for group in args.groups:
-            for best in (True, False):
-                cells = [" / ".join(f"{v:.2f}" for v in success(group, f, best, args.metric)) for f in FAMILIES]
-                print(f"| {group}, {'best' if best else 'final'}, {args.metric} | " + " | ".join(cells) + " |")
-        return
+    rates = args.metric == "success_rate"
+    if not rates and (args.against or args.plot):
+        ap.error("--against and --plot are of success rates: leave out --metric")
     if args.plot:
         plot(args.groups, args.plot)
     for group in args.groups:
@@ -63,9 +60,14 @@ def main() -> None:
         for best in (True, False):
             cells = []
             for family in FAMILIES:
-                rates = [round(100 * r) for r in success(group, family, best)]
-                cells.append(" / ".join(map(str, rates)) + f" (**{np.mean(rates):.0f}**)")
-            print(f"| {group}, {'best' if best else 'final'} | " + " | ".join(cells) + " |")
+                values = success(group, family, best, args.metric)
+                if rates:
+                    percent = [round(100 * r) for r in values]
+                    cells.append(" / ".join(map(str, percent)) + f" (**{np.mean(percent):.0f}**)")
+                else:
+                    cells.append(" / ".join(f"{v:.2f}" for v in values))
+            row = f"{group}, {'best' if best else 'final'}" + ("" if rates else f", {args.metric}")
+            print(f"| {row} | " + " | ".join(cells) + " |")
 
 
 def plot(groups: list[str], path: str) -> None:
