@@ -6,7 +6,9 @@
 
 Per scenario and controller: success rate (goal without collision), collision rate, lateral
 error RMS and max (m), heading error RMS (deg), minimum wall clearance (m), mean speed (m/s),
-time to goal (s, successful episodes), articulation effort (mean |articulation-rate action|).
+time to goal (s, successful episodes), articulation effort (mean |steering action|: the
+articulation rate, or the angle with ``steering='angle'``) and articulation rate (mean |rate
+commanded| / the rate limit, whichever the steering: how hard the joint is driven).
 Episode i of every controller uses ``reset(seed=seed + i)``, so all see the same roadways.
 """
 
@@ -40,6 +42,7 @@ METRICS = (
     "mean_speed",
     "time_to_goal",
     "articulation_effort",
+    "articulation_rate",
 )
 
 
@@ -81,7 +84,7 @@ def make_controller(spec: str, env: gym.Env | None, pid_gains: PIDGains | None =
 def run_episode(env: gym.Env, ctrl: Controller, seed: int) -> dict[str, Any]:
     obs, info = env.reset(seed=seed)
     ctrl.reset()
-    lat, head, speed, effort, clearance, path = [], [], [], [], [], [info["pose"][:2]]
+    lat, head, speed, effort, rate, clearance, path = [], [], [], [], [], [], [info["pose"][:2]]
     while True:
         action = ctrl.act(obs, info)
         obs, _, term, trunc, info = env.step(action)
@@ -89,6 +92,7 @@ def run_episode(env: gym.Env, ctrl: Controller, seed: int) -> dict[str, Any]:
         head.append(info["heading_error"])
         speed.append(info["speed"])
         effort.append(abs(float(action[0])))
+        rate.append(math.sqrt(info["reward_terms"]["effort"]))  # the term is (rate command / limit)^2
         clearance.append(info["clearance"])
         path.append(info["pose"][:2])
         if term or trunc:
@@ -104,6 +108,7 @@ def run_episode(env: gym.Env, ctrl: Controller, seed: int) -> dict[str, Any]:
         "mean_speed": float(np.mean(speed)),
         "time": float(info["time"]),
         "articulation_effort": float(np.mean(effort)),
+        "articulation_rate": float(np.mean(rate)),
         "path": np.array(path),
     }
 
@@ -121,6 +126,7 @@ def summarise(episodes: list[dict[str, Any]]) -> dict[str, float]:
         "mean_speed": float(np.mean([e["mean_speed"] for e in episodes])),
         "time_to_goal": float(np.mean([e["time"] for e in ok])) if ok else math.nan,
         "articulation_effort": float(np.mean([e["articulation_effort"] for e in episodes])),
+        "articulation_rate": float(np.mean([e["articulation_rate"] for e in episodes])),
     }
 
 
@@ -143,8 +149,7 @@ def evaluate(
     bar = tqdm(total=total, desc="evaluating", disable=not progress)
     for scenario in scenarios:
         label = Path(scenario).stem if scenario not in FAMILIES else scenario
-        results[label] = {}
-        paths: dict[str, list[np.ndarray]] = {}
+        driven: list[tuple[str, str, list[dict[str, Any]]]] = []  # (name, spec, episodes)
         first_scenario = None
         for spec in controllers:
             # a PPO policy brings its own observation mode; the others drive the edges env
@@ -159,10 +164,13 @@ def evaluate(
                 if i == 0:
                     first_scenario = env.unwrapped.scenario
                 bar.update()
-            name = ctrl.name if ctrl.name not in results[label] else f"{ctrl.name} ({spec})"  # two ppo-edges
-            results[label][name] = summarise(eps)
-            paths[name] = [eps[0]["path"]]
+            driven.append((ctrl.name, spec, eps))
             env.close()
+        names = [n for n, _, _ in driven]
+        # controllers of one name (two ppo-edges policies, say) are told apart by their specs
+        named = {(n if names.count(n) == 1 else f"{n} ({spec})"): eps for n, spec, eps in driven}
+        results[label] = {name: summarise(eps) for name, eps in named.items()}
+        paths = {name: [eps[0]["path"]] for name, eps in named.items()}
         if plots is not None and first_scenario is not None:
             plot_trajectories(first_scenario, paths, plots / f"trajectories_{label}.png", label)
     bar.close()
@@ -207,6 +215,7 @@ def markdown_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
         "speed m/s",
         "t goal s",
         "effort",
+        "rate",
     ]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for scenario, ctrls in results.items():
@@ -223,6 +232,7 @@ def markdown_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
                 f"{r['mean_speed']:.2f}",
                 "-" if math.isnan(r["time_to_goal"]) else f"{r['time_to_goal']:.1f}",
                 f"{r['articulation_effort']:.2f}",
+                f"{r['articulation_rate']:.2f}",
             ]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

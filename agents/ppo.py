@@ -10,7 +10,7 @@ import json
 import pickle
 import zipfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, is_dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
@@ -21,7 +21,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
-from mine_nav_common.options import enum_value, in_range, positive
+from mine_nav_common.options import enum_value, in_range, merge_options, positive
 from mine_nav_env import ENV_ID, STATE_LAYOUT, EnvConfig  # importing mine_nav_env registers the env
 
 from . import imitation
@@ -154,11 +154,8 @@ class PPOConfig:
         in the task (when it is not 0)."""
         extra = dict(self.training_only_env_kwargs)
         if self.start_along_route:
-            extra["task"] = {**_as_dict(extra.get("task")), "start_along_route": self.start_along_route}
-        out = dict(self.env_kwargs)
-        for key, value in extra.items():
-            out[key] = {**_as_dict(out.get(key)), **_as_dict(value)} if isinstance(value, dict) else value
-        return out
+            extra = merge_options(extra, {"task": {"start_along_route": self.start_along_route}})
+        return merge_options(self.env_kwargs, extra)
 
     @property
     def scan_state(self) -> bool:
@@ -171,11 +168,6 @@ class PPOConfig:
             kwargs["features_extractor_class"] = ScanCNN
             kwargs["features_extractor_kwargs"] = {"state_size": STATE_LAYOUT.size if self.scan_state else 0}
         return kwargs
-
-
-def _as_dict(options: Any) -> dict[str, Any]:
-    """An env option given as a config dataclass, a mapping or None, as a dict."""
-    return asdict(options) if is_dataclass(options) else dict(options or {})
 
 
 INTERFACE_OPTIONS = ("steering", "branch", "scan_beams", "scan_state", "vehicle")

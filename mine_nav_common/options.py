@@ -29,6 +29,19 @@ def build(cls: type[T], options: Mapping[str, Any] | T | None, what: str | None 
     return cls(**options)
 
 
+def merge_options(base: Mapping[str, Any], given: Mapping[str, Any]) -> dict[str, Any]:
+    """Env options ``given`` over ``base``: a concern given as a mapping updates the base's value of
+    that concern (a mapping or a config dataclass) field by field; any other value replaces it."""
+    out = dict(base)
+    for key, value in given.items():
+        current = out.get(key)
+        if isinstance(value, Mapping) and (isinstance(current, Mapping) or dataclasses.is_dataclass(current)):
+            out[key] = {**(dataclasses.asdict(current) if dataclasses.is_dataclass(current) else current), **value}
+        else:
+            out[key] = value
+    return out
+
+
 def positive(owner: object, *names: str, allow_zero: bool = False) -> None:
     """Raise ``ValueError`` unless every named field is a finite number > 0 (or >= 0)."""
     for name in names:

@@ -31,6 +31,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mine_nav_common.options import merge_options
+
 DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
 SCRATCH_N_ENVS = 16
 SCRATCH_SCENARIOS = "turn,intersection,multi_intersection,mixed"
@@ -438,7 +440,7 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         except (TypeError, ValueError) as exc:
             ap.error(f"{args.config}: {exc}" if prefix in from_file else str(exc))
     if scratch:
-        args.ppo = dataclasses.replace(args.ppo, env_kwargs={**SCRATCH_ENV, **args.ppo.env_kwargs})
+        args.ppo = dataclasses.replace(args.ppo, env_kwargs=merge_options(SCRATCH_ENV, args.ppo.env_kwargs))
         if args.mode == "train" and args.observation == "edges" and args.ppo.mirror_straight.value == "open_side":
             if "ppo__mirror_straight" in vars(args) or "mirror_straight" in from_file.get("ppo", {}):
                 ap.error("--ppo-mirror-straight open_side compares the scan's halves: it needs --observation scan")

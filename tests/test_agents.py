@@ -207,6 +207,37 @@ def test_evaluate_on_a_scenario_file_writes_the_json(tmp_path: Path) -> None:
     assert (tmp_path / "trajectories_drift.png").is_file()
 
 
+@pytest.mark.parametrize("steering", ["rate", "angle"])
+def test_articulation_rate_is_the_rate_commanded_whatever_the_steering(steering: str) -> None:
+    from agents.evaluate import Controller, run_episode
+
+    still = {"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0}
+    env = gym.make(ENV_ID, scenario="straight", steering=steering, task=still)
+    ctrl = Controller("quarter lock", "edges", lambda: None, lambda obs, info: np.array([0.25, -1.0], np.float32))
+    episode = run_episode(env, ctrl, 0)  # standing, until the stall truncation after 15 s
+    assert episode["articulation_effort"] == pytest.approx(0.25)
+    if steering == "rate":  # the action is the rate
+        assert episode["articulation_rate"] == pytest.approx(0.25)
+    else:  # a target of 10.5 deg: about 7 steps at the 1.5 deg-per-step limit, then none, over 150 steps
+        assert 7 / 151 <= episode["articulation_rate"] < 0.08
+
+
+def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: Path) -> None:
+    import shutil
+
+    shipped = Path(__file__).parents[1] / "models" / "scan"
+    for run in ("a", "b"):
+        shutil.copytree(shipped, tmp_path / run / "final")
+    f = tmp_path / "drift.yaml"
+    f.write_text(yaml.safe_dump(STRAIGHT))
+    out = tmp_path / "eval.json"
+    specs = [f"ppo:{tmp_path / run / 'final'}" for run in ("a", "b")]
+    argv = ["--controller", "pid", "--scenario-file", str(f), "--episodes", "1", "--json", str(out)]
+    evaluate_main([*argv, "--controller", specs[0], "--controller", specs[1]])
+    names = list(json.loads(out.read_text())["results"]["drift"])
+    assert names == ["pid", f"ppo-scan ({specs[0]})", f"ppo-scan ({specs[1]})"]
+
+
 def test_evaluate_rejects_unknown_family(capsys) -> None:
     with pytest.raises(SystemExit, match="2"):
         evaluate_main(["--controller", "pid", "--scenarios", "moon"])
