@@ -170,7 +170,7 @@ class PPOConfig:
         return kwargs
 
 
-INTERFACE_OPTIONS = ("steering", "branch", "scan_beams", "scan_state", "vehicle")
+INTERFACE_OPTIONS = ("steering", "steering_time_constant", "branch", "scan_beams", "scan_state", "vehicle")
 """Env options a policy must be evaluated with as it was trained (``LoadedPolicy.env_options``):
 what it observes, what its action means, and the machine it drives."""
 

@@ -127,6 +127,11 @@ class EnvConfig:
     """The 'edges' observation carries the commanded branch (``BRANCH_LAYOUT``, since v2)."""
     steering: Steering = Steering.RATE
     """What action 0 commands: 'rate' (the articulation rate) or 'angle' (the articulation angle)."""
+    steering_time_constant: float | None = None
+    """With ``steering='angle'``: the joint turns towards the commanded angle at the rate
+    (command - angle) / this, within the rate limit, s (a proportional valve); None: the rate that
+    gets there in one control period (``physics.dt``), so any command more than a period's travel
+    away drives the joint at its limit."""
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     lidar: LidarConfig = field(default_factory=LidarConfig)
@@ -143,6 +148,10 @@ class EnvConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "observation", enum_value(ObservationMode, self.observation, "observation"))
         object.__setattr__(self, "steering", enum_value(Steering, self.steering, "steering"))
+        if self.steering_time_constant is not None:
+            if self.steering is not Steering.ANGLE:
+                raise ValueError("steering_time_constant is for steering='angle'")
+            positive(self, "steering_time_constant")
         for name in ("branch", "scan_state"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")

@@ -111,7 +111,8 @@ class MineNavEnv(gym.Env):
     With ``steering='angle'`` action 0 is the articulation angle instead, times
     ``vehicle.max_articulation_deg`` (42 deg): each control period the joint turns towards it at the
     rate that gets there, within the same rate limit (the ``effort`` term squares that rate / the
-    limit). The PID follower and the oracle command rates and refuse it.
+    limit), or with ``steering_time_constant`` τ at the rate (angle commanded − angle) / τ. The PID
+    follower and the oracle command rates and refuse it.
 
     A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
     finite values outside [-1, 1] are clipped.
@@ -199,7 +200,8 @@ class MineNavEnv(gym.Env):
 
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
-      Later, without a version change (the default behaviour is unchanged): the ``steering``,
+      Later, without a version change (the default behaviour is unchanged): the ``steering`` (and
+      ``steering_time_constant``),
       ``task.start_along_route`` and ``scan_state`` options; the ``reward.stall`` term (weight 0;
       ``info["reward_terms"]`` gained its key); the detector's openings defaults
       changed, and every version fills ``openings`` with the settings v2 was built with
@@ -259,6 +261,7 @@ class MineNavEnv(gym.Env):
         self._max_speed = cfg.vehicle.max_speed
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
+        self._angle_time = cfg.steering_time_constant or self._dt
         self._max_articulation = cfg.vehicle.max_articulation
         self._angle_steering = cfg.steering is Steering.ANGLE
         self._n_edges = edge_layout(cfg).size
@@ -374,7 +377,7 @@ class MineNavEnv(gym.Env):
         the rate command / the rate limit (``steer`` itself, unless ``steering`` is 'angle')."""
         if self._angle_steering:
             _, _, heading, rear_heading = self._world.pose
-            needed = (steer * self._max_articulation - (heading - rear_heading)) / (self._dt * self._max_rate)
+            needed = (steer * self._max_articulation - (heading - rear_heading)) / (self._angle_time * self._max_rate)
             steer = clamp(needed, -1.0, 1.0)
         self._world.step(steer * self._max_rate, (speed + 1.0) * 0.5 * self._max_speed)
         self._time += self._dt

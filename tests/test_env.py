@@ -420,6 +420,26 @@ def test_v1_places_the_joint_exactly_at_a_turned_start_and_v0_kept_its_offset(tm
     assert math.dist(poses["MineNav-v0"][:2], (0.0, 0.0)) > 1.0
 
 
+def test_a_steering_time_constant_turns_the_joint_in_proportion_to_its_error() -> None:
+    import math
+
+    tau = 0.5
+    env = MineNavEnv(scenario="straight", steering="angle", steering_time_constant=tau)
+    info = env.reset(seed=0)[1]
+    rate = env.config.vehicle.max_articulation_rate
+    command = math.radians(3.0) / env.config.vehicle.max_articulation  # 3 deg: 6 deg/s at tau, within the limit
+    for _ in range(20):
+        error = command * env.config.vehicle.max_articulation - info["articulation"]
+        info = env.step(np.float32([command, -1.0]))[4]
+        assert math.sqrt(info["reward_terms"]["effort"]) == pytest.approx(abs(error) / (tau * rate), rel=0.05, abs=0.01)
+    assert (
+        math.radians(2.5) < info["articulation"] < math.radians(3.0)
+    )  # closing in as a first-order lag, 2 s after the command
+    for bad in ({"steering_time_constant": 0.5}, {"steering": "angle", "steering_time_constant": 0.0}):
+        with pytest.raises(ValueError, match="steering_time_constant"):
+            MineNavEnv(**bad)
+
+
 def test_angle_steering_holds_the_commanded_articulation_within_the_rate_limit() -> None:
     import math
 
