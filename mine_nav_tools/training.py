@@ -56,10 +56,11 @@ SCRATCH_PPO = {
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
 the settings of the from-scratch runs in the README. ``mirror_straight`` 'open_side' compares the
 scan's two halves, so ``edges`` runs keep the latch."""
-SCRATCH_ENV = {"steering": "angle", "vehicle": {"max_speed": 2.5}}
-"""... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which win): the
-articulation angle commanded, and a top speed of 2.5 m/s, the PID's cruise speed (the policy
-drives, and is evaluated on, that machine: ``agents.ppo.INTERFACE_OPTIONS``)."""
+SCRATCH_ENV = {"steering": "angle", "vehicle": {"max_speed": 2.5}, "reward": {"effort": 0.1}}
+"""... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which update
+them field by field): the articulation angle commanded, a top speed of 2.5 m/s, the PID's cruise
+speed (the policy drives, and is evaluated on, that machine: ``agents.ppo.INTERFACE_OPTIONS``),
+and five times the default effort weight in training (the README's "PPO from scratch")."""
 SCRATCH_SCAN_ENV = {"scan_state": True}
 """... and for ``scan`` runs also these: the scan followed by the loader's speed, articulation and
 route command, which the ``edges`` observation carries."""

@@ -528,6 +528,10 @@ def test_a_scratch_scan_run_sees_the_scan_state_and_its_mirror(tmp_path: Path) -
     with pytest.raises(SystemExit):  # the start-up coin is the latch's
         parse(["--policy", "scratch", "--observation", "scan", "--ppo-mirror-start-up", "0.5"])
     assert parse(["--policy", "scratch", "--ppo-lr-schedule", "constant"]).ppo.lr_schedule.value == "constant"
+    # the command line's env options update SCRATCH_ENV's concern by concern, field by field
+    given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"reward": {"stall": 20.0}}']).ppo
+    assert given.env_kwargs["reward"] == {"effort": 0.1, "stall": 20.0}
+    assert given.env_kwargs["vehicle"] == SCRATCH_ENV["vehicle"]
     assert parse([]).ppo.lr_schedule.value == "constant"  # the residual's fine-tuning, as the shipped model
     given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"scan_state": false}'])
     assert train_kwargs(given, "scan", 0, tmp_path, "scratch")["config"].env_kwargs["scan_state"] is False
