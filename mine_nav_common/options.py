@@ -35,10 +35,9 @@ def merge_options(base: Mapping[str, Any], given: Mapping[str, Any]) -> dict[str
     out = dict(base)
     for key, value in given.items():
         current = out.get(key)
-        if isinstance(value, Mapping) and (isinstance(current, Mapping) or dataclasses.is_dataclass(current)):
-            out[key] = {**(dataclasses.asdict(current) if dataclasses.is_dataclass(current) else current), **value}
-        else:
-            out[key] = value
+        if dataclasses.is_dataclass(current):
+            current = dataclasses.asdict(current)
+        out[key] = {**current, **value} if isinstance(value, Mapping) and isinstance(current, Mapping) else value
     return out
 
 

@@ -188,9 +188,9 @@ class MineNavEnv(gym.Env):
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
     (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``openings``, ``roadway``,
     ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``; ``scan_state``;
-    ``branch``; ``steering``; ``steering_time_constant``); unknown names raise with the valid ones listed. ``version=`` (set by the
-    registered ID; default the newest): the env version whose defaults fill the fields not given
-    (``mine_nav_env.config.VERSIONS``).
+    ``branch``; ``steering``; ``steering_time_constant``); unknown names raise with the valid ones
+    listed. ``version=`` (set by the registered ID; default the newest): the env version whose
+    defaults fill the fields not given (``mine_nav_env.config.VERSIONS``).
     ``reset(options={"scenario": ...})`` forces the next scenario.
 
     All randomness comes from ``np_random``: the same seed gives identical observations,

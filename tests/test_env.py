@@ -432,9 +432,8 @@ def test_a_steering_time_constant_turns_the_joint_in_proportion_to_its_error() -
         error = command * env.config.vehicle.max_articulation - info["articulation"]
         info = env.step(np.float32([command, -1.0]))[4]
         assert math.sqrt(info["reward_terms"]["effort"]) == pytest.approx(abs(error) / (tau * rate), rel=0.05, abs=0.01)
-    assert (
-        math.radians(2.5) < info["articulation"] < math.radians(3.0)
-    )  # closing in as a first-order lag, 2 s after the command
+    # closing in as a first-order lag, 2 s after the command
+    assert math.radians(2.5) < info["articulation"] < math.radians(3.0)
     for bad in ({"steering_time_constant": 0.5}, {"steering": "angle", "steering_time_constant": 0.0}):
         with pytest.raises(ValueError, match="steering_time_constant"):
             MineNavEnv(**bad)

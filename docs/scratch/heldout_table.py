@@ -44,8 +44,8 @@ def main() -> None:
         "--metric", default="success_rate", help="the rows' metric (e.g. articulation_effort: mean |steering action|)"
     )
     args = ap.parse_args()
-    rates = args.metric == "success_rate"
-    if not rates and (args.against or args.plot):
+    success_rows = args.metric == "success_rate"
+    if not success_rows and (args.against or args.plot):
         ap.error("--against and --plot are of success rates: leave out --metric")
     if args.plot:
         plot(args.groups, args.plot)
@@ -61,12 +61,12 @@ def main() -> None:
             cells = []
             for family in FAMILIES:
                 values = success(group, family, best, args.metric)
-                if rates:
+                if success_rows:
                     percent = [round(100 * r) for r in values]
                     cells.append(" / ".join(map(str, percent)) + f" (**{np.mean(percent):.0f}**)")
                 else:
                     cells.append(" / ".join(f"{v:.2f}" for v in values))
-            row = f"{group}, {'best' if best else 'final'}" + ("" if rates else f", {args.metric}")
+            row = f"{group}, {'best' if best else 'final'}" + ("" if success_rows else f", {args.metric}")
             print(f"| {row} | " + " | ".join(cells) + " |")
 
 
