@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -131,9 +132,11 @@ class OpeningsConfig:
         )
 
 
-@dataclass(frozen=True)
-class Opening:
-    """A gap in a wall, in the sensor frame (m, rad; angles counter-clockwise from the sensor's x axis)."""
+class Opening(NamedTuple):
+    """A gap in a wall, in the sensor frame (m, rad; angles counter-clockwise from the sensor's x axis).
+
+    An immutable record (a named tuple: a scan gives several and the environment builds them every
+    step, and a frozen dataclass costs five times as much to construct)."""
 
     bearing: float
     """Direction of the mouth's centre, rad."""
@@ -208,12 +211,13 @@ def _end_line(ranges, cos_a, sin_a, lo, hi, e, inward, rmin, rmax, length):
     ex, ey = ranges[k] * cos_a[k], ranges[k] * sin_a[k]
     m, sx, sy, sxx, sxy, syy = 0, 0.0, 0.0, 0.0, 0.0, 0.0
     fx, fy, span = ex, ey, 0.0
+    length2 = length * length
     while lo <= k <= hi:
         r = ranges[k]
         if math.isfinite(r) and rmin < r < rmax:
             px, py = r * cos_a[k], r * sin_a[k]
-            d = math.hypot(px - ex, py - ey)
-            if d > length:
+            d = (px - ex) * (px - ex) + (py - ey) * (py - ey)  # squared: hypot costs more than the rest of the loop
+            if d > length2:
                 break
             m += 1
             sx += px
@@ -500,17 +504,14 @@ def opening_records(result: EdgeResult, config: OpeningsConfig | dict | None = N
 
 def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = None) -> tuple[Opening, ...]:
     """The openings of the scan behind ``result`` (see the module docstring), nearest first."""
-    # rows of Python floats, as the dataclass holds them
-    return tuple(_opening(*r) for r in opening_records(result, config).tolist())
-
-
-def _opening(
-    bearing, rng, width, side, axis, sigma, walls, ax, ay, bx, by, bounded, support, cross_x, cross_y, depth
-) -> Opening:
-    """An ``Opening`` from an ``O_*`` record's values."""
-    return Opening(
-        bearing, rng, width, SIDES[int(side)], axis, sigma, walls > 0.0, (ax, ay), (bx, by), bounded > 0.0,
-        int(support), (cross_x, cross_y), depth,
+    # rows of Python floats, as the record holds them
+    return tuple(
+        Opening(
+            bearing, rng, width, SIDES[int(side)], axis, sigma, walls > 0.0, (ax, ay), (bx, by), bounded > 0.0,
+            int(support), (cross_x, cross_y), depth,
+        )
+        for bearing, rng, width, side, axis, sigma, walls, ax, ay, bx, by, bounded, support, cross_x, cross_y, depth
+        in opening_records(result, config).tolist()
     )  # fmt: skip
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import math
 import pickle
-from dataclasses import astuple
 
 import gymnasium as gym
 import numpy as np
@@ -43,7 +42,7 @@ def dump() -> tuple[list, list]:
                 s = scenario.junctions[int(rng.integers(len(scenario.junctions)))].s + float(rng.uniform(-18.0, 3.0))
             pose = pose_on_route(scenario.route, max(s, 1.0), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
             result = detect(scan(scenario.wall_segments(), pose, lidar, rng), lidar.angles, rng=rng)
-            found += [[astuple(o) for o in find_openings(result, cfg)] for cfg in (None, V2_OPENINGS)]
+            found += [[tuple(o) for o in find_openings(result, cfg)] for cfg in (None, V2_OPENINGS)]
     observations = []
     for family in ("irregular_intersection", "stope", "multi_intersection"):
         env = gym.make("MineNav-v2", scenario=family)
