@@ -4,8 +4,11 @@ The reference: stable-baselines3 PPO with the project's hyperparameters (``agent
 on Pendulum-v1 in 4 ``SubprocVecEnv`` workers, with ``VecNormalize``. MineNav (edges and scan)
 runs the same PPO in 4 ``SubprocVecEnv`` workers (the old set-up) and with the native vector env
 (``agents.envs.make_native_vec_env``: 16 loaders in the learner's process, or split 8 / 8 between
-it and one worker process), n_steps 128 x 16 envs, batch 256, 5 epochs, and with batches of 1024.
-Targets (issue 13): native PPO on MineNav edges and on scan >= 3x Pendulum.
+it and one worker process), n_steps 128 x 16 envs, batch 256, 5 epochs, and with batches of 1024;
+and the set-up ``train.py --policy scratch`` trains with (``mine_nav_tools.training``'s
+``SCRATCH_*``: 16 native loaders on its training families and env options, n_steps 256, batch 512,
+gSDE; the mirrors left out). Targets (issue 13): native PPO on MineNav edges and on scan >= 3x
+Pendulum.
 
 The ceiling: the same PPO on a vector env that costs nothing (constant observations of the same
 shapes, episodes that never end), which is what PPO itself costs per step.
@@ -25,7 +28,9 @@ from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecNormalize
 
 from agents.envs import make_native_vec_env
 from agents.ppo import PPOConfig, make_model
+from mine_nav_common.options import merge_options
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
+from mine_nav_tools.training import SCRATCH_ENV, SCRATCH_N_ENVS, SCRATCH_PPO, SCRATCH_SCAN_ENV, SCRATCH_SCENARIOS
 
 
 class FreeVecEnv(VecEnv):
@@ -102,6 +107,13 @@ def main() -> None:
                 f"  PPO alone, a free env of {name:5s}' shapes, batch {batch:4d}"
                 f" {free:8.0f} steps/s   = {free / pend:.2f}x  (the ceiling)"
             )
+    speed = ("learning_rate", "n_steps", "batch_size", "use_sde", "sde_sample_freq", "log_std_init")
+    cfg = PPOConfig(**{k: SCRATCH_PPO[k] for k in speed})
+    for name in ("edges", "scan"):
+        kwargs = merge_options(SCRATCH_ENV, SCRATCH_SCAN_ENV if name == "scan" else {})
+        venv = make_native_vec_env(SCRATCH_SCENARIOS.split(","), name, SCRATCH_N_ENVS, seed=0, **kwargs)
+        mine = rate(venv, cfg, args.steps)
+        print(f"{ENV_ID} {name:5s}, train.py --policy scratch's set-up  {mine:8.0f} steps/s   = {mine / pend:.2f}x")
 
 
 if __name__ == "__main__":
