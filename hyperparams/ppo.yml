@@ -1,25 +1,39 @@
-# rl-zoo3 hyperparameters for MineNav (the same PPO settings as agents.ppo.PPOConfig; plain PPO
-# from a random start, as `train.py --policy scratch`):
+# rl-zoo3 hyperparameters for MineNav: `train.py --policy scratch --observation scan`'s settings
+# (mine_nav_tools.training's SCRATCH_*: plain PPO from a random start on the scan and the loader's
+# state, the right turns mirrored, the open-side mirror on straight-on stretches):
 #   python -m rl_zoo3.train --algo ppo --env MineNav-v2 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
 # Tuning with Optuna, several processes sharing one study:
 #   python -m rl_zoo3.train --algo ppo --env MineNav-v2 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
 #       -optimize --n-trials 20 --n-jobs 1 --study-name minenav --storage sqlite:///minenav.db
+# Where it differs from train.py: rl-zoo3 steps the 16 envs in its own DummyVecEnv, and its evaluation
+# env takes the same env_kwargs (train.py evaluates from the route's start, on the env's own reward).
 MineNav-v2:
-  n_envs: 4
-  n_timesteps: !!float 3e6
+  n_envs: 16
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
-  n_steps: 512
-  batch_size: 256
+  n_steps: 256
+  batch_size: 512
   n_epochs: 5
   gamma: 0.995
   gae_lambda: 0.95
-  learning_rate: !!float 1e-4
+  learning_rate: lin_3e-4
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+  use_sde: True
+  sde_sample_freq: 16
   normalize: "{'norm_obs': True, 'norm_reward': True, 'gamma': 0.995}"
-  policy_kwargs: "dict(log_std_init=-0.5, net_arch=[64, 64])"
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=[64, 64])"
+  env_wrapper:
+    - agents.symmetry.CommandMirror:
+        mirrored: right
+        straight: open_side
   env_kwargs:
-    scenario: mixed
-    observation: edges
+    scenario: [turn, intersection, multi_intersection, mixed]
+    observation: scan
+    scan_state: true
+    steering: angle
+    vehicle: {max_speed: 2.5}
+    reward: {effort: 0.1}
+    task: {start_along_route: 0.5}
