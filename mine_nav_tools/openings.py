@@ -11,7 +11,11 @@ line) is judged (the detection rate is also given for the mouths within 10 m, an
 whose both ends lie in the field of view). It is detected when a reported opening whose mouth
 runs within 45 deg of the true mouth's line (the drift's wall line: an opening across the drift,
 as the drift going on beyond a crossing, is another gap) has its centre within max(1.5 m, a
-quarter of the mouth's width) of the true centre. Then come the centre's distance from the true
+quarter of the mouth's width) of the true centre. A mined-out junction's gap in the wall line is
+up to 12.8 m long, and the finder often reports the branch's own entrance instead: also counted
+(``detected_or_entrance_rate``) is a miss where a reported opening lies across the branch, its
+mouth crossing the true branch axis within ``ENTRANCE`` m of the drift's wall line and running
+within 45 deg of square to that axis. Then come the centre's distance from the true
 one, the bearing error of the centre (also for the mouths at least 5 m away) and, when the branch
 walls are in view (``Opening.axis_from_walls``), the axis error and the distance of
 ``Opening.axis_crossing`` from where the true branch axis crosses the drift's wall line.
@@ -54,6 +58,7 @@ LINE_WITHIN_DEG = 45.0  # an opening whose mouth runs farther off the true mouth
 ABEAM = 5.0  # m: the bearing error is also given for the mouths at least this far (closer, a
 # metre along a 12 m mouth beside the sensor turns its centre's bearing by tens of degrees)
 MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
+ENTRANCE = (-1.0, 8.0)  # m along the branch axis from the drift's wall line: where an opening across it counts
 
 
 def line_angle(o: Opening, direction: float) -> float:
@@ -100,6 +105,16 @@ def _axis_on_wall(junction, branch) -> tuple[float, float]:
     return junction.point(branch.crossing(junction.width), branch.side * 0.5 * junction.width)
 
 
+def across_entrance(o: Opening, on_wall: np.ndarray, axis: float) -> bool:
+    """Does the opening's mouth cross the branch axis (sensor frame, through ``on_wall`` on the
+    drift's wall line, pointing ``axis``) within ``ENTRANCE`` of the wall line, within 45 deg of
+    square to it?"""
+    u = np.array([math.cos(axis), math.sin(axis)])
+    stretch = np.concatenate([on_wall + ENTRANCE[0] * u, on_wall + ENTRANCE[1] * u])[None]
+    square = line_angle(o, axis) >= math.radians(90.0 - LINE_WITHIN_DEG)
+    return square and bool(segments_intersect(stretch, np.array([[*o.start, *o.end]])).any())
+
+
 def _area(scenario: Scenario) -> Polygon:
     rings = sorted(scenario.walls, key=lambda w: -Polygon(w).area)
     return Polygon(rings[0], rings[1:])
@@ -132,7 +147,7 @@ def _scan(
 def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> dict:
     """Detection rate, bearing and axis errors of the branch mouths near random poses."""
     rng = np.random.default_rng(seed)
-    judged = detected = judged_near = detected_near = judged_whole = detected_whole = 0
+    judged = detected = judged_near = detected_near = judged_whole = detected_whole = entrances = 0
     bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
     bearing_far, centre_err = [], []
     example = None
@@ -168,6 +183,9 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             same_line = [o for o in openings if line_angle(o, along) <= math.radians(LINE_WITHIN_DEG)]
             best = min(same_line, key=lambda o: math.dist(o.centre, centre), default=None)
             if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
+                on_wall = _to_sensor(pose, _axis_on_wall(junction_of[mouth], branch_of[mouth]))
+                axis = wrap_angle(mouth.axis - pose[2])
+                entrances += any(across_entrance(o, on_wall, axis) for o in openings)
                 continue
             detected += 1
             detected_near += r <= NEAR
@@ -190,6 +208,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
         "detected_rate": detected / judged if judged else math.nan,
         "detected_within_10m_rate": detected_near / judged_near if judged_near else math.nan,
         "detected_whole_in_view_rate": detected_whole / judged_whole if judged_whole else math.nan,
+        "detected_or_entrance_rate": (detected + entrances) / judged if judged else math.nan,
         "bearing_rms_deg": _rms_deg(bearing_err),
         "bearing_rms_from_5m_deg": _rms_deg(bearing_far),
         "centre_error_median_m": float(np.median(centre_err)) if centre_err else math.nan,
@@ -257,7 +276,7 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"Branch mouths within {JUDGED_WITHIN:g} m, at least {MIN_BRANCH:.1f} m wide, in line of sight")
     print(
         f"{'family':24s} {'branches':>8s} {'detected':>9s} {'<=10 m':>7s} {'bearing RMS':>12s} {'>=5 m':>9s}"
-        f" {'centre':>7s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s} {'centre line':>12s}"
+        f" {'centre':>7s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s} {'centre line':>12s} {'or entrance':>12s}"
     )
     junctions, plain = judge_all(args.poses, args.seed, lidar, config)
     for family, r in junctions.items():
@@ -268,7 +287,7 @@ def main(argv: list[str] | None = None) -> dict:
             f" {100 * r['detected_within_10m_rate']:6.1f}% {r['bearing_rms_deg']:10.2f} deg"
             f" {r['bearing_rms_from_5m_deg']:5.2f} deg {r['centre_error_median_m']:5.2f} m"
             f" {r['axis_rms_deg']:5.2f} deg {100 * r['axis_from_walls_rate']:5.0f}% {100 * r['false_opening_scan_rate']:5.1f}%"
-            f" {r['centre_line_median_m']:8.2f} m"
+            f" {r['centre_line_median_m']:8.2f} m {100 * r['detected_or_entrance_rate']:11.1f}%"
         )
         if args.plots and ex is not None:
             args.plots.mkdir(parents=True, exist_ok=True)

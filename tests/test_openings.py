@@ -257,3 +257,23 @@ def test_the_judge_matches_a_mouth_only_with_openings_along_its_line() -> None:
     assert line_angle(along, 0.0) == pytest.approx(0.0) and line_angle(along, math.pi) == pytest.approx(0.0, abs=1e-12)
     assert line_angle(across, 0.0) == pytest.approx(math.pi / 2) and line_angle(across, -math.pi / 2) < 1e-12
     assert line_angle(along, math.radians(30.0)) == pytest.approx(math.radians(30.0))
+
+
+def test_the_judge_counts_an_opening_across_the_branch_entrance() -> None:
+    from detector import Opening
+    from mine_nav_tools.openings import across_entrance
+
+    def gap(start, end):
+        return Opening(0.0, 5.0, 6.0, Side.LEFT, 1.5, 0.1, False, start, end, True, 10, (5.0, 2.5), 2.0)
+
+    # a branch leaving to the left, square, its axis meeting the drift's wall line at (8, 2.5)
+    on_wall, axis = np.array([8.0, 2.5]), math.pi / 2
+    assert across_entrance(gap((5.5, 5.5), (10.5, 5.5)), on_wall, axis)  # across it, 3 m in
+    assert across_entrance(gap((5.5, 2.0), (10.5, 2.0)), on_wall, axis)  # 0.5 m short of the wall line
+    assert not across_entrance(gap((5.5, 11.0), (10.5, 11.0)), on_wall, axis)  # beyond the branch's first 8 m
+    assert not across_entrance(gap((7.0, 3.0), (9.0, 9.0)), on_wall, axis)  # along the branch, not across
+    assert not across_entrance(gap((10.0, 5.5), (14.0, 5.5)), on_wall, axis)  # beside the axis
+    # a 45 deg branch: an opening square to its axis counts, one along it does not
+    oblique = math.pi / 4
+    assert across_entrance(gap((9.0, 5.0), (11.0, 3.0)), on_wall, oblique)
+    assert not across_entrance(gap((9.0, 6.0), (11.0, 8.0)), on_wall, oblique)
