@@ -107,8 +107,7 @@ def main() -> None:
                 f"  PPO alone, a free env of {name:5s}' shapes, batch {batch:4d}"
                 f" {free:8.0f} steps/s   = {free / pend:.2f}x  (the ceiling)"
             )
-    speed = ("learning_rate", "n_steps", "batch_size", "use_sde", "sde_sample_freq", "log_std_init")
-    cfg = PPOConfig(**{k: SCRATCH_PPO[k] for k in speed})
+    cfg = PPOConfig(**SCRATCH_PPO)  # make_model reads its PPO values; the env here has no mirror
     for name in ("edges", "scan"):
         kwargs = merge_options(SCRATCH_ENV, SCRATCH_SCAN_ENV if name == "scan" else {})
         venv = make_native_vec_env(SCRATCH_SCENARIOS.split(","), name, SCRATCH_N_ENVS, seed=0, **kwargs)

@@ -135,8 +135,8 @@ class OpeningsConfig:
 class Opening(NamedTuple):
     """A gap in a wall, in the sensor frame (m, rad; angles counter-clockwise from the sensor's x axis).
 
-    An immutable record (a named tuple: a scan gives several and the environment builds them every
-    step, and a frozen dataclass costs five times as much to construct)."""
+    An immutable record, a named tuple rather than a frozen dataclass, which takes several times as
+    long to build: the environment builds every opening of every scan."""
 
     bearing: float
     """Direction of the mouth's centre, rad."""
