@@ -2,13 +2,13 @@
 with the true corner instead (README, "What the branch features can and cannot place").
 
     python docs/scratch/corner_estimates.py SEED EPISODES FAMILY_OR_FILE ...          # the table
-    python docs/scratch/corner_estimates.py SEED EPISODES FAMILY_OR_FILE ... --true-corner [--shift M]
+    python docs/scratch/corner_estimates.py SEED EPISODES FAMILY_OR_FILE ... --true-corner [--shift M] [--radius M]
 
 The true corner of a turn is where the route's legs cross: the lines through the route 12-16 m
 before and after the junction's centre. Each estimate is measured along the loader's heading,
 from the sensor pose's ground truth (``info["pose"]``). ``--true-corner`` gives the follower that
 corner (moved ``--shift`` m along the drift) and the branch's true axis in place of its estimates,
-with the turn rounded on 8 m. It reaches into the follower's plan on purpose: an experiment, not
+with the turn rounded on ``--radius`` m (8; 0: a sharp corner, which pure pursuit cuts). It reaches into the follower's plan on purpose: an experiment, not
 an interface. Two worker processes.
 """
 
@@ -54,9 +54,9 @@ class TrueCornerPID(PIDFollower):
     info: dict | None = None
 
     @classmethod
-    def on(cls, env: gym.Env, shift: float) -> TrueCornerPID:
-        """The follower for ``env`` (its turns rounded on 8 m), the corner moved ``shift`` m."""
-        pid = cls.for_env(env, PIDGains(turn_radius=8.0))
+    def on(cls, env: gym.Env, shift: float, radius: float = 8.0) -> TrueCornerPID:
+        """The follower for ``env`` (its turns rounded on ``radius`` m), the corner moved ``shift`` m."""
+        pid = cls.for_env(env, PIDGains(turn_radius=radius))
         pid.env, pid.shift = env, shift
         return pid
 
@@ -81,10 +81,10 @@ class TrueCornerPID(PIDFollower):
             super()._refine(command, sighting)
 
 
-def drive(job: tuple[str, list[int], float]) -> tuple[str, list[bool]]:
-    scenario, seeds, shift = job
+def drive(job: tuple[str, list[int], float, float]) -> tuple[str, list[bool]]:
+    scenario, seeds, shift, radius = job
     env = gym.make(mine_nav_env.ENV_ID, scenario=scenario)
-    pid = TrueCornerPID.on(env, shift)
+    pid = TrueCornerPID.on(env, shift, radius)
 
     def act(obs: np.ndarray, info: dict) -> np.ndarray:
         pid.info = info
@@ -100,10 +100,10 @@ def _point(sensor: np.ndarray, heading: float, bearing: float, rng: float, scale
     return sensor + rng * scale * np.array([math.cos(a), math.sin(a)])
 
 
-def estimates(job: tuple[str, list[int], float]) -> list[tuple]:
+def estimates(job: tuple[str, list[int], float, float]) -> list[tuple]:
     """Rows (scenario, distance of the corner ahead of the sensor, near end, centre, centre line
     (NaN without a branch wall in view), each minus the true corner along the heading, m)."""
-    scenario, seeds, _ = job
+    scenario, seeds, _, _ = job
     env = gym.make(mine_nav_env.ENV_ID, scenario=scenario)
     pid = PIDFollower.for_env(env)
     scale = pid.range_scale  # the lidar's range, which scales the observation's lengths
@@ -142,10 +142,11 @@ def main() -> None:
     ap.add_argument("scenarios", nargs="+", help="families or scenario files (globs allowed)")
     ap.add_argument("--true-corner", action="store_true")
     ap.add_argument("--shift", type=float, default=0.0)
+    ap.add_argument("--radius", type=float, default=8.0, help="with --true-corner: the turn's rounding, m")
     args = ap.parse_args()
     names = [x for a in args.scenarios for x in (sorted(glob.glob(a)) if "*" in a else [a])]
     jobs = [
-        (name, list(range(args.seed + k, args.seed + min(k + 10, args.episodes))), args.shift)
+        (name, list(range(args.seed + k, args.seed + min(k + 10, args.episodes))), args.shift, args.radius)
         for name in names
         for k in range(0, args.episodes, 10)
     ]
