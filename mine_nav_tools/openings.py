@@ -180,11 +180,11 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             whole = _whole_in_view(mouth, junction_of[mouth], pose, lidar)
             judged_whole += whole
             along = wrap_angle(junction_of[mouth].heading - pose[2])  # the mouth's line, sensor frame
+            axis = wrap_angle(mouth.axis - pose[2])  # the branch's, sensor frame
+            on_wall = _to_sensor(pose, _axis_on_wall(junction_of[mouth], branch_of[mouth]))
             same_line = [o for o in openings if line_angle(o, along) <= math.radians(LINE_WITHIN_DEG)]
             best = min(same_line, key=lambda o: math.dist(o.centre, centre), default=None)
             if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
-                on_wall = _to_sensor(pose, _axis_on_wall(junction_of[mouth], branch_of[mouth]))
-                axis = wrap_angle(mouth.axis - pose[2])
                 entrances += any(across_entrance(o, on_wall, axis) for o in openings)
                 continue
             detected += 1
@@ -196,10 +196,8 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             centre_err.append(math.dist(best.centre, centre))
             if best.axis_from_walls:
                 with_walls += 1
-                axis_err.append(wrap_angle(best.axis - wrap_angle(mouth.axis - pose[2])))
-                crossing_err.append(
-                    math.dist(best.axis_crossing, _to_sensor(pose, _axis_on_wall(junction_of[mouth], branch_of[mouth])))
-                )
+                axis_err.append(wrap_angle(best.axis - axis))
+                crossing_err.append(math.dist(best.axis_crossing, on_wall))
         if example is None and openings:
             example = (scenario, pose, result, openings)
     return {
