@@ -6,8 +6,8 @@ runs the same PPO in 4 ``SubprocVecEnv`` workers (the old set-up) and with the n
 (``agents.envs.make_native_vec_env``: 16 loaders in the learner's process, or split 8 / 8 between
 it and one worker process), n_steps 128 x 16 envs, batch 256, 5 epochs, and with batches of 1024;
 and the set-up ``train.py --policy scratch`` trains with (``mine_nav_tools.training``'s
-``SCRATCH_*``: 16 native loaders on its training families and env options, n_steps 256, batch 512,
-gSDE; the mirrors left out). Targets (issue 13): native PPO on MineNav edges and on scan >= 3x
+``train_kwargs``: 16 native loaders on its training families and env options, n_steps 256, batch
+512, gSDE; the mirrors left out). Targets (issue 13): native PPO on MineNav edges and on scan >= 3x
 Pendulum.
 
 The ceiling: the same PPO on a vector env that costs nothing (constant observations of the same
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -28,9 +29,8 @@ from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecNormalize
 
 from agents.envs import make_native_vec_env
 from agents.ppo import PPOConfig, make_model
-from mine_nav_common.options import merge_options
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
-from mine_nav_tools.training import SCRATCH_ENV, SCRATCH_N_ENVS, SCRATCH_PPO, SCRATCH_SCAN_ENV, SCRATCH_SCENARIOS
+from mine_nav_tools.training import parse, train_kwargs
 
 
 class FreeVecEnv(VecEnv):
@@ -107,10 +107,11 @@ def main() -> None:
                 f"  PPO alone, a free env of {name:5s}' shapes, batch {batch:4d}"
                 f" {free:8.0f} steps/s   = {free / pend:.2f}x  (the ceiling)"
             )
-    cfg = PPOConfig(**SCRATCH_PPO)  # make_model reads its PPO values; the env here has no mirror
     for name in ("edges", "scan"):
-        kwargs = merge_options(SCRATCH_ENV, SCRATCH_SCAN_ENV if name == "scan" else {})
-        venv = make_native_vec_env(SCRATCH_SCENARIOS.split(","), name, SCRATCH_N_ENVS, seed=0, **kwargs)
+        # what train.py --policy scratch would train with, bar the mirror wrapper
+        run = train_kwargs(parse(["--policy", "scratch", "--observation", name]), name, 0, Path("."), "scratch")
+        cfg = run["config"]
+        venv = make_native_vec_env(run["scenario"], name, run["n_envs"], seed=0, **cfg.training_env_kwargs())
         mine = rate(venv, cfg, args.steps)
         print(f"{ENV_ID} {name:5s}, train.py --policy scratch's set-up  {mine:8.0f} steps/s   = {mine / pend:.2f}x")
 

@@ -8,28 +8,29 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mine_nav_common.options import merge_options
-from mine_nav_tools.training import SCRATCH_ENV, SCRATCH_N_ENVS, SCRATCH_PPO, SCRATCH_SCAN_ENV, SCRATCH_SCENARIOS
+from mine_nav_tools.training import parse, train_kwargs
 
 ROOT = Path(__file__).parents[1]
 
 
-def test_shipped_hyperparameters_are_the_scratch_settings() -> None:
+def test_shipped_hyperparameters_are_the_scratch_settings(tmp_path: Path) -> None:
     (hp,) = yaml.load((ROOT / "hyperparams" / "ppo.yml").read_text(), Loader=yaml.SafeLoader).values()
-    assert hp["n_envs"] == SCRATCH_N_ENVS
-    assert (hp["n_steps"], hp["batch_size"]) == (SCRATCH_PPO["n_steps"], SCRATCH_PPO["batch_size"])
+    # what train.py --policy scratch --observation scan would train with
+    run = train_kwargs(parse(["--policy", "scratch", "--observation", "scan"]), "scan", 0, tmp_path, "scratch")
+    cfg = run["config"]
+    assert hp["n_envs"] == run["n_envs"]
+    assert (hp["n_steps"], hp["batch_size"], hp["n_epochs"]) == (cfg.n_steps, cfg.batch_size, cfg.n_epochs)
     schedule, rate = hp["learning_rate"].split("_")
-    assert (schedule, float(rate)) == ("lin", SCRATCH_PPO["learning_rate"]) and SCRATCH_PPO["lr_schedule"] == "linear"
-    assert (hp["use_sde"], hp["sde_sample_freq"]) == (SCRATCH_PPO["use_sde"], SCRATCH_PPO["sde_sample_freq"])
-    assert f"log_std_init={SCRATCH_PPO['log_std_init']}" in hp["policy_kwargs"]
+    assert (schedule, float(rate)) == ("lin", cfg.learning_rate) and cfg.lr_schedule == "linear"
+    assert (hp["use_sde"], hp["sde_sample_freq"]) == (cfg.use_sde, cfg.sde_sample_freq)
+    assert f"log_std_init={cfg.log_std_init}" in hp["policy_kwargs"]
     (only,) = hp["env_wrapper"]
     ((wrapper, mirror),) = only.items()
     assert wrapper == "agents.symmetry.CommandMirror"
-    assert mirror == {"mirrored": SCRATCH_PPO["mirror_turn"], "straight": SCRATCH_PPO["mirror_straight"]}
+    assert mirror == {"mirrored": cfg.mirror_turn, "straight": cfg.mirror_straight}
     env = dict(hp["env_kwargs"])
-    assert env.pop("scenario") == SCRATCH_SCENARIOS.split(",") and env.pop("observation") == "scan"
-    task = {"task": {"start_along_route": SCRATCH_PPO["start_along_route"]}}
-    assert env == merge_options(merge_options(SCRATCH_ENV, SCRATCH_SCAN_ENV), task)
+    assert env.pop("scenario") == run["scenario"] and env.pop("observation") == "scan"
+    assert env == cfg.training_env_kwargs()
 
 
 @pytest.mark.slow
