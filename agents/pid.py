@@ -13,7 +13,8 @@ On a v1 observation the turn is 90 deg, its corner ``turn_delay`` m past the ope
 observation the branch in view sets it: the side counts as open only once the observed mouth
 begins there (a wall lost early no longer starts the turn), the branch's walls give the turn's
 direction and move its corner with the angle, and a sharp mouth's centre line moves the corner
-back to where the branch leaves (an option does so at any crosscut, and rounds the turn).
+back to where the branch leaves (at a square crosscut wherever it lies before the corner, the
+turn then rounded).
 Straight on, where the walls stand wider than the drift (a stope) or out of view, it aims along
 the axis of the opening ahead.
 """
@@ -58,6 +59,15 @@ class Sighting(NamedTuple):
     """The direction is the branch's walls' (else the mouth's normal)."""
     line: np.ndarray
     """Where the branch's centre line crosses the mouth (the mouth's centre without walls in view)."""
+
+
+class Odometry(StrEnum):
+    """How the follower dead-reckons a step from the readings at its end (speed, articulation)."""
+
+    STEP_MEAN = "step_mean"
+    """With the mean of those readings and the previous step's (the trapezoid rule)."""
+    STEP_END = "step_end"
+    """With those readings alone (the follower of the models saved before ``STEP_MEAN``)."""
 
 
 class FollowMode(StrEnum):
@@ -117,13 +127,12 @@ class PIDGains:
     """With the branch's centre line placed from its wall in view (v2): when that line crosses the
     drift at least this far before the timed corner, the turn's corner moves there, m (a sharp
     mouth, as at a Y, opens later than a mined-out one)."""
-    square_cone_deg: float = 0.0
+    square_cone_deg: float = 10.0
     """For a branch within this angle of square to the drift, the corner moves to where the
     branch's centre line (placed from its wall in view) crosses the drift whenever that lies
-    before the timed corner, not only ``line_lead`` m before it, deg. An option for crosscuts
-    with sharp or slashed corners, which open early (with ``turn_radius``); off by default, since
-    at a mined-out junction the wall in view stands back and the line errs (README: PID)."""
-    turn_radius: float = 0.0
+    before the timed corner, not only ``line_lead`` m before it, deg: crosscuts with sharp or
+    slashed corners open early (with ``turn_radius``). 0: only ``line_lead``."""
+    turn_radius: float = 8.0
     """A turn whose corner moved to the branch's centre line is rounded by an arc of this radius
     (its tangents at most as long), m; 0: a sharp corner, cut by the pursuit."""
     exit_cone_deg: float = 25.0
@@ -140,6 +149,11 @@ class PIDGains:
     handover_free: float = 1.5
     """A junction plan ends, past its corner, once both walls are in view, aligned with the
     heading and running on at least this far ahead of the sensor, m."""
+    handover_past: float = 8.0
+    """With both walls in view and aligned but no run ahead read on either side, a junction plan
+    also ends once the front axle is this far along the branch past the corner, m; 0: never."""
+    odometry: Odometry = Odometry.STEP_MEAN
+    """How a junction plan dead-reckons the loader's pose."""
 
     def __post_init__(self) -> None:
         positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
@@ -148,19 +162,27 @@ class PIDGains:
         )
         positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
-        positive(self, "lone_wall_jump", "handover_free", allow_zero=True)
+        positive(self, "lone_wall_jump", "handover_free", "handover_past", allow_zero=True)
         positive(self, "turn_shift", "line_lead", "turn_radius", allow_zero=True)
         in_range(self, "square_cone_deg", 0.0, 90.0)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
+        object.__setattr__(self, "odometry", enum_value(Odometry, self.odometry, "PIDGains.odometry"))
 
     @classmethod
-    def from_saved(cls, saved: dict[str, float]) -> PIDGains:
+    def from_saved(cls, saved: dict[str, Any]) -> PIDGains:
         """Gains saved with a model; the fields it predates keep their values of then (``GAINS_BEFORE``)."""
         return build(cls, {**GAINS_BEFORE, **saved}, "saved PID gains")
 
 
-GAINS_BEFORE: dict[str, float] = {"lone_wall_jump": 0.0, "handover_free": 2.0}
+GAINS_BEFORE: dict[str, Any] = {
+    "lone_wall_jump": 0.0,
+    "handover_free": 2.0,
+    "handover_past": 0.0,
+    "odometry": Odometry.STEP_END,
+    "square_cone_deg": 0.0,
+    "turn_radius": 0.0,
+}
 """``PIDGains`` fields added after models were first saved with their gains, at the values that
 reproduce the follower of those models (``PIDGains.from_saved``)."""
 
@@ -255,6 +277,8 @@ class PIDFollower:
         self.plan: np.ndarray | None = None  # virtual centre line through a junction, plan frame
         self.pose = np.zeros(3)  # front-axle pose (x, y, heading) in the plan frame
         self.last_articulation: float | None = None
+        self.last_speed = 0.0
+        self._rearm = False
 
     def memory(self) -> np.ndarray:
         """The follower's memory (float32, laid out as ``MEMORY_LAYOUT``), after :meth:`act`.
@@ -314,9 +338,15 @@ class PIDFollower:
         # v2 observations carry the commanded branch; without it the turn is planned at 90 deg
         sighting = self._sighting(o) if o.shape[0] >= E.size and self.mode is FollowMode.CENTRE else None
         if self.plan is not None:
-            aligned = lv and rv and abs(heading) < 0.15 and min(ahead_l, ahead_r) > g.handover_free
-            if aligned and self._past_corner():
+            aligned = lv and rv and abs(heading) < 0.15
+            # the detector reads no run ahead (0) when the wall beside the sensor is a region of
+            # its own, as where a mined-out exit narrows to the branch: far enough into the
+            # branch, no run on either side means walls that begin just ahead, not ones ending
+            unread = g.handover_past > 0 and ahead_l == ahead_r == 0.0 and self._into_branch() > g.handover_past
+            running_on = min(ahead_l, ahead_r) > g.handover_free or unread
+            if aligned and running_on and self._past_corner():
                 self.plan = None
+                self._rearm = unread
                 self.reset_loop()
             else:
                 if sighting is not None and (command == 1) == self._exit and (command != 1 or self._exit_ahead(o)):
@@ -336,14 +366,18 @@ class PIDFollower:
             mode = FollowMode.LEFT if command == 0 else FollowMode.RIGHT
             open_l = not lv or ahead_l < g.mouth_ahead
             open_r = not rv or ahead_r < g.mouth_ahead
-            is_open = open_l if mode is FollowMode.LEFT else open_r
+            is_open = is_open_raw = open_l if mode is FollowMode.LEFT else open_r
             if (
                 is_open
                 and sighting is not None
                 and self._mouth_ahead(sighting, heading) > g.mouth_ahead + g.mouth_slack
             ):
                 is_open = False  # the wall's end was lost early: the observed mouth begins farther on
-            if is_open and self.plan is None and (lv or rv):
+            if self._rearm:
+                # a plan handed over before the branch's walls were read running on: the next
+                # turn waits for the commanded side's wall to run on ahead, then open again
+                self._rearm = not (lv if mode is FollowMode.LEFT else rv) or is_open_raw
+            elif is_open and self.plan is None and (lv or rv):
                 # the commanded side opens: lay a virtual centre line that turns 90 deg into the
                 # branch turn_delay m ahead, and pursue it (dead reckoning) until the branch is seen
                 offset = 0.5 * (dl - dr) if lv and rv else (dl - self.half_width if lv else self.half_width - dr)
@@ -373,14 +407,25 @@ class PIDFollower:
         return jump > 0 and distance > self.half_width + jump
 
     def _advance(self, speed: float, articulation: float) -> None:
-        """Dead-reckon the front axle in the plan frame from speed and articulation (kinematics)."""
-        g_dot = 0.0 if self.last_articulation is None else (articulation - self.last_articulation) / self.dt
-        self.last_articulation = articulation
+        """Dead-reckon the front axle in the plan frame from speed and articulation (kinematics).
+
+        Each reading is the state at the end of the step just driven; ``Odometry.STEP_MEAN``
+        integrates the step with the mean of it and the previous one (a plan slows the loader by
+        a metre a second, and end-of-step speeds put the pose short along its path).
+        """
+        if self.last_articulation is None:
+            self.last_articulation, self.last_speed = articulation, speed
+        g_dot = (articulation - self.last_articulation) / self.dt
+        if self.gains.odometry is Odometry.STEP_MEAN:
+            g, v = 0.5 * (articulation + self.last_articulation), 0.5 * (speed + self.last_speed)
+        else:
+            g, v = articulation, speed
+        self.last_articulation, self.last_speed = articulation, speed
         x, y, th = self.pose
-        rate = (speed * math.sin(articulation) + self.l2 * g_dot) / (self.l1 * math.cos(articulation) + self.l2)
+        rate = (v * math.sin(g) + self.l2 * g_dot) / (self.l1 * math.cos(g) + self.l2)
         th_mid = th + 0.5 * rate * self.dt
         self.pose = np.array(
-            [x + speed * self.dt * math.cos(th_mid), y + speed * self.dt * math.sin(th_mid), th + rate * self.dt]
+            [x + v * self.dt * math.cos(th_mid), y + v * self.dt * math.sin(th_mid), th + rate * self.dt]
         )
 
     def _lay_plan(self, offset: float, road_heading: float, side: float) -> None:
@@ -510,6 +555,10 @@ class PIDFollower:
     def _past_corner(self) -> bool:
         x, y, _ = self.pose
         return bool(np.hypot(x - self._corner[0], y - self._corner[1]) > 4.0)
+
+    def _into_branch(self) -> float:
+        """How far the front axle has come past the corner along the planned branch, m."""
+        return float((self.pose[:2] - self._corner) @ np.array([math.cos(self._axis), math.sin(self._axis)]))
 
     def _pursue(self, articulation: float) -> np.ndarray:
         """Pure pursuit of the plan from the front axle (as the oracle does on the true route)."""

@@ -124,6 +124,12 @@ def test_pid_gains_validate() -> None:
         PIDGains(square_cone_deg=120.0)
     with pytest.raises(ValueError, match="turn_radius"):
         PIDGains(turn_radius=-2.0)
+    with pytest.raises(ValueError, match="handover_past"):
+        PIDGains(handover_past=-1.0)
+    with pytest.raises(
+        ValueError, match=r"odometry: 'midpoint' is not valid; valid options: \['step_mean', 'step_end'\]"
+    ):
+        PIDGains(odometry="midpoint")
 
 
 @pytest.mark.parametrize(("turn_deg", "radius"), [(-90.0, 5.0), (60.0, 8.0), (150.0, 8.0)])
@@ -145,15 +151,68 @@ def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["crosscut_slashed_right", "dog_leg"])
-def test_the_square_branch_option_turns_into_slashed_crosscuts(name: str) -> None:
+def test_the_square_branch_rule_turns_into_slashed_crosscuts(name: str) -> None:
     """Slashed corners open the drift's wall early, so the turn timed from that opening comes late
-    and the loader meets the far corner (every episode with the default gains); with the corner
-    on the square branch's measured centre line, rounded, it reaches the goal."""
+    and the loader meets the far corner (every episode with the rule off); with the corner on the
+    square branch's measured centre line, rounded (the defaults), it reaches the goal."""
     env = gym.make(mine_nav_env.ENV_ID, scenario=str(Path(__file__).parents[1] / "scenarios" / f"{name}.yaml"))
-    square = make_controller("pid", env, PIDGains(square_cone_deg=10.0, turn_radius=8.0))
-    default = make_controller("pid", env)
+    square = make_controller("pid", env)
+    timed = make_controller("pid", env, PIDGains(square_cone_deg=0.0, turn_radius=0.0))
     assert all(run_episode(env, square, seed)["success"] for seed in range(3))
-    assert not any(run_episode(env, default, seed)["success"] for seed in range(3))
+    assert not any(run_episode(env, timed, seed)["success"] for seed in range(3))
+
+
+def test_a_plan_hands_over_in_a_narrow_branch_whose_walls_begin_just_ahead() -> None:
+    """Right turns into 4.0-4.1 m branches (irregular intersections, tuning seeds): where the
+    widened exit narrows to the branch, the detector reads no run ahead of either wall (each is a
+    region of its own, beginning just ahead of the sensor). Waiting for one, the plan pursued its
+    dead-reckoned line into the wall; 8 m into the branch it hands over to the walls instead."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario="irregular_intersection")
+    seeds = (3056, 3069, 3080)
+    default = make_controller("pid", env)
+    waiting = make_controller("pid", env, PIDGains(handover_past=0.0))
+    assert all(run_episode(env, default, seed)["success"] for seed in seeds)
+    assert not any(run_episode(env, waiting, seed)["success"] for seed in seeds)
+
+
+def _plan_end_errors(odometry: str) -> np.ndarray:
+    """Where the dead-reckoned front axle ends each junction turn, less where it is (plan frame), m."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
+    pid = PIDFollower.for_env(env, PIDGains(odometry=odometry))
+    l1 = env.unwrapped.config.vehicle.front_axle_to_joint
+    errors = []
+    for seed in range(3000, 3012):
+        obs, info = env.reset(seed=seed)
+        pid.reset()
+        start = None
+        while True:
+            x, y, th = info["pose"]
+            axle = np.array([x + l1 * math.cos(th), y + l1 * math.sin(th)])
+            planned = pid.plan is not None
+            obs, _, term, trunc, info = env.step(pid.act(obs))
+            if pid.plan is not None and not planned:
+                start = (axle, th)  # the plan frame: the front axle where the plan was laid
+            elif pid.plan is not None and start is not None and abs(pid.pose[2]) > 1.2:
+                c, s = math.cos(start[1]), math.sin(start[1])
+                x, y, th = info["pose"]
+                rel = np.array([x + l1 * math.cos(th), y + l1 * math.sin(th)]) - start[0]
+                last = pid.pose[:2] - np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
+            elif pid.plan is None and start is not None:
+                errors.append(last)
+                start = None
+            if term or trunc:
+                break
+    return np.array(errors)
+
+
+def test_dead_reckoning_with_the_steps_mean_readings_keeps_the_turn_on_its_path() -> None:
+    """A plan slows the loader from 2.5 to 1.5 m/s as it begins: integrated with each step's
+    end readings, the dead-reckoned pose falls short along the drift by about 0.3 m over a 90 deg
+    turn; with the step's mean (the default), by half as much."""
+    mean, end = _plan_end_errors("step_mean"), _plan_end_errors("step_end")
+    assert len(mean) >= 5 and len(end) == len(mean)
+    assert np.median(end[:, 0]) < -0.2
+    assert np.median(np.abs(mean[:, 0])) < 0.6 * np.median(np.abs(end[:, 0]))
 
 
 def _successes(env_id: str, family: str, seeds: range, gains: PIDGains | None = None) -> int:
@@ -213,9 +272,10 @@ def test_a_lone_wall_far_beyond_the_drift_is_not_followed() -> None:
 
 
 def test_gains_saved_before_a_field_existed_keep_its_value_of_then() -> None:
-    saved = {k: v for k, v in PIDGains().__dict__.items() if k not in ("lone_wall_jump", "handover_free")}
+    added = ("lone_wall_jump", "handover_free", "handover_past", "odometry", "square_cone_deg", "turn_radius")
+    saved = {k: v for k, v in PIDGains().__dict__.items() if k not in added}
     old = PIDGains.from_saved(saved)
-    assert (old.lone_wall_jump, old.handover_free) == (0.0, 2.0)
+    assert [getattr(old, k) for k in added] == [0.0, 2.0, 0.0, "step_end", 0.0, 0.0]
     assert PIDGains.from_saved(PIDGains(handover_free=3.0).__dict__) == PIDGains(handover_free=3.0)
     with pytest.raises(ValueError, match=r"unknown option\(s\) \['not_a_gain'\]; valid options: \['kp'"):
         PIDGains.from_saved({"not_a_gain": 1.0})
