@@ -366,17 +366,15 @@ class PIDFollower:
             mode = FollowMode.LEFT if command == 0 else FollowMode.RIGHT
             open_l = not lv or ahead_l < g.mouth_ahead
             open_r = not rv or ahead_r < g.mouth_ahead
-            is_open = is_open_raw = open_l if mode is FollowMode.LEFT else open_r
-            if (
-                is_open
-                and sighting is not None
-                and self._mouth_ahead(sighting, heading) > g.mouth_ahead + g.mouth_slack
-            ):
-                is_open = False  # the wall's end was lost early: the observed mouth begins farther on
+            wall_open = open_l if mode is FollowMode.LEFT else open_r
+            # the wall's end was lost early when the observed mouth begins farther on
+            is_open = wall_open and not (
+                sighting is not None and self._mouth_ahead(sighting, heading) > g.mouth_ahead + g.mouth_slack
+            )
             if self._rearm:
                 # a plan handed over before the branch's walls were read running on: the next
                 # turn waits for the commanded side's wall to run on ahead, then open again
-                self._rearm = not (lv if mode is FollowMode.LEFT else rv) or is_open_raw
+                self._rearm = wall_open
             elif is_open and self.plan is None and (lv or rv):
                 # the commanded side opens: lay a virtual centre line that turns 90 deg into the
                 # branch turn_delay m ahead, and pursue it (dead reckoning) until the branch is seen

@@ -180,25 +180,29 @@ def _plan_end_errors(odometry: str) -> np.ndarray:
     env = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
     pid = PIDFollower.for_env(env, PIDGains(odometry=odometry))
     l1 = env.unwrapped.config.vehicle.front_axle_to_joint
+
+    def axle(info: dict) -> tuple[np.ndarray, float]:
+        x, y, th = info["pose"]
+        return np.array([x + l1 * math.cos(th), y + l1 * math.sin(th)]), th
+
     errors = []
     for seed in range(3000, 3012):
         obs, info = env.reset(seed=seed)
         pid.reset()
-        start = None
+        start = last = None
         while True:
-            x, y, th = info["pose"]
-            axle = np.array([x + l1 * math.cos(th), y + l1 * math.sin(th)])
-            planned = pid.plan is not None
+            before, planned = axle(info), pid.plan is not None
             obs, _, term, trunc, info = env.step(pid.act(obs))
             if pid.plan is not None and not planned:
-                start = (axle, th)  # the plan frame: the front axle where the plan was laid
+                start, last = before, None  # the plan frame: the front axle where the plan was laid
             elif pid.plan is not None and start is not None and abs(pid.pose[2]) > 1.2:
-                c, s = math.cos(start[1]), math.sin(start[1])
-                x, y, th = info["pose"]
-                rel = np.array([x + l1 * math.cos(th), y + l1 * math.sin(th)]) - start[0]
+                (o, th0), (now, _) = start, axle(info)
+                c, s = math.cos(th0), math.sin(th0)
+                rel = now - o
                 last = pid.pose[:2] - np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
             elif pid.plan is None and start is not None:
-                errors.append(last)
+                if last is not None:  # a turn, not a plan that ended before turning
+                    errors.append(last)
                 start = None
             if term or trunc:
                 break
