@@ -135,6 +135,11 @@ class PIDGains:
     turn_radius: float = 8.0
     """A turn whose corner moved to the branch's centre line is rounded by an arc of this radius
     (its tangents at most as long), m; 0: a sharp corner, cut by the pursuit."""
+    wall_mouth_ratio: float = 3.0
+    """With the branch's walls in view (v2), their direction is taken only while the mouth is at
+    most this many times ``default_width`` wide: wider than any single branch's bell, such a
+    mouth is a crosscut's slashed corners, whose chamfer the openings take for the branch's
+    wall; the turn then keeps its square plan. 0: always taken."""
     exit_cone_deg: float = 25.0
     """Straight on, only an opening ahead within this angle of the heading, its axis too, is steered for, deg."""
     branch_weight: float = 0.3
@@ -163,7 +168,7 @@ class PIDGains:
         positive(self, "ki", "kd", "mouth_ahead", "turn_delay", allow_zero=True)
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
         positive(self, "lone_wall_jump", "handover_free", "handover_past", allow_zero=True)
-        positive(self, "turn_shift", "line_lead", "turn_radius", allow_zero=True)
+        positive(self, "turn_shift", "line_lead", "turn_radius", "wall_mouth_ratio", allow_zero=True)
         in_range(self, "square_cone_deg", 0.0, 90.0)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
@@ -182,6 +187,7 @@ GAINS_BEFORE: dict[str, Any] = {
     "odometry": Odometry.STEP_END,
     "square_cone_deg": 0.0,
     "turn_radius": 0.0,
+    "wall_mouth_ratio": 0.0,
 }
 """``PIDGains`` fields added after models were first saved with their gains, at the values that
 reproduce the follower of those models (``PIDGains.from_saved``)."""
@@ -498,19 +504,21 @@ class PIDFollower:
         Where the branch's centre line, placed from its wall, crosses the drift ``line_lead`` m or
         more before that corner (a sharp mouth opens later than a mined-out one), or anywhere
         before it for a branch within ``square_cone_deg`` of square, the corner moves there and
-        the turn is rounded (``turn_radius``). A stope's exit plan follows the mouth and its axis.
+        the turn is rounded (``turn_radius``). Walls seen beyond a mouth wider than
+        ``wall_mouth_ratio`` drift widths are not taken (a slashed corner's chamfer). A stope's
+        exit plan follows the mouth and its axis.
         """
         g = self.gains
         if math.hypot(self.pose[0] - self._corner[0], self.pose[1] - self._corner[1]) < g.branch_freeze:
             return
-        mouth, _, axis, walls, line = sighting
+        mouth, width, axis, walls, line = sighting
         w = max(1.0 / (self._sightings + 1), g.branch_weight)
         d = self._drift[1]
         if self._exit:
             if walls:
                 self._axis += w * wrap_angle(axis - self._axis)
             self._corner = self._corner + w * (mouth - self._corner)
-        elif walls and _on_side(d, axis, command):
+        elif walls and _on_side(d, axis, command) and self._wall_fits(width):
             self._axis += w * wrap_angle(axis - self._axis)
             # where the branch's centre line (placed from its wall) crosses the drift, along it
             origin = self._drift[0]
@@ -524,6 +532,11 @@ class PIDFollower:
             return
         self._sightings += 1
         self._replan()
+
+    def _wall_fits(self, width: float) -> bool:
+        """Is a mouth ``width`` m wide narrow enough to take its branch wall's direction (``wall_mouth_ratio``)?"""
+        ratio = self.gains.wall_mouth_ratio
+        return ratio <= 0.0 or width <= ratio * self.default_width
 
     def _shift_corner(self) -> None:
         """The turn's corner for the planned branch direction (see :meth:`_refine`)."""
