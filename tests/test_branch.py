@@ -151,6 +151,33 @@ def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius
     assert rounded_corner(corner, d, a, 0.0) == [corner]
 
 
+HAND_MADE = sorted((Path(__file__).parents[1] / "scenarios").glob("*.yaml"))
+PID_SHORT = {
+    "crossing_oblique_right_70": "the 70 deg crossing's centre line lies short of line_lead, outside the square cone",
+    "t_junction_right": "the T's far wall, across the heading, is no branch wall in v2's openings",
+    "y_left_60_narrow": "no branch wall is seen beyond the cut-back Y's mouth, which drops out of view",
+    "y_right_50": "the 50 deg Y's branch wall is seen too late in most episodes",
+}
+"""Hand-made files the PID does not yet drive (README, hand-made scenarios), and why."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "path",
+    [
+        pytest.param(p, marks=pytest.mark.xfail(reason=PID_SHORT[p.stem], strict=True)) if p.stem in PID_SHORT else p
+        for p in HAND_MADE
+    ],
+    ids=[p.stem for p in HAND_MADE],
+)
+def test_the_pid_drives_each_hand_made_scenario_to_its_goal(path: Path) -> None:
+    """Seeds 0-2 of each file reach the goal; the files the PID falls short on are expected to fail
+    (strictly: one that passes is news)."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario=str(path))
+    pid = make_controller("pid", env)
+    assert all(run_episode(env, pid, seed)["success"] for seed in range(3))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["crosscut_slashed_right", "dog_leg"])
 def test_the_square_branch_rule_turns_into_slashed_crosscuts(name: str) -> None:
