@@ -46,8 +46,8 @@ GAP_FIELDS = 12  # NX, NY, C: the reference line n.p = c, n pointing from the se
 # OpeningsConfig.as_array's fields (lengths in m, angles in rad)
 (
     P_MARGIN, P_SLACK, P_LINE_LENGTH, P_WIDTH, P_LINE_DISTANCE, P_END_FIT, P_DEPTH, P_SLOPE, P_MAX_RANGE,
-    P_AXIS_LENGTH, P_AXIS_ANGLE, P_BRANCH_WIDTH, P_AHEAD, P_COS_AHEAD, P_MERGE,
-) = range(15)  # fmt: skip
+    P_AXIS_LENGTH, P_AXIS_ANGLE, P_BRANCH_WIDTH, P_AHEAD, P_COS_AHEAD, P_MERGE, P_AXIS_SHARE,
+) = range(16)  # fmt: skip
 
 
 class Side(StrEnum):
@@ -92,6 +92,10 @@ class OpeningsConfig:
     """A branch wall beyond the mouth must span this much to give the branch axis, m (the longest one does)."""
     axis_min_angle_deg: float = 15.0
     """... and lie at least this far from the reference line's direction, deg."""
+    axis_min_share: float = 0.3
+    """... and have at least this share of its returns among the beams through the mouth: a T's
+    wall across the heading, the far wall of both its branches, has half its returns through
+    each mouth (0.6: ``MineNav-v2``'s commanded branch)."""
     branch_width: float = 5.0
     """The width taken for a branch of which one wall is in view, to place its centre line, m."""
     end_fit_length: float = 4.0
@@ -117,6 +121,7 @@ class OpeningsConfig:
         )
         in_range(self, "ahead_angle_deg", 1.0, 89.0)
         in_range(self, "axis_min_angle_deg", 0.0, 89.0)
+        in_range(self, "axis_min_share", 0.05, 1.0)
 
     @functools.cached_property
     def as_array(self) -> np.ndarray:
@@ -127,7 +132,7 @@ class OpeningsConfig:
                 *(self.through_margin, self.corner_slack, self.min_line_length, self.min_width),
                 *(self.min_line_distance, self.end_fit_length, self.min_depth, self.grazing_slope),
                 *(self.max_range, self.axis_min_length, math.radians(self.axis_min_angle_deg)),
-                *(self.branch_width, ahead, math.cos(ahead), self.merge_distance),
+                *(self.branch_width, ahead, math.cos(ahead), self.merge_distance, self.axis_min_share),
             ]
         )
 
@@ -350,12 +355,13 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, rmin, rmax, out):
 
 
 @numba.njit(cache=True)
-def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, min_len, min_angle):
+def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, min_len, min_angle, min_share):
     """(axis, sigma, wall) of the branch beyond a mouth through beams k0..k1 of centre (cx, cy);
     ``wall`` is the region whose line gave the axis, -1 when the free space did.
 
-    The longest region line among the returns beyond the mouth, at least ``min_len`` m long and
-    ``min_angle`` rad off the reference line (n = (nx, ny)), is a branch wall (a bell or a slashed
+    The longest region line among the returns beyond the mouth (at least ``min_share`` of its
+    beams through it), at least ``min_len`` m long and ``min_angle`` rad off the reference line
+    (n = (nx, ny)), is a branch wall (a bell or a slashed
     corner gives shorter chords); else the mean direction of the free space seen through the mouth.
     """
     ref = math.atan2(nx, -ny)  # the reference line's direction
@@ -365,7 +371,7 @@ def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, mi
         if rec[3 + K.L_VALID] <= 0:
             continue
         lo, hi = int(rec[K.R_START]), int(rec[K.R_END])
-        if min(hi, k1) - max(lo, k0) + 1 < 0.6 * (hi - lo + 1):
+        if min(hi, k1) - max(lo, k0) + 1 < min_share * (hi - lo + 1):
             continue
         length = math.hypot(rec[3 + K.L_X1] - rec[3 + K.L_X0], rec[3 + K.L_Y1] - rec[3 + K.L_Y0])
         d = 2.0 * (rec[3 + K.L_ANGLE] - ref)
@@ -430,6 +436,7 @@ def openings_kernel(ranges, cos_a, sin_a, regions, prm, range_min, range_max, he
     ``OpeningsConfig.as_array``; ``range_min``, ``range_max``: the detector's; ``heading``: the
     sensor's forward direction in the scan frame, rad."""
     max_range, min_len, min_angle = prm[P_MAX_RANGE], prm[P_AXIS_LENGTH], prm[P_AXIS_ANGLE]
+    min_share = prm[P_AXIS_SHARE]
     branch_width, ahead, cos_ahead, merge = prm[P_BRANCH_WIDTH], prm[P_AHEAD], prm[P_COS_AHEAD], prm[P_MERGE]
     hc, hs = math.cos(heading), math.sin(heading)
     gaps = np.empty((2 * regions.shape[0] + 1, GAP_FIELDS))
@@ -451,7 +458,7 @@ def openings_kernel(ranges, cos_a, sin_a, regions, prm, range_min, range_max, he
         if k1 < k0:
             k0, k1 = k1, k0
         axis, sigma, wall = _axis_kernel(
-            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, range_max, min_len, min_angle
+            ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, range_max, min_len, min_angle, min_share
         )
         o = found[nf]
         o[O_CROSS_X], o[O_CROSS_Y] = cx, cy

@@ -227,6 +227,7 @@ V2_OPENINGS: dict[str, Any] = {
     "min_line_distance": 1.0,
     "merge_distance": 1.5,
     "grazing_slope": 2.0,
+    "axis_min_share": 0.6,
 }
 """The openings finder as ``MineNav-v2`` was built and its models trained with; the detector's
 defaults have found fewer false openings since, and the next env version takes them."""

@@ -68,6 +68,33 @@ def test_analytic_junctions_give_their_mouths_and_axes(name: str) -> None:
         assert math.dist(o.axis_crossing, truth["centre"]) < 0.5
 
 
+def test_a_ts_wall_across_the_heading_gives_both_branches_their_axis() -> None:
+    """A 5 m drift along +x ends in a T of 5 m branches whose near corners are slashed 4 m (as
+    ``scenarios/t_junction_right.yaml``): the wall across the heading (x = 12.5) is the far wall
+    of both branches, a third of its returns beyond each mouth. It gives each branch its axis
+    and centre line (``axis_min_share`` 0.3); with v2's 0.6 neither mouth has a branch wall."""
+    segs = np.array(
+        [
+            [-8, -2.5, -8, 2.5], [-8, 2.5, 3.5, 2.5], [-8, -2.5, 3.5, -2.5],  # the drift
+            [3.5, 2.5, 7.5, 6.5], [3.5, -2.5, 7.5, -6.5],  # the slashes
+            [7.5, 6.5, 7.5, 20], [7.5, -6.5, 7.5, -20], [12.5, -20, 12.5, 20],  # the T
+            [7.5, 20, 12.5, 20], [7.5, -20, 12.5, -20],
+        ],
+        dtype=float,
+    )  # fmt: skip
+    ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
+    result = detect(ranges, angles, rng=1)
+    for config, walls in ((OpeningsConfig(), True), (OpeningsConfig(**V2_OPENINGS), False)):
+        openings = find_openings(result, config)
+        for side, y in ((Side.LEFT, 2.5), (Side.RIGHT, -2.5)):
+            o = _match(openings, {"centre": np.array([8.0, y])})  # the mouth runs from x = 3.5 to 12.5
+            assert o.side is side and o.width == pytest.approx(9.0, rel=0.05)
+            assert o.axis_from_walls is walls, (config, o)
+            if walls:
+                assert abs(o.axis - math.copysign(math.pi / 2, y)) < math.radians(3.0)
+                assert math.dist(o.axis_crossing, (10.0, y)) < 0.5  # the branch's centre line, x = 10
+
+
 def test_the_drift_going_on_beyond_a_crossing_is_an_opening_ahead() -> None:
     segs, _ = _drift_with_branches(JUNCTIONS["cross"])
     ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
@@ -176,6 +203,8 @@ def test_openings_config_validates() -> None:
         OpeningsConfig(end_fit_length=math.nan)
     with pytest.raises(ValueError, match=r"grazing_slope must be a finite number >= 0"):
         OpeningsConfig(grazing_slope=-2.0)
+    with pytest.raises(ValueError, match=r"axis_min_share must lie in \[0.05, 1.0\]"):
+        OpeningsConfig(axis_min_share=0.0)
     with pytest.raises(ValueError, match="unknown option"):
         find_openings(detect(np.full(11, 3.0), np.linspace(-1, 1, 11)), {"width": 3})
 
