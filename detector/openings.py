@@ -94,8 +94,8 @@ class OpeningsConfig:
     """... and lie at least this far from the reference line's direction, deg."""
     axis_min_share: float = 0.3
     """... and have at least this share of its returns among the beams through the mouth: a T's
-    wall across the heading, the far wall of both its branches, has half its returns through
-    each mouth (0.6: ``MineNav-v2``'s commanded branch)."""
+    wall across the heading, the far wall of both its branches, shows under half of them
+    through each mouth (0.6: ``MineNav-v2``'s commanded branch)."""
     branch_width: float = 5.0
     """The width taken for a branch of which one wall is in view, to place its centre line, m."""
     end_fit_length: float = 4.0
@@ -361,8 +361,8 @@ def _axis_kernel(ranges, cos_a, sin_a, regions, k0, k1, nx, ny, cx, cy, rmax, mi
 
     The longest region line among the returns beyond the mouth (at least ``min_share`` of its
     beams through it), at least ``min_len`` m long and ``min_angle`` rad off the reference line
-    (n = (nx, ny)), is a branch wall (a bell or a slashed
-    corner gives shorter chords); else the mean direction of the free space seen through the mouth.
+    (n = (nx, ny)), is a branch wall (a bell or a slashed corner gives shorter chords); else the
+    mean direction of the free space seen through the mouth.
     """
     ref = math.atan2(nx, -ny)  # the reference line's direction
     best, best_len = -1, 0.0

@@ -71,7 +71,7 @@ def test_analytic_junctions_give_their_mouths_and_axes(name: str) -> None:
 def test_a_ts_wall_across_the_heading_gives_both_branches_their_axis() -> None:
     """A 5 m drift along +x ends in a T of 5 m branches whose near corners are slashed 4 m (as
     ``scenarios/t_junction_right.yaml``): the wall across the heading (x = 12.5) is the far wall
-    of both branches, a third of its returns beyond each mouth. It gives each branch its axis
+    of both branches, under half of its returns beyond each mouth. It gives each branch its axis
     and centre line (``axis_min_share`` 0.3); with v2's 0.6 neither mouth has a branch wall."""
     segs = np.array(
         [
