@@ -8,7 +8,7 @@ episodes: ``agents.OracleFollower`` (pure pursuit of the true route, computed ou
 timed calls) takes the loader to the goal, about 630 steps an episode. A stress line holds a
 fixed action instead, which crashes about every 150 steps, so resets weigh four times more.
 A third line gives ``edges`` without the commanded branch (``branch=False``, v1's observation).
-Then the native vector env (``gymnasium.make_vec("MineNav-v2", num_envs=N)``, N loaders in this
+Then the native vector env (``gymnasium.make_vec(ENV_ID, num_envs=N)``, N loaders in this
 process, next-step autoreset) for N = 1, 4, 16, 64, a slow straight-ahead action (resets
 included). Last, where a step's time goes (the pieces timed on their own).
 

@@ -95,18 +95,18 @@ class OpeningsConfig:
     axis_min_share: float = 0.3
     """... and have at least this share of its returns among the beams through the mouth: a T's
     wall across the heading, the far wall of both its branches, shows under half of them
-    through each mouth (0.6: ``MineNav-v2``'s commanded branch)."""
+    through each mouth (0.6: ``MineNav-v2``'s commanded branch; 0.3 since ``MineNav-v3``)."""
     branch_width: float = 5.0
     """The width taken for a branch of which one wall is in view, to place its centre line, m."""
     end_fit_length: float = 4.0
     """Each wall's end is walked from along the line through its region's returns within this
     distance of the end, m: the wall's own direction where it ends (a RANSAC line fitted on
     the whole region drifts off a long grazing wall's far end, or a bell's). 0: the region's RANSAC
-    line from the end of its inliers (``MineNav-v2``'s commanded branch)."""
+    line from the end of its inliers (``MineNav-v2``'s and ``-v3``'s commanded branch)."""
     min_depth: float = 1.75
     """The deepest return through a mouth must lie at least this far beyond its line, m (a beam
     without a return counts to the range limit): a rough wall's hollows are no opening. 0: no
-    test (``MineNav-v2``'s commanded branch)."""
+    test (``MineNav-v2``'s and ``-v3``'s commanded branch)."""
     grazing_slope: float = 0.6
     """... or, at least ``through_margin`` deep, its returns must rise from the line this steeply
     (their spread across the line over their spread along it): a branch seen from far along

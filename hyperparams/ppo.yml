@@ -1,13 +1,13 @@
 # rl-zoo3 hyperparameters for MineNav: `train.py --policy scratch --observation scan`'s settings
 # (mine_nav_tools.training's SCRATCH_*: plain PPO from a random start on the scan and the loader's
 # state, the right turns mirrored, the open-side mirror on straight-on stretches):
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v2 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v3 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
 # Tuning with Optuna, several processes sharing one study:
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v2 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v3 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
 #       -optimize --n-trials 20 --n-jobs 1 --study-name minenav --storage sqlite:///minenav.db
 # Where it differs from train.py: rl-zoo3 steps the 16 envs in its own DummyVecEnv, and its evaluation
 # env takes the same env_kwargs (train.py evaluates from the route's start, on the env's own reward).
-MineNav-v2:
+MineNav-v3:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

@@ -139,8 +139,8 @@ class EnvConfig:
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     """How the detector's heading gate follows the roadway from step to step (``edges``)."""
     openings: OpeningsConfig = field(default_factory=OpeningsConfig)
-    """How the detector finds openings, for the commanded branch (``branch``); every version so
-    far fills it with ``V2_OPENINGS``."""
+    """How the detector finds openings, for the commanded branch (``branch``); each version fills it
+    with its own settings (``VERSIONS``: ``V2_OPENINGS`` to v2, ``V3_OPENINGS`` since)."""
     roadway: RoadwayConfig = field(default_factory=RoadwayConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
@@ -214,8 +214,8 @@ def default_time_limit(route_length: float, max_speed: float) -> float:
     return 20.0 + 3.0 * route_length / max_speed
 
 
-LATEST_VERSION = 2
-"""The newest env version: ``MineNav-v2``."""
+LATEST_VERSION = 3
+"""The newest env version: ``MineNav-v3``."""
 
 V2_OPENINGS: dict[str, Any] = {
     "end_fit_length": 0.0,
@@ -229,8 +229,13 @@ V2_OPENINGS: dict[str, Any] = {
     "grazing_slope": 2.0,
     "axis_min_share": 0.6,
 }
-"""The openings finder as ``MineNav-v2`` was built and its models trained with; the detector's
-defaults have found fewer false openings since, and the next env version takes them."""
+"""The openings finder as ``MineNav-v2`` was built and its models trained with. The detector's
+defaults have found fewer false openings since, but they lose the hand-made slashed crosscuts'
+branch walls (README), so ``MineNav-v3`` keeps these settings but for ``axis_min_share``."""
+
+V3_OPENINGS: dict[str, Any] = {**V2_OPENINGS, "axis_min_share": 0.3}
+"""``MineNav-v3``'s openings finder: v2's, with a T's wall across the heading taken as the branch
+wall (``axis_min_share`` 0.3, the detector's default)."""
 
 VERSIONS: dict[int, dict[str, Any]] = {
     0: {
@@ -242,6 +247,7 @@ VERSIONS: dict[int, dict[str, Any]] = {
     },
     1: {"branch": False, "openings": V2_OPENINGS},
     2: {"openings": V2_OPENINGS},
+    3: {"openings": V3_OPENINGS},
 }
 """Each env version's defaults where they differ from the dataclasses' (which are the newest's,
 but for ``openings``, whose dataclass is the detector's): a field's value, or a concern's

@@ -198,6 +198,10 @@ class MineNavEnv(gym.Env):
 
     **Version history**
 
+    - v3: the commanded branch's axis and centre line also come from a wall across the heading,
+      the far wall of a T's two branches (``openings.axis_min_share`` 0.3, v2 0.6:
+      ``mine_nav_env.config.V3_OPENINGS``). Observation layout, rewards, dynamics and roadways as
+      in v2; the shipped models were retrained on it.
     - v2: the ``edges`` observation carries the commanded branch (``branch``, eight values after
       v1's sixteen, which are unchanged). Rewards, dynamics and roadways as in v1.
       Later, without a version change (the default behaviour is unchanged): the ``steering`` (and

@@ -25,8 +25,8 @@ Plain drifts (straight and turn families, and straight drifts with 0.2 m rough w
 mouth is rock (fewer than three of five points 1 m beyond the mouth's line lie in the roadway):
 a curve's continuation ahead is not false; a gap reported in a solid wall is.
 
-The finder's settings are ``OpeningsConfig``'s, each as ``--openings-FIELD``; ``--v2`` starts from
-``MineNav-v2``'s (``mine_nav_env.config.V2_OPENINGS``) instead of the detector's defaults.
+The finder's settings are ``OpeningsConfig``'s, each as ``--openings-FIELD``; ``--env-version N``
+starts from ``MineNav-vN``'s (``mine_nav_env.config.VERSIONS``) instead of the detector's defaults.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from shapely.geometry import Polygon
 from detector import EdgeResult, Opening, OpeningsConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import add_config_arguments, config_from_arguments
-from mine_nav_env.config import V2_OPENINGS
+from mine_nav_env.config import VERSIONS
 from mine_nav_env.sim.geometry import pose_on_route, segments_intersect
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
@@ -260,13 +260,23 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write the figures to this JSON file")
     ap.add_argument("--plots", type=Path, help="write an example scan with its openings per family here")
-    ap.add_argument("--v2", action="store_true", help="start from MineNav-v2's openings settings (V2_OPENINGS)")
+    ap.add_argument(
+        "--env-version",
+        type=int,
+        choices=sorted(VERSIONS),
+        help="start from this env version's openings settings (default: the detector's defaults)",
+    )
     add_config_arguments(ap, OpeningsConfig, "openings")
     args = ap.parse_args(argv)
     if args.poses < 1:
         ap.error("--poses must be >= 1")
     try:
-        config = config_from_arguments(args, OpeningsConfig, "openings", V2_OPENINGS if args.v2 else None)
+        config = config_from_arguments(
+            args,
+            OpeningsConfig,
+            "openings",
+            None if args.env_version is None else VERSIONS[args.env_version]["openings"],
+        )
     except ValueError as exc:
         ap.error(str(exc))
     lidar = LidarConfig()

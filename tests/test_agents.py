@@ -585,6 +585,6 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
 
 def test_a_policy_refuses_another_env_id(tmp_path: Path) -> None:
     shipped = Path(__file__).parents[1] / "models" / "edges"
-    assert load_policy(shipped).meta["env_id"] == "MineNav-v2"
-    with pytest.raises(PolicyFileError, match="trained on MineNav-v2, not MineNav-v1"):
+    assert load_policy(shipped).meta["env_id"] == "MineNav-v3"
+    with pytest.raises(PolicyFileError, match="trained on MineNav-v3, not MineNav-v1"):
         load_policy(shipped, env_id="MineNav-v1")

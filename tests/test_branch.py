@@ -1,4 +1,4 @@
-"""The commanded branch in the ``edges`` observation (MineNav-v2) and the PID that plans along it."""
+"""The commanded branch in the ``edges`` observation (since MineNav-v2) and the PID that plans along it."""
 
 import math
 from pathlib import Path
@@ -270,10 +270,11 @@ def _successes(env_id: str, family: str, seeds: range, gains: PIDGains | None = 
 @pytest.mark.slow
 def test_the_pid_takes_oblique_branches_with_the_branch_in_view() -> None:
     """Seeds 3000-3019 (tuning seeds): on v1's observation the PID plans a 90 deg turn; with v2's
-    commanded branch it turns along the branch."""
+    commanded branch (and the newest version's) it turns along the branch."""
     seeds = range(3000, 3020)
     assert _successes("MineNav-v1", "irregular_intersection", seeds) <= 14
     assert _successes("MineNav-v2", "irregular_intersection", seeds) >= 18
+    assert _successes(mine_nav_env.ENV_ID, "irregular_intersection", seeds) >= 18
 
 
 @pytest.mark.slow

@@ -388,14 +388,16 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
     v0 = gym.make("MineNav-v0", task={"time_limit": 30.0}).unwrapped.config
     assert v0.task.start_noise is mine_nav_env.StartNoise.UNIFORM and v0.task.time_limit == 30.0
     assert v0.roadway.exit_widening == 0.0 and not v0.roadway.design_width_after_junction
-    v2 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
-    assert mine_nav_env.ENV_ID == "MineNav-v2" and v2.task.start_noise is mine_nav_env.StartNoise.UNIFORM
-    assert v2.roadway.exit_widening == 6.0 and v2.branch
+    v3 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
+    assert mine_nav_env.ENV_ID == "MineNav-v3" and v3.task.start_noise is mine_nav_env.StartNoise.UNIFORM
+    assert v3.roadway.exit_widening == 6.0 and v3.branch and v3.openings.axis_min_share == 0.3
+    v2 = gym.make("MineNav-v2", openings={"min_width": 4.5}).unwrapped.config
+    assert v2.branch and v2.openings.axis_min_share == 0.6 and v2.openings.min_width == 4.5
     v1 = gym.make("MineNav-v1").unwrapped.config
     assert v1.roadway.exit_widening == 6.0 and not v1.branch
     assert gym.make("MineNav-v1", branch=True).unwrapped.config.branch  # a plain field's default gives way too
     assert gym.make_vec("MineNav-v0", num_envs=2).config.roadway.exit_widening == 0.0
-    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2\]"):
+    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2, 3\]"):
         MineNavEnv(version=7)
     with pytest.raises(ValueError, match="valid options: \\['uniform', 'clear'\\]"):
         MineNavEnv(task={"start_noise": "wide"})

@@ -41,7 +41,7 @@ def test_a_trial_through_ray_gives_the_sequential_curve(local_ray, tmp_path: Pat
     assert through_ray == json.loads((sequential.parent / "eval_curve.json").read_text())
     assert [p["steps"] for p in through_ray] == [0, 256, 512]
     meta = json.loads((tmp_path / "ray" / "edges-s0" / "final" / "meta.json").read_text())
-    assert meta["steps"] == 512 and meta["env_id"] == "MineNav-v2"
+    assert meta["steps"] == 512 and meta["env_id"] == "MineNav-v3"
 
 
 @pytest.mark.slow

@@ -12,7 +12,7 @@ from hypothesis.extra.numpy import arrays
 from detector import OpeningsConfig, Side, detect, find_openings
 from detector import openings as O
 from detector.synthetic import segments_scan
-from mine_nav_env.config import V2_OPENINGS
+from mine_nav_env.config import V2_OPENINGS, V3_OPENINGS
 
 
 def _drift_with_branches(branches: list[tuple[float, float]], w: float = 5.0, bw: float = 5.0, length: float = 40.0):
@@ -271,8 +271,10 @@ def test_the_judge_reports_each_family_with_the_settings_asked_for(tmp_path) -> 
     for r in out["junctions"].values():
         assert r["poses"] == 4 and r["branches_judged"] > 0 and 0.0 <= r["detected_rate"] <= 1.0
     assert out["config"]["min_depth"] == OpeningsConfig().min_depth
-    v2 = judge(["--poses", "2", "--v2", "--openings-min-width", "4"])["config"]
+    v2 = judge(["--poses", "2", "--env-version", "2", "--openings-min-width", "4"])["config"]
     assert {k: v2[k] for k in V2_OPENINGS} == V2_OPENINGS and v2["min_width"] == 4.0
+    v3 = judge(["--poses", "2", "--env-version", "3"])["config"]
+    assert {k: v3[k] for k in V3_OPENINGS} == V3_OPENINGS and v3["axis_min_share"] != V2_OPENINGS["axis_min_share"]
 
 
 def test_the_judge_matches_a_mouth_only_with_openings_along_its_line() -> None:

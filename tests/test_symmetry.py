@@ -342,7 +342,7 @@ def test_with_a_margin_the_open_side_changes_hand_only_when_the_other_half_is_cl
 def test_at_the_end_of_every_turn_the_open_side_mirror_stays_as_the_turn_left_it() -> None:
     """The command turns straight on mid-turn; the open-side mirror must not flip the world there.
     The oracle drives twenty intersections (ten or more with a turn), the scan's two mirrors side by side."""
-    env = gym.make("MineNav-v2", observation="scan", scan_state=True, scenario="intersection")
+    env = gym.make(mine_nav_env.ENV_ID, observation="scan", scan_state=True, scenario="intersection")
     oracle = OracleFollower.for_env(env)
     n_turns = 0
     for seed in range(7000, 7020):
@@ -376,6 +376,6 @@ def test_mirror_straight_is_checked_where_it_is_set() -> None:
     with pytest.raises(ValueError, match="mirror_start_up is for mirror_straight='latch'"):
         PPOConfig(mirror_turn="right", mirror_straight="open_side", mirror_start_up=0.5)
     wrapped = TrainingWrappers(mirror_turn="right", mirror_straight="open_side").wrap(
-        gym.make("MineNav-v2", observation="scan", scan_state=True)
+        gym.make(mine_nav_env.ENV_ID, observation="scan", scan_state=True)
     )
     assert wrapped.latch.straight is MirrorStraight.OPEN_SIDE
