@@ -3,6 +3,7 @@
     python -m agents.evaluate --controller pid --controller oracle --controller ppo:models/edges \\
         --scenarios straight,turn,intersection --episodes 20 --seed 0 --json out.json --plots out/
         [--pid-FIELD VALUE ...]   # the PID controllers' gains, agents.pid.PIDGains
+        [--env-version N]         # an older env version (default: the newest, mine_nav_env.ENV_ID)
 
 Per scenario and controller: success rate (goal without collision), collision rate, lateral
 error RMS and max (m), heading error RMS (deg), minimum wall clearance (m), mean speed (m/s),
@@ -29,6 +30,7 @@ from tqdm import tqdm
 import mine_nav_env
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_env import ENV_ID, FAMILIES
+from mine_nav_env.config import VERSIONS
 
 from .pid import OracleFollower, PIDFollower, PIDGains
 
@@ -58,9 +60,11 @@ class Controller:
     """Env options it must drive with (a PPO policy's ``LoadedPolicy.env_options``)."""
 
 
-def make_controller(spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None) -> Controller:
+def make_controller(
+    spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None, policy_env_id: str = ENV_ID
+) -> Controller:
     """``pid``, ``pid-left``, ``pid-right`` (with ``pid_gains``, else the defaults), ``oracle``
-    (which need the env) or ``ppo:PATH``."""
+    (which need the env) or ``ppo:PATH`` (a policy trained on ``policy_env_id``)."""
     if spec in ("pid", "pid-centre", "pid-left", "pid-right"):
         mode = spec.split("-")[1] if "-" in spec else "centre"
         pid = PIDFollower.for_env(env, pid_gains, mode=mode)
@@ -71,7 +75,7 @@ def make_controller(spec: str, env: gym.Env | None, pid_gains: PIDGains | None =
     if spec.startswith("ppo:"):
         from .ppo import load_policy
 
-        policy = load_policy(spec[4:])
+        policy = load_policy(spec[4:], policy_env_id)
         leaf = spec[4:].rstrip("/").split("/")[-1]
         name = {"final": f"ppo-{policy.observation}", "best": f"ppo-{policy.observation}-best"}.get(
             leaf, f"ppo:{Path(spec[4:]).name}"
@@ -139,10 +143,12 @@ def evaluate(
     progress: bool = True,
     env_kwargs: dict[str, Any] | None = None,
     pid_gains: PIDGains | None = None,
+    env_id: str = ENV_ID,
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Results[scenario][controller] = summary; writes one trajectory plot per scenario.
     ``env_kwargs``: env options for every controller (e.g. ``{"roadway": {"exit_widening": 0}}``);
-    ``pid_gains``: the PID controllers' (a residual policy brings the gains it was trained with)."""
+    ``pid_gains``: the PID controllers' (a residual policy brings the gains it was trained with);
+    ``env_id``: the env version driven (a PPO policy must have been trained on it)."""
     env_kwargs = env_kwargs or {}
     results: dict[str, dict[str, dict[str, float]]] = {}
     total = len(scenarios) * len(controllers) * episodes
@@ -153,11 +159,11 @@ def evaluate(
         first_scenario = None
         for spec in controllers:
             # a PPO policy brings its own observation mode; the others drive the edges env
-            env = None if spec.startswith("ppo:") else gym.make(ENV_ID, scenario=scenario, **env_kwargs)
-            ctrl = make_controller(spec, env, pid_gains)
+            env = None if spec.startswith("ppo:") else gym.make(env_id, scenario=scenario, **env_kwargs)
+            ctrl = make_controller(spec, env, pid_gains, env_id)
             if env is None:
                 options = {**env_kwargs, **ctrl.env_options}
-                env = gym.make(ENV_ID, scenario=scenario, observation=ctrl.observation, **options)
+                env = gym.make(env_id, scenario=scenario, observation=ctrl.observation, **options)
             eps = []
             for i in range(episodes):
                 eps.append(run_episode(env, ctrl, seed + i))
@@ -264,6 +270,12 @@ def main(argv: list[str] | None = None) -> dict:
         default={},
         help='env options as JSON, e.g. \'{"roadway": {"exit_widening": 0}}\'',
     )
+    ap.add_argument(
+        "--env-version",
+        type=int,
+        choices=sorted(VERSIONS),
+        help=f"the env version to drive (default: the newest, {ENV_ID}); a PPO policy must have been trained on it",
+    )
     add_config_arguments(ap, PIDGains, "pid")
     args = ap.parse_args(argv)
     try:
@@ -280,12 +292,28 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error("--episodes must be >= 1")
     for f in args.scenario_file:
         mine_nav_env.load_scenario(f)  # one clear error before any work
+    version = mine_nav_env.config.env_id(args.env_version)
     try:
-        gym.make(ENV_ID, **args.env_kwargs)
+        gym.make(version, **args.env_kwargs)
     except (TypeError, ValueError) as exc:
         ap.error(f"--env-kwargs: {exc}")
+    from .ppo import PolicyFileError, load_policy
+
+    for spec in args.controller:
+        if spec.startswith("ppo:"):
+            try:
+                load_policy(spec[4:], version)
+            except PolicyFileError as exc:
+                ap.error(f"{exc} (--env-version drives an older version)")
     results = evaluate(
-        args.controller, scenarios, args.episodes, args.seed, args.plots, env_kwargs=args.env_kwargs, pid_gains=gains
+        args.controller,
+        scenarios,
+        args.episodes,
+        args.seed,
+        args.plots,
+        env_kwargs=args.env_kwargs,
+        pid_gains=gains,
+        env_id=version,
     )
     print(markdown_table(results))
     if args.json:

@@ -154,9 +154,7 @@ def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius
 HAND_MADE = sorted((Path(__file__).parents[1] / "scenarios").glob("*.yaml"))
 PID_SHORT = {
     "crossing_oblique_right_70": "the 70 deg crossing's centre line lies short of line_lead, outside the square cone",
-    "t_junction_right": "the T's far wall, across the heading, is no branch wall in v2's openings",
     "y_left_60_narrow": "no branch wall is seen beyond the cut-back Y's mouth, which drops out of view",
-    "y_right_50": "the 50 deg Y's branch wall is seen too late in most episodes",
 }
 """Hand-made files the PID does not yet drive (README, hand-made scenarios), and why."""
 
