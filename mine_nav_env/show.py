@@ -33,7 +33,7 @@ import numpy as np
 from detector import find_openings
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 
-from .config import EnvConfig, ObservationMode
+from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, env_id
 from .env import MineNavEnv
 from .observation import edge_tracker
 from .sim.dxf import PlanConfig
@@ -66,13 +66,13 @@ def footprint(pose: tuple[float, float, float], vehicle: VehicleConfig, rear_hea
 
 
 def resolve(
-    spec: str, vehicle: VehicleConfig, seed: int, plan: PlanConfig
+    spec: str, vehicle: VehicleConfig, seed: int, plan: PlanConfig, version: int | None = None
 ) -> tuple[Scenario | None, ScenarioError | None]:
-    """The scenario named by ``spec`` (a family's roadway as ``reset(seed=seed)`` draws it, or a
-    file) and the validation error it raises, if any: then the scenario is the file read without
-    the footprint check, or None when even that fails."""
+    """The scenario named by ``spec`` (a family's roadway as env ``version``'s ``reset(seed=seed)``
+    draws it, or a file) and the validation error it raises, if any: then the scenario is the file
+    read without the footprint check, or None when even that fails."""
     if spec in FAMILIES:
-        env = MineNavEnv(scenario=spec)
+        env = MineNavEnv(scenario=spec, version=version)
         env.reset(seed=seed)
         return env.scenario, None
     if Path(spec).suffix.lower() not in SCENARIO_SUFFIXES:
@@ -310,16 +310,24 @@ def main(argv: list[str] | None = None, log: Callable[[str], None] = print) -> i
     )
     ap.add_argument("--gif", help="with --drive: animate the episode to this GIF")
     ap.add_argument("--every", type=int, default=3, help="with --gif: draw every this many steps")
+    ap.add_argument(
+        "--env-version",
+        type=int,
+        default=LATEST_VERSION,
+        choices=sorted(VERSIONS),
+        help=f"the env version whose roadways and settings (the openings finder's too) are drawn and driven "
+        f"(default: the newest, {env_id()})",
+    )
     add_config_arguments(ap, PlanConfig, "plan")
     args = ap.parse_args(argv)
     if args.gif and not args.drive:
         ap.error("--gif needs --drive")
     if args.every < 1:
         ap.error("--every must be >= 1")
-    config = EnvConfig()
+    config = EnvConfig.from_options({}, args.env_version)
     try:
         plan = config_from_arguments(args, PlanConfig, "plan")
-        scenario, error = resolve(args.scenario, config.vehicle, args.seed, plan)
+        scenario, error = resolve(args.scenario, config.vehicle, args.seed, plan, args.env_version)
     except (ScenarioError, ValueError) as exc:
         ap.exit(2, f"error: {exc}\n")
     if scenario is None:  # not even its walls and route can be read

@@ -72,6 +72,18 @@ def test_driving_a_family_writes_the_path_and_an_animation(tmp_path: Path) -> No
     assert len(frames) >= 4 and not np.array_equal(frames[0], frames[-1])
 
 
+def test_the_drive_takes_the_env_versions_settings(tmp_path: Path) -> None:
+    """The T's wall across the heading is a branch wall in v3's openings finder, not in v2's (or
+    the detector's defaults, which the viewer once drove with): the PID takes the T on v3 only."""
+    outcomes = {}
+    for version in ("3", "2"):
+        lines: list[str] = []
+        t_junction = [str(SCENARIOS / "t_junction_right.yaml"), "--drive", "pid", "--env-version", version]
+        assert main([*t_junction, "--out", str(tmp_path / f"t{version}.png")], log=lines.append) == 0
+        outcomes[version] = lines[0].split(" after")[0]
+    assert outcomes == {"3": "pid: reached the goal", "2": "pid: collision"}
+
+
 def test_controllers_come_from_the_entry_points_and_a_wrong_name_lists_them() -> None:
     with pytest.raises(ValueError, match=r"no controller 'pdi'; installed: \[.*'oracle', 'pid'.*'ppo'\]"):
         make_controller("pdi", None)
