@@ -123,7 +123,7 @@ class PIDGains:
     turn_shift: float = 0.65
     """With the branch's walls in view (v2): the corner moves along the drift by this fraction of
     the change of the route's arc tangent from a 90 deg turn's (earlier for shallower turns)."""
-    line_lead: float = 4.0
+    line_lead: float = 3.0
     """With the branch's centre line placed from its wall in view (v2): when that line crosses the
     drift at least this far before the timed corner, the turn's corner moves there, m (a sharp
     mouth, as at a Y, opens later than a mined-out one)."""

@@ -153,7 +153,6 @@ def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius
 
 HAND_MADE = sorted((Path(__file__).parents[1] / "scenarios").glob("*.yaml"))
 PID_SHORT = {
-    "crossing_oblique_right_70": "the 70 deg crossing's centre line lies short of line_lead, outside the square cone",
     "y_left_60_narrow": "no branch wall is seen beyond the cut-back Y's mouth, which drops out of view",
 }
 """Hand-made files the PID does not yet drive (README, hand-made scenarios), and why."""

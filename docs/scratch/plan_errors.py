@@ -1,7 +1,7 @@
 """Where the PID's junction plans put the turn's corner and the branch's axis, against the truth
 (README, hand-made scenarios and the new families), per episode.
 
-    python docs/scratch/plan_errors.py FAMILY SEED EPISODES [--failures]
+    python docs/scratch/plan_errors.py FAMILY SEED EPISODES [--failures] [--pid-FIELD VALUE ...]
 
 For each turn the PID plans, when its front axle comes within ``branch_freeze`` of the planned
 corner (the corner no longer moves): the corner's error along and across the drift and the
@@ -19,7 +19,8 @@ import numpy as np
 from corner_estimates import true_corner
 
 import mine_nav_env
-from agents.pid import PIDFollower
+from agents.pid import PIDFollower, PIDGains
+from mine_nav_common.options import add_config_arguments, config_from_arguments
 
 
 def main() -> None:
@@ -28,9 +29,10 @@ def main() -> None:
     ap.add_argument("seed", type=int)
     ap.add_argument("episodes", type=int)
     ap.add_argument("--failures", action="store_true", help="print the failed episodes' plans only")
+    add_config_arguments(ap, PIDGains, "pid")
     args = ap.parse_args()
     env = gym.make(mine_nav_env.ENV_ID, scenario=args.scenario)
-    pid = PIDFollower.for_env(env)
+    pid = PIDFollower.for_env(env, config_from_arguments(args, PIDGains, "pid"))
     l1 = pid.l1
     for seed in range(args.seed, args.seed + args.episodes):
         obs, info = env.reset(seed=seed)
