@@ -61,10 +61,11 @@ class Controller:
 
 
 def make_controller(
-    spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None, policy_env_id: str = ENV_ID
+    spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None, policy_env_id: str | None = None
 ) -> Controller:
     """``pid``, ``pid-left``, ``pid-right`` (with ``pid_gains``, else the defaults), ``oracle``
-    (which need the env) or ``ppo:PATH`` (a policy trained on ``policy_env_id``)."""
+    (which need the env) or ``ppo:PATH`` (a policy trained on ``policy_env_id``; None: on the
+    version of ``env``, else the newest)."""
     if spec in ("pid", "pid-centre", "pid-left", "pid-right"):
         mode = spec.split("-")[1] if "-" in spec else "centre"
         pid = PIDFollower.for_env(env, pid_gains, mode=mode)
@@ -75,6 +76,8 @@ def make_controller(
     if spec.startswith("ppo:"):
         from .ppo import load_policy
 
+        if policy_env_id is None:
+            policy_env_id = ENV_ID if env is None else mine_nav_env.config.env_id(env.unwrapped.version)
         policy = load_policy(spec[4:], policy_env_id)
         leaf = spec[4:].rstrip("/").split("/")[-1]
         name = {"final": f"ppo-{policy.observation}", "best": f"ppo-{policy.observation}-best"}.get(

@@ -96,15 +96,20 @@ def make_controller(spec: str, env: MineNavEnv) -> Any:
     return found[name].load()(spec, env)
 
 
-def drive(scenario: str | Scenario, spec: str, seed: int, config: EnvConfig, every: int) -> Drive:
+def drive(
+    scenario: str | Scenario, spec: str, seed: int, config: EnvConfig, every: int, version: int | None = None
+) -> Drive:
     """Drive the episode ``reset(seed=seed)`` of ``scenario`` (a family or a ``Scenario``) with the
-    controller ``spec``, keeping every ``every``-th frame."""
-    env = MineNavEnv(scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH))
+    controller ``spec`` in env ``version`` (with ``config``), keeping every ``every``-th frame."""
+    both = dataclasses.replace(config, observation=ObservationMode.BOTH)
+    env = MineNavEnv(scenario=scenario, config=both, version=version)
     ctrl = make_controller(spec, env)
     if getattr(ctrl, "env_options", None):  # a policy drives with the interface it was trained on
         env.close()
         config = config.with_options(ctrl.env_options)
-        env = MineNavEnv(scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH))
+        env = MineNavEnv(
+            scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH), version=version
+        )
     tracker = edge_tracker(config)
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)
@@ -339,7 +344,7 @@ def main(argv: list[str] | None = None, log: Callable[[str], None] = print) -> i
     elif args.drive:
         try:
             source = args.scenario if args.scenario in FAMILIES else scenario
-            run = drive(source, args.drive, args.seed, config, args.every)
+            run = drive(source, args.drive, args.seed, config, args.every, args.env_version)
         except ValueError as exc:
             ap.exit(2, f"error: {exc}\n")
         log(f"{args.drive}: {run.outcome}")
