@@ -101,15 +101,17 @@ def drive(
 ) -> Drive:
     """Drive the episode ``reset(seed=seed)`` of ``scenario`` (a family or a ``Scenario``) with the
     controller ``spec`` in env ``version`` (with ``config``), keeping every ``every``-th frame."""
-    both = dataclasses.replace(config, observation=ObservationMode.BOTH)
-    env = MineNavEnv(scenario=scenario, config=both, version=version)
+
+    def make_env(config: EnvConfig) -> MineNavEnv:
+        both = dataclasses.replace(config, observation=ObservationMode.BOTH)
+        return MineNavEnv(scenario=scenario, config=both, version=version)
+
+    env = make_env(config)
     ctrl = make_controller(spec, env)
     if getattr(ctrl, "env_options", None):  # a policy drives with the interface it was trained on
         env.close()
         config = config.with_options(ctrl.env_options)
-        env = MineNavEnv(
-            scenario=scenario, config=dataclasses.replace(config, observation=ObservationMode.BOTH), version=version
-        )
+        env = make_env(config)
     tracker = edge_tracker(config)
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)

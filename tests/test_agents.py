@@ -237,19 +237,15 @@ def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: P
     assert names == ["pid", f"ppo-scan ({specs[0]})", f"ppo-scan ({specs[1]})"]
 
 
-def test_evaluate_drives_the_env_version_it_is_given(tmp_path: Path, capsys) -> None:
+def test_evaluate_drives_the_env_version_it_is_given(tmp_path: Path, v2_policy: Path, capsys) -> None:
     t_junction = ["--scenario-file", str(Path(__file__).parents[1] / "scenarios" / "t_junction_right.yaml")]
     pid = ["--controller", "pid", *t_junction, "--episodes", "1"]
     # v3's openings take the T's wall across the heading as the branch wall; v2's do not (README)
     assert evaluate_main(pid)["t_junction_right"]["pid"]["success_rate"] == 1.0
     assert evaluate_main([*pid, "--env-version", "2"])["t_junction_right"]["pid"]["success_rate"] == 0.0
-    old = tmp_path / "old"
-    shutil.copytree(Path(__file__).parents[1] / "models" / "scan", old)
-    meta = json.loads((old / "meta.json").read_text())
-    (old / "meta.json").write_text(json.dumps({**meta, "env_id": "MineNav-v2"}))
     drift = tmp_path / "drift.yaml"
     drift.write_text(yaml.safe_dump(STRAIGHT))
-    policy = ["--controller", f"ppo:{old}", "--scenario-file", str(drift), "--episodes", "1"]
+    policy = ["--controller", f"ppo:{v2_policy}", "--scenario-file", str(drift), "--episodes", "1"]
     with pytest.raises(SystemExit, match="2"):
         evaluate_main(policy)
     assert "trained on MineNav-v2, not MineNav-v3 (--env-version" in capsys.readouterr().err

@@ -1,7 +1,5 @@
 """The scenario viewer: ``python -m mine_nav_env.show``."""
 
-import json
-import shutil
 from pathlib import Path
 
 import imageio.v2 as imageio
@@ -86,18 +84,14 @@ def test_the_drive_takes_the_env_versions_settings(tmp_path: Path) -> None:
     assert outcomes == {"3": "pid: reached the goal", "2": "pid: collision"}
 
 
-def test_a_policy_drives_the_version_it_was_trained_on(tmp_path: Path, capsys) -> None:
-    old = tmp_path / "old"
-    shutil.copytree(Path(__file__).parents[1] / "models" / "scan", old)
-    meta = json.loads((old / "meta.json").read_text())
-    (old / "meta.json").write_text(json.dumps({**meta, "env_id": "MineNav-v2"}))
-    straight = ["straight", "--seed", "2", "--drive", f"ppo:{old}", "--out", str(tmp_path / "s.png")]
+def test_a_policy_drives_the_version_it_was_trained_on(tmp_path: Path, v2_policy: Path, capsys) -> None:
+    straight = ["straight", "--seed", "2", "--drive", f"ppo:{v2_policy}", "--out", str(tmp_path / "s.png")]
     with pytest.raises(SystemExit):
         main(straight, log=lambda _: None)
     assert "trained on MineNav-v2, not MineNav-v3" in capsys.readouterr().err
     lines: list[str] = []
     assert main([*straight, "--env-version", "2"], log=lines.append) == 0
-    assert lines[0].startswith(f"ppo:{old}: reached the goal")
+    assert lines[0].startswith(f"ppo:{v2_policy}: reached the goal")
 
 
 def test_controllers_come_from_the_entry_points_and_a_wrong_name_lists_them() -> None:
