@@ -4,7 +4,8 @@ Reference measured in the same run, in turns with the rest (``sample_interleaved
 ``skimage.measure.ransac`` with ``LineModelND`` fitting one wall (the left wall's points of the
 same scan). Targets (issue 3): median <= 100 us, and
 the whole detector <= 0.3x that single fit. Edges plus openings (``find_openings``, issue 12),
-in the drift and at a T junction: <= 80 us.
+in the drift and at a T junction: <= 80 us; what ``OpeningTracker.update`` adds at the T is
+printed beside them.
 
     python benchmarks/bench_detector.py
 """
@@ -14,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from _timing import pin_one_core, sample_interleaved, summary
 
-from detector import EdgeDetector, detect, find_openings
+from detector import EdgeDetector, OpeningTracker, detect, find_openings
 from detector.openings import opening_records
 from detector.synthetic import corridor_scan, segments_scan
 
@@ -41,6 +42,7 @@ def main() -> None:
     ed = EdgeDetector(angles)
     tr, ta = segments_scan(T_JUNCTION, sigma=0.012, rng=rng)
     assert find_openings(detect(tr, ta, rng=1)), "the T's mouth is found"
+    tracker = OpeningTracker()  # the same scan again and again: each update matches its track
     t = sample_interleaved(
         {
             "detect": (lambda: detect(ranges, angles, rng=1), 100),
@@ -51,6 +53,7 @@ def main() -> None:
             "detect_t": (lambda: detect(tr, ta, rng=1), 100),
             "open_t": (lambda: find_openings(detect(tr, ta, rng=1)), 100),
             "records_t": (lambda: opening_records(detect(tr, ta, rng=1)), 100),
+            "tracked_t": (lambda: tracker.update(find_openings(detect(tr, ta, rng=1))), 100),
         },
         rounds=30,
     )
@@ -66,8 +69,14 @@ def main() -> None:
     print(summary("detector.detect, T junction", t["detect_t"]))
     print(summary("detect + find_openings, T junction", t_open_t))
     print(summary("detect + opening_records, T junction", t["records_t"]))
+    print(summary("detect + find_openings + OpeningTracker.update, T junction", t["tracked_t"]))
     print(f"whole detector / one skimage wall fit: {np.median(t_detect) / np.median(t_sk):.3f}x  (target <= 0.3x)")
-    rows = (("drift", t_open), ("T junction", t_open_t), ("T junction, records", t["records_t"]))
+    rows = (
+        ("drift", t_open),
+        ("T junction", t_open_t),
+        ("T junction, records", t["records_t"]),
+        ("T junction, tracked", t["tracked_t"]),
+    )
     for name, times in rows:
         print(f"edges + openings, {name} / one skimage wall fit: {np.median(times) / np.median(t_sk):.3f}x")
 

@@ -7,7 +7,8 @@ Works on plain arrays in the sensor frame and knows nothing of any simulator::
     result.left, result.right, result.metrics, result.features()
 
 For a sequence of scans from one sensor, ``EdgeTracker`` lets the heading gate follow the
-roadway found in the previous scan (tight curves keep the wall beside the vehicle).
+roadway found in the previous scan (tight curves keep the wall beside the vehicle), and
+``OpeningTracker`` keeps the openings ``find_openings`` saw in earlier scans, moved by odometry.
 """
 
 from ._kernel import FEATURES
@@ -23,6 +24,7 @@ from .core import (
     detect_batch,
     detect_scan,
 )
+from .opening_tracker import OpeningTracker, OpeningTrackingConfig
 from .openings import Opening, OpeningsConfig, Side, find_openings
 from .tracker import EdgeTracker, HeadingGate, TrackingConfig
 
@@ -36,6 +38,8 @@ __all__ = [
     "HeadingGate",
     "Metrics",
     "Opening",
+    "OpeningTracker",
+    "OpeningTrackingConfig",
     "OpeningsConfig",
     "Region",
     "Side",

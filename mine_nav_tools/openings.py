@@ -1,7 +1,8 @@
 """Judge the openings detector (``detector.find_openings``) against the roadway generator's truth.
 
     python -m mine_nav_tools.openings [--poses 200] [--seed 0] [--json PATH] [--plots DIR]
-                                      [--openings-FIELD VALUE ...] [--v2]
+                                      [--env-version N] [--openings-FIELD VALUE ...]
+                                      [--history M] [--tracking-FIELD VALUE ...]
 
 Junction families: ``--poses`` random sensor poses per family, each on a new roadway, on the route
 from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 deg, LMS111 noise).
@@ -27,6 +28,13 @@ a curve's continuation ahead is not false; a gap reported in a solid wall is.
 
 The finder's settings are ``OpeningsConfig``'s, each as ``--openings-FIELD``; ``--env-version N``
 starts from ``MineNav-vN``'s (``mine_nav_env.config.VERSIONS``) instead of the detector's defaults.
+
+``--history M`` judges scan sequences instead: before each pose, the scans every ``STEP`` m along
+the last M m of the route (the same lateral and yaw offsets) go through an ``OpeningTracker``
+(``--tracking-FIELD``) with odometry from pose to pose, noisy by ``ODOMETRY_NOISE``, and what it
+reports at the pose is judged, the false openings of the plain drifts too. ``this scan`` gives the
+detection rate of the pose's own scan on the same poses. The sequences draw their noise from a
+generator of their own, so every ``--history`` and tracker setting is judged on the same poses.
 """
 
 from __future__ import annotations
@@ -41,7 +49,7 @@ import numpy as np
 from shapely import contains_xy
 from shapely.geometry import Polygon
 
-from detector import EdgeResult, Opening, OpeningsConfig, detect, find_openings
+from detector import EdgeResult, Opening, OpeningsConfig, OpeningTracker, OpeningTrackingConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_env.config import VERSIONS
@@ -59,6 +67,9 @@ ABEAM = 5.0  # m: the bearing error is also given for the mouths at least this f
 # metre along a 12 m mouth beside the sensor turns its centre's bearing by tens of degrees)
 MIN_BRANCH = VehicleConfig().width + 1.0  # m: branches at least 1 m wider than the loader
 ENTRANCE = (-1.0, 8.0)  # m along the branch axis from the drift's wall line: where an opening across it counts
+STEP = 0.25  # m between the scans of an approach (2.5 m/s at 10 Hz)
+# odometry's sigma per metre moved: of each axis's translation (m), of the heading (rad)
+ODOMETRY_NOISE = (0.02, math.radians(0.4))
 
 
 def line_angle(o: Opening, direction: float) -> float:
@@ -144,10 +155,65 @@ def _scan(
     return result, find_openings(result, config)
 
 
-def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> dict:
-    """Detection rate, bearing and axis errors of the branch mouths near random poses."""
+def odometry(prev: tuple[float, float, float], pose: tuple[float, float, float], rng) -> tuple[float, float, float]:
+    """``pose`` in ``prev``'s frame (dx, dy, dtheta), with ``ODOMETRY_NOISE``."""
+    dx, dy = _to_sensor(prev, pose[:2])
+    moved = math.hypot(dx, dy)
+    sigma_xy, sigma_th = ODOMETRY_NOISE
+    return (
+        float(dx + rng.normal(0.0, sigma_xy * moved)),
+        float(dy + rng.normal(0.0, sigma_xy * moved)),
+        wrap_angle(pose[2] - prev[2]) + float(rng.normal(0.0, sigma_th * moved)),
+    )
+
+
+def _approach(
+    segs: np.ndarray,
+    route: np.ndarray,
+    s: float,
+    offsets: tuple[float, float],
+    lidar: LidarConfig,
+    rng,
+    config: OpeningsConfig,
+    tracking: OpeningTrackingConfig,
+    history: float,
+) -> tuple[EdgeResult, tuple[Opening, ...], tuple[Opening, ...]]:
+    """The scan ``s`` m along the route (``offsets``: lateral m, yaw rad) after an ``OpeningTracker``
+    has seen the scans every ``STEP`` m along the ``history`` m before it, with noisy odometry:
+    (its result, its own openings, the tracker's)."""
+    tracker = OpeningTracker(tracking)
+    prev = None
+    for k in range(round(history / STEP), -1, -1):
+        pose = pose_on_route(route, max(s - k * STEP, 0.0), *offsets)
+        result, openings = _scan(segs, pose, lidar, rng, config)
+        tracked = tracker.update(openings, (0.0, 0.0, 0.0) if prev is None else odometry(prev, pose, rng))
+        prev = pose
+    return result, openings, tracked
+
+
+def _match(openings, centre: np.ndarray, along: float, width: float) -> Opening | None:
+    """The reported opening that is this mouth's (``centre``, sensor frame; its line ``along``), or None."""
+    same_line = [o for o in openings if line_angle(o, along) <= math.radians(LINE_WITHIN_DEG)]
+    best = min(same_line, key=lambda o: math.dist(o.centre, centre), default=None)
+    return None if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * width) else best
+
+
+def judge_junctions(
+    family: str,
+    poses: int,
+    seed: int,
+    lidar: LidarConfig,
+    config: OpeningsConfig,
+    tracking: OpeningTrackingConfig | None = None,
+    history: float = 0.0,
+) -> dict:
+    """Detection rate, bearing and axis errors of the branch mouths near random poses; with
+    ``history`` > 0, of the openings an ``OpeningTracker`` (``tracking``) reports there after the
+    approach (``detected_this_scan_rate``: the last scan's own openings on the same poses)."""
     rng = np.random.default_rng(seed)
+    noise = np.random.default_rng([seed, 1])  # a sequence's scans and odometry: the same poses at any history
     judged = detected = judged_near = detected_near = judged_whole = detected_whole = entrances = 0
+    detected_alone = 0
     bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
     bearing_far, centre_err = [], []
     example = None
@@ -155,9 +221,16 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
         scenario = generate(family, rng)
         junction = scenario.junctions[int(rng.integers(len(scenario.junctions)))]
         s = junction.s + float(rng.uniform(-18.0, 3.0))
-        pose = pose_on_route(scenario.route, s, rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
+        offsets = (rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
+        pose = pose_on_route(scenario.route, s, *offsets)
         segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
-        result, openings = _scan(segs, pose, lidar, rng, config)
+        if history > 0.0:
+            result, alone, openings = _approach(
+                segs, scenario.route, s, offsets, lidar, noise, config, tracking or OpeningTrackingConfig(), history
+            )
+        else:
+            result, openings = _scan(segs, pose, lidar, rng, config)
+            alone = openings
         area = _area(scenario)
         false_scans += any(_false(o, pose, area) for o in openings)
         junction_of = {m: j for j in scenario.junctions for m in j.mouths()}
@@ -182,9 +255,9 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
             along = wrap_angle(junction_of[mouth].heading - pose[2])  # the mouth's line, sensor frame
             axis = wrap_angle(mouth.axis - pose[2])  # the branch's, sensor frame
             on_wall = _to_sensor(pose, _axis_on_wall(junction_of[mouth], branch_of[mouth]))
-            same_line = [o for o in openings if line_angle(o, along) <= math.radians(LINE_WITHIN_DEG)]
-            best = min(same_line, key=lambda o: math.dist(o.centre, centre), default=None)
-            if best is None or math.dist(best.centre, centre) > max(1.5, 0.25 * mouth.width):
+            detected_alone += _match(alone, centre, along, mouth.width) is not None
+            best = _match(openings, centre, along, mouth.width)
+            if best is None:
                 entrances += any(across_entrance(o, on_wall, axis) for o in openings)
                 continue
             detected += 1
@@ -200,7 +273,7 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
                 crossing_err.append(math.dist(best.axis_crossing, on_wall))
         if example is None and openings:
             example = (scenario, pose, result, openings)
-    return {
+    out = {
         "poses": poses,
         "branches_judged": judged,
         "detected_rate": detected / judged if judged else math.nan,
@@ -217,20 +290,39 @@ def judge_junctions(family: str, poses: int, seed: int, lidar: LidarConfig, conf
         "false_opening_scan_rate": false_scans / poses,
         "_example": example,
     }
+    if history > 0.0:
+        out["detected_this_scan_rate"] = detected_alone / judged if judged else math.nan
+    return out
 
 
-def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> dict:
-    """Share of scans with a false opening at random poses in a plain drift."""
+def judge_plain(
+    name: str,
+    roadway: dict,
+    poses: int,
+    seed: int,
+    lidar: LidarConfig,
+    config: OpeningsConfig,
+    tracking: OpeningTrackingConfig | None = None,
+    history: float = 0.0,
+) -> dict:
+    """Share of scans with a false opening at random poses in a plain drift (with ``history`` > 0:
+    among the tracker's openings after the approach, as ``judge_junctions``)."""
     rng = np.random.default_rng(seed)
+    noise = np.random.default_rng([seed, 1])
     family = name.split(",")[0]
     false_scans, example = 0, None
     for _ in range(poses):
         scenario = generate(family, rng, RoadwayConfig(**roadway))
         length = float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
-        pose = pose_on_route(
-            scenario.route, rng.uniform(0, length), rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
-        )
-        result, openings = _scan(scenario.wall_segments(), pose, lidar, rng, config)
+        s, offsets = rng.uniform(0, length), (rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
+        pose = pose_on_route(scenario.route, s, *offsets)
+        if history > 0.0:
+            result, _, openings = _approach(
+                scenario.wall_segments(), scenario.route, s, offsets, lidar, noise, config,
+                tracking or OpeningTrackingConfig(), history,
+            )  # fmt: skip
+        else:
+            result, openings = _scan(scenario.wall_segments(), pose, lidar, rng, config)
         area = _area(scenario)
         bad = [o for o in openings if _false(o, pose, area)]
         false_scans += bool(bad)
@@ -239,11 +331,24 @@ def judge_plain(name: str, roadway: dict, poses: int, seed: int, lidar: LidarCon
     return {"poses": poses, "false_opening_scan_rate": false_scans / poses, "_example": example}
 
 
-def judge_all(poses: int, seed: int, lidar: LidarConfig, config: OpeningsConfig) -> tuple[dict, dict]:
+def judge_all(
+    poses: int,
+    seed: int,
+    lidar: LidarConfig,
+    config: OpeningsConfig,
+    tracking: OpeningTrackingConfig | None = None,
+    history: float = 0.0,
+) -> tuple[dict, dict]:
     """Every junction family's and plain drift's figures (``judge_junctions``, ``judge_plain``),
     each family on its own seed: ``seed`` + its index, plus 10 for the plain drifts."""
-    junctions = {f: judge_junctions(f, poses, seed + k, lidar, config) for k, f in enumerate(JUNCTION_FAMILIES)}
-    plain = {n: judge_plain(n, rd, poses, seed + 10 + k, lidar, config) for k, (n, rd) in enumerate(PLAIN.items())}
+    junctions = {
+        f: judge_junctions(f, poses, seed + k, lidar, config, tracking, history)
+        for k, f in enumerate(JUNCTION_FAMILIES)
+    }
+    plain = {
+        n: judge_plain(n, rd, poses, seed + 10 + k, lidar, config, tracking, history)
+        for k, (n, rd) in enumerate(PLAIN.items())
+    }
     return junctions, plain
 
 
@@ -266,10 +371,20 @@ def main(argv: list[str] | None = None) -> dict:
         choices=sorted(VERSIONS),
         help="start from this env version's openings settings (default: the detector's defaults)",
     )
+    ap.add_argument(
+        "--history",
+        type=float,
+        default=0.0,
+        help="judge what an OpeningTracker reports after the scans every 0.25 m along this many metres"
+        " of approach, with noisy odometry (default 0: each scan alone)",
+    )
     add_config_arguments(ap, OpeningsConfig, "openings")
+    add_config_arguments(ap, OpeningTrackingConfig, "tracking")
     args = ap.parse_args(argv)
     if args.poses < 1:
         ap.error("--poses must be >= 1")
+    if not (math.isfinite(args.history) and args.history >= 0.0):
+        ap.error(f"--history must be a finite number >= 0, got {args.history}")
     try:
         config = config_from_arguments(
             args,
@@ -277,16 +392,21 @@ def main(argv: list[str] | None = None) -> dict:
             "openings",
             None if args.env_version is None else VERSIONS[args.env_version]["openings"],
         )
+        tracking = config_from_arguments(args, OpeningTrackingConfig, "tracking")
     except ValueError as exc:
         ap.error(str(exc))
     lidar = LidarConfig()
     out: dict = {"config": asdict(config), "junctions": {}, "plain": {}}
+    if args.history > 0.0:
+        out.update(history_m=args.history, tracking=asdict(tracking))
+        print(f"Tracked over the last {args.history:g} m of approach (OpeningTracker, noisy odometry)")
     print(f"Branch mouths within {JUDGED_WITHIN:g} m, at least {MIN_BRANCH:.1f} m wide, in line of sight")
     print(
         f"{'family':24s} {'branches':>8s} {'detected':>9s} {'<=10 m':>7s} {'bearing RMS':>12s} {'>=5 m':>9s}"
         f" {'centre':>7s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s} {'centre line':>12s} {'or entrance':>12s}"
+        + (f" {'this scan':>10s}" if args.history > 0.0 else "")
     )
-    junctions, plain = judge_all(args.poses, args.seed, lidar, config)
+    junctions, plain = judge_all(args.poses, args.seed, lidar, config, tracking, args.history)
     for family, r in junctions.items():
         ex = r.pop("_example")
         out["junctions"][family] = r
@@ -296,6 +416,7 @@ def main(argv: list[str] | None = None) -> dict:
             f" {r['bearing_rms_from_5m_deg']:5.2f} deg {r['centre_error_median_m']:5.2f} m"
             f" {r['axis_rms_deg']:5.2f} deg {100 * r['axis_from_walls_rate']:5.0f}% {100 * r['false_opening_scan_rate']:5.1f}%"
             f" {r['centre_line_median_m']:8.2f} m {100 * r['detected_or_entrance_rate']:11.1f}%"
+            + (f" {100 * r['detected_this_scan_rate']:9.1f}%" if args.history > 0.0 else "")
         )
         if args.plots and ex is not None:
             args.plots.mkdir(parents=True, exist_ok=True)

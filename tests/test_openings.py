@@ -277,6 +277,19 @@ def test_the_judge_reports_each_family_with_the_settings_asked_for(tmp_path) -> 
     assert {k: v3[k] for k in V3_OPENINGS} == V3_OPENINGS and v3["axis_min_share"] != V2_OPENINGS["axis_min_share"]
 
 
+def test_the_tracked_judge_finds_at_least_what_each_scan_alone_does() -> None:
+    from mine_nav_tools.openings import main as judge
+
+    out = judge(["--poses", "6", "--history", "3", "--tracking-confirm", "2"])
+    assert out["history_m"] == 3.0 and out["tracking"]["confirm"] == 2
+    for r in out["junctions"].values():
+        assert r["branches_judged"] > 0 and r["detected_rate"] >= r["detected_this_scan_rate"]
+    assert "detected_this_scan_rate" not in judge(["--poses", "1"])["junctions"]["intersection"]
+    for bad in (["--history", "-1"], ["--history", "nan"], ["--tracking-confirm", "0"]):
+        with pytest.raises(SystemExit):
+            judge(["--poses", "1", *bad])
+
+
 def test_the_judge_matches_a_mouth_only_with_openings_along_its_line() -> None:
     from detector import Opening
     from mine_nav_tools.openings import line_angle
