@@ -46,10 +46,13 @@ class OpeningTrackingConfig:
     """A remembered track is dropped once the sensor has travelled this far since its last sighting, m."""
     max_range: float = 15.0
     """... or once its mouth centre lies farther than this from the sensor, m."""
+    unbounded_memory: float = 2.5
+    """A track whose mouth's far end was not seen (``Opening.bounded`` False: its extent is only
+    what was in view) is dropped after this many metres without a sighting instead, m."""
 
     def __post_init__(self) -> None:
         positive(self, "match_distance", "max_range")
-        positive(self, "memory", allow_zero=True)
+        positive(self, "memory", "unbounded_memory", allow_zero=True)
         in_range(self, "match_angle_deg", 0.0, 90.0)
         if not isinstance(self.confirm, int) or isinstance(self.confirm, bool) or self.confirm < 1:
             raise ValueError(f"OpeningTrackingConfig.confirm must be an integer >= 1, got {self.confirm!r}")
@@ -136,7 +139,7 @@ class OpeningTracker:
             for j, t in enumerate(carried)
             if j not in taken
             and t.sightings >= cfg.confirm
-            and t.travelled <= cfg.memory
+            and t.travelled <= (cfg.memory if t.opening.bounded else cfg.unbounded_memory)
             and t.opening.range <= cfg.max_range
         ]
         tracks.sort(key=lambda t: t.opening.range)

@@ -68,6 +68,14 @@ def test_a_remembered_opening_is_dropped_after_memory_metres_or_beyond_max_range
     assert tracker.update([], (-3.0, 0.0, 0.0)) == ()  # its centre 15.2 m away
 
 
+def test_a_mouth_whose_far_end_was_not_seen_is_remembered_for_unbounded_memory_metres() -> None:
+    tracker = OpeningTracker({"confirm": 1, "memory": 10.0, "unbounded_memory": 2.5})
+    tracker.update([_opening(-2.0, 2.0), _opening(3.0, 9.0)._replace(bounded=False)])
+    assert len(tracker.update([], (2.0, 0.0, 0.0))) == 2
+    (left,) = tracker.update([], (1.0, 0.0, 0.0))  # 3 m travelled: the partly seen mouth is gone
+    assert left.bounded and left.centre == pytest.approx((-3.0, 2.5))
+
+
 def test_a_sighting_continues_only_a_track_close_enough_and_along_its_line() -> None:
     tracker = OpeningTracker({"confirm": 1, "match_distance": 1.5, "match_angle_deg": 30.0})
     tracker.update([_opening(6.0, 10.0)])
@@ -107,7 +115,11 @@ def test_driving_past_a_t_the_tracker_keeps_the_mouth_the_scans_lose() -> None:
 
 
 def test_the_tracker_validates_its_config_and_motion() -> None:
-    for bad in ({"match_distance": 0.0}, {"match_angle_deg": 95.0}, {"confirm": 0}, {"confirm": 2.5}, {"memory": -1}):
+    bad_values = (
+        {"match_distance": 0.0}, {"match_angle_deg": 95.0}, {"confirm": 0}, {"confirm": 2.5}, {"memory": -1},
+        {"unbounded_memory": math.nan},
+    )  # fmt: skip
+    for bad in bad_values:
         with pytest.raises(ValueError, match="OpeningTrackingConfig"):
             OpeningTrackingConfig(**bad)
     with pytest.raises(ValueError, match="valid options"):
