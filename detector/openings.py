@@ -522,8 +522,16 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     )  # fmt: skip
 
 
-def plot_openings(result: EdgeResult, openings: tuple[Opening, ...], path: str | Path, title: str = "") -> None:
-    """The scan's points, its edges and its openings (mouth, centre, axis with its uncertainty), to ``path``."""
+def plot_openings(
+    result: EdgeResult,
+    openings: tuple[Opening, ...],
+    path: str | Path,
+    title: str = "",
+    remembered: tuple[Opening, ...] = (),
+) -> None:
+    """The scan's points, its edges and its openings (mouth, centre, axis with its uncertainty), to
+    ``path``; those of ``openings`` also in ``remembered`` (an ``OpeningTracker``'s, not in this
+    scan) are drawn dashed."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -538,14 +546,16 @@ def plot_openings(result: EdgeResult, openings: tuple[Opening, ...], path: str |
     colours = {Side.LEFT: "tab:blue", Side.AHEAD: "tab:purple", Side.RIGHT: "tab:orange"}
     for o in openings:
         col = colours[o.side]
-        ax.plot([o.start[0], o.end[0]], [o.start[1], o.end[1]], color=col, lw=4, alpha=0.8)
+        kept = o in remembered
+        ax.plot([o.start[0], o.end[0]], [o.start[1], o.end[1]], "--" if kept else "-", color=col, lw=4, alpha=0.8)
         cx, cy = o.centre
         length = min(4.0, 0.6 * o.width + 1.0)
         for a, style in ((o.axis, "-"), (o.axis - o.axis_sigma, ":"), (o.axis + o.axis_sigma, ":")):
             ax.plot([cx, cx + length * math.cos(a)], [cy, cy + length * math.sin(a)], style, color=col, lw=1.5)
         ax.plot(cx, cy, "o", color=col, ms=6)
         kind = "walls" if o.axis_from_walls else "free space"
-        ax.plot([], [], color=col, lw=4, label=f"{o.side}: {o.width:.1f} m at {o.range:.1f} m, axis from {kind}")
+        label = f"{o.side}: {o.width:.1f} m at {o.range:.1f} m, axis from {kind}" + (", remembered" if kept else "")
+        ax.plot([], [], "--" if kept else "-", color=col, lw=4, label=label)
     ax.plot(0, 0, "k^", ms=9, label="sensor")
     ax.set_aspect("equal")
     ax.set_xlabel("x, sensor frame (m)")

@@ -271,8 +271,9 @@ def judge_junctions(
                 with_walls += 1
                 axis_err.append(wrap_angle(best.axis - axis))
                 crossing_err.append(math.dist(best.axis_crossing, on_wall))
-        if example is None and openings:
-            example = (scenario, pose, result, openings)
+        remembered = tuple(o for o in openings if o not in alone)
+        if (example is None or (remembered and not example[4])) and openings:
+            example = (scenario, pose, result, openings, remembered)  # one with a remembered opening, if any
     out = {
         "poses": poses,
         "branches_judged": judged,
@@ -327,7 +328,7 @@ def judge_plain(
         bad = [o for o in openings if _false(o, pose, area)]
         false_scans += bool(bad)
         if bad and example is None:
-            example = (scenario, pose, result, openings)
+            example = (scenario, pose, result, openings, ())
     return {"poses": poses, "false_opening_scan_rate": false_scans / poses, "_example": example}
 
 
@@ -355,8 +356,8 @@ def judge_all(
 def plot_example(name: str, example: tuple, path: Path) -> None:
     from detector.openings import plot_openings
 
-    _, _, result, openings = example
-    plot_openings(result, openings, path, title=name)
+    _, _, result, openings, remembered = example
+    plot_openings(result, openings, path, title=name, remembered=remembered)
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -277,10 +277,11 @@ def test_the_judge_reports_each_family_with_the_settings_asked_for(tmp_path) -> 
     assert {k: v3[k] for k in V3_OPENINGS} == V3_OPENINGS and v3["axis_min_share"] != V2_OPENINGS["axis_min_share"]
 
 
-def test_the_tracked_judge_finds_at_least_what_each_scan_alone_does() -> None:
+def test_the_tracked_judge_finds_at_least_what_each_scan_alone_does(tmp_path) -> None:
     from mine_nav_tools.openings import main as judge
 
-    out = judge(["--poses", "6", "--history", "3", "--tracking-confirm", "2"])
+    out = judge(["--poses", "6", "--history", "3", "--tracking-confirm", "2", "--plots", str(tmp_path)])
+    assert (tmp_path / "openings_intersection.png").stat().st_size > 10_000
     assert out["history_m"] == 3.0 and out["tracking"]["confirm"] == 2
     for r in out["junctions"].values():
         assert r["branches_judged"] > 0 and r["detected_rate"] >= r["detected_this_scan_rate"]
