@@ -6,7 +6,8 @@ drift's wall line where the previous scans did (``find_openings`` works on one s
 odometry the caller passes (the detector knows nothing of how the sensor moves). A sighting
 continues the track whose mouth it matches; an opening seen at least ``confirm`` times is
 remembered, moved by the odometry, until the sensor has travelled ``memory`` m without seeing it
-again or it lies beyond ``max_range``::
+again (``unbounded_memory`` for a mouth whose far end was out of view) or it lies beyond
+``max_range``::
 
     from detector import OpeningTracker, detect, find_openings
     tracker = OpeningTracker()
