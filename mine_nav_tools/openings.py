@@ -191,6 +191,26 @@ def _approach(
     return result, openings, tracked
 
 
+def _openings_at(
+    segs: np.ndarray,
+    route: np.ndarray,
+    s: float,
+    offsets: tuple[float, float],
+    lidar: LidarConfig,
+    rngs: tuple[np.random.Generator, np.random.Generator],
+    config: OpeningsConfig,
+    tracking: OpeningTrackingConfig | None,
+    history: float,
+) -> tuple[EdgeResult, tuple[Opening, ...], tuple[Opening, ...]]:
+    """(result, its own openings, the openings judged) at the pose ``s`` m along the route: one
+    scan's, drawing on ``rngs[0]``, or with ``history`` > 0 the tracker's after the approach
+    (``_approach``), drawing on ``rngs[1]``."""
+    if history > 0.0:
+        return _approach(segs, route, s, offsets, lidar, rngs[1], config, tracking or OpeningTrackingConfig(), history)
+    result, openings = _scan(segs, pose_on_route(route, s, *offsets), lidar, rngs[0], config)
+    return result, openings, openings
+
+
 def _match(openings, centre: np.ndarray, along: float, width: float) -> Opening | None:
     """The reported opening that is this mouth's (``centre``, sensor frame; its line ``along``), or None."""
     same_line = [o for o in openings if line_angle(o, along) <= math.radians(LINE_WITHIN_DEG)]
@@ -224,13 +244,9 @@ def judge_junctions(
         offsets = (rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
         pose = pose_on_route(scenario.route, s, *offsets)
         segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
-        if history > 0.0:
-            result, alone, openings = _approach(
-                segs, scenario.route, s, offsets, lidar, noise, config, tracking or OpeningTrackingConfig(), history
-            )
-        else:
-            result, openings = _scan(segs, pose, lidar, rng, config)
-            alone = openings
+        result, alone, openings = _openings_at(
+            segs, scenario.route, s, offsets, lidar, (rng, noise), config, tracking, history
+        )
         area = _area(scenario)
         false_scans += any(_false(o, pose, area) for o in openings)
         junction_of = {m: j for j in scenario.junctions for m in j.mouths()}
@@ -317,13 +333,9 @@ def judge_plain(
         length = float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
         s, offsets = rng.uniform(0, length), (rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
         pose = pose_on_route(scenario.route, s, *offsets)
-        if history > 0.0:
-            result, _, openings = _approach(
-                scenario.wall_segments(), scenario.route, s, offsets, lidar, noise, config,
-                tracking or OpeningTrackingConfig(), history,
-            )  # fmt: skip
-        else:
-            result, openings = _scan(scenario.wall_segments(), pose, lidar, rng, config)
+        result, _, openings = _openings_at(
+            scenario.wall_segments(), scenario.route, s, offsets, lidar, (rng, noise), config, tracking, history
+        )
         area = _area(scenario)
         bad = [o for o in openings if _false(o, pose, area)]
         false_scans += bool(bad)
