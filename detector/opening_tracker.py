@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from mine_nav_common.angles import wrap_angle
-from mine_nav_common.options import build, in_range, positive
+from mine_nav_common.options import build, in_range, integer, positive
 
 from .openings import Opening
 
@@ -55,8 +55,7 @@ class OpeningTrackingConfig:
         positive(self, "match_distance", "max_range")
         positive(self, "memory", "unbounded_memory", allow_zero=True)
         in_range(self, "match_angle_deg", 0.0, 90.0)
-        if not isinstance(self.confirm, int) or isinstance(self.confirm, bool) or self.confirm < 1:
-            raise ValueError(f"OpeningTrackingConfig.confirm must be an integer >= 1, got {self.confirm!r}")
+        integer(self, "confirm", 1)
 
 
 class Track(NamedTuple):

@@ -58,6 +58,15 @@ def in_range(owner: object, name: str, lo: float, hi: float) -> None:
         raise ValueError(f"{type(owner).__name__}.{name} must lie in [{lo}, {hi}], got {value!r}")
 
 
+def integer(owner: object, name: str, lo: int, hi: int | None = None) -> None:
+    """Raise ``ValueError`` unless the named field is an ``int`` (not a bool) >= lo (and <= hi)."""
+    value = getattr(owner, name)
+    ok = isinstance(value, int) and not isinstance(value, bool) and value >= lo and (hi is None or value <= hi)
+    if not ok:
+        bound = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ValueError(f"{type(owner).__name__}.{name} must be an integer {bound}, got {value!r}")
+
+
 def enum_value(enum: type[Enum], value: Any, what: str) -> Any:
     """Coerce ``value`` (member or its value/name) to a member of ``enum``; raise listing options."""
     if isinstance(value, enum):

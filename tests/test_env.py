@@ -180,6 +180,9 @@ def test_bad_options_list_valid_ones() -> None:
         MineNavEnv(render_mode="pdf")
     with pytest.raises(ValueError, match="scan_beams"):
         MineNavEnv(scan_beams=0)
+    for substeps in (0, 101, 2.0, True):
+        with pytest.raises(ValueError, match=r"PhysicsConfig.substeps must be an integer in \[1, 100\]"):
+            MineNavEnv(physics={"substeps": substeps})
 
 
 def test_info_ground_truth_and_goal(drift_file: Path) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 import pymunk
 
 from mine_nav_common.angles import wrap_angle
-from mine_nav_common.options import positive
+from mine_nav_common.options import integer, positive
 
 from . import lidar
 from .contact import ContactModel
@@ -39,8 +39,7 @@ class PhysicsConfig:
 
     def __post_init__(self) -> None:
         positive(self, "control_hz", "wall_thickness")
-        if not isinstance(self.substeps, int) or isinstance(self.substeps, bool) or not 1 <= self.substeps <= 100:
-            raise ValueError(f"PhysicsConfig.substeps must be an integer in [1, 100], got {self.substeps!r}")
+        integer(self, "substeps", 1, 100)
 
     @property
     def dt(self) -> float:
