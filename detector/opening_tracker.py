@@ -119,13 +119,14 @@ class OpeningTracker:
         carried = [Track(moved(t.opening, dx, dy, dth), t.sightings, t.travelled + step) for t in self._tracks]
         taken: dict[int, int] = {}  # track -> the opening that continues it
         if openings and carried:
+            new_lines = [_line(o) for o in openings]
             lines = [_line(t.opening) for t in carried]
             pairs = sorted(
                 (d, i, j)
                 for i, o in enumerate(openings)
                 for j, t in enumerate(carried)
                 if (d := math.dist(o.centre, t.opening.centre)) <= cfg.match_distance
-                and abs(math.cos(_line(o) - lines[j])) >= self._cos_match
+                and abs(math.cos(new_lines[i] - lines[j])) >= self._cos_match
             )
             used: set[int] = set()
             for _, i, j in pairs:
