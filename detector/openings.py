@@ -8,9 +8,11 @@ Walking outward from the end, beam by beam, each return either lies on the line'
 (the wall goes on), stops short of it (something in front), or passes through it (free space
 beyond). A run of passing beams that starts at the end of the wall, spans at least
 ``min_width`` along the line and is deep enough (``min_depth``, or ``grazing_slope`` for a
-branch seen from far along the drift) is an opening: its mouth is that stretch of the line. The
-branch's axis comes from a wall fitted among the returns beyond the mouth when one is in view,
-else from the direction of the free space beyond it, each with an uncertainty.
+branch seen from far along the drift) is an opening: its mouth is that stretch of the line, ended
+early by a return past its deep ones that lies within ``resume_margin`` of the line (the wall
+going on beyond the branch, seen at a grazing angle). The branch's axis comes from a wall fitted
+among the returns beyond the mouth when one is in view, else from the direction of the free
+space beyond it, each with an uncertainty.
 
 Works on plain arrays in the sensor frame, like ``detect``::
 
@@ -46,8 +48,8 @@ GAP_FIELDS = 12  # NX, NY, C: the reference line n.p = c, n pointing from the se
 # OpeningsConfig.as_array's fields (lengths in m, angles in rad)
 (
     P_MARGIN, P_SLACK, P_LINE_LENGTH, P_WIDTH, P_LINE_DISTANCE, P_END_FIT, P_DEPTH, P_SLOPE, P_MAX_RANGE,
-    P_AXIS_LENGTH, P_AXIS_ANGLE, P_BRANCH_WIDTH, P_AHEAD, P_COS_AHEAD, P_MERGE, P_AXIS_SHARE,
-) = range(16)  # fmt: skip
+    P_AXIS_LENGTH, P_AXIS_ANGLE, P_BRANCH_WIDTH, P_AHEAD, P_COS_AHEAD, P_MERGE, P_AXIS_SHARE, P_RESUME,
+) = range(17)  # fmt: skip
 
 
 class Side(StrEnum):
@@ -112,6 +114,13 @@ class OpeningsConfig:
     (their spread across the line over their spread along it): a branch seen from far along
     the drift shows only the edge of its far wall, a rough wall's returns lie along the line.
     0: only ``min_depth`` counts."""
+    resume_margin: float = 0.5
+    """Past the mouth's deep returns, a return within this distance of the line, across it, is the
+    wall going on beyond the branch, and the mouth ends where it lies along the line, m; at most
+    ``through_margin``. Seen at a grazing angle, that wall's returns lie metres beyond the line's
+    extension in range, so ``through_margin`` passes them through, and a small error in the line's
+    direction then runs the mouth on along the wall. Chosen on the openings judge's seed 100
+    (README). 0: only ``through_margin`` counts (``MineNav-v2``'s and ``-v3``'s commanded branch)."""
 
     def __post_init__(self) -> None:
         positive(self, "min_width", "through_margin", "min_line_length", "min_line_distance", "max_range")
@@ -119,6 +128,7 @@ class OpeningsConfig:
         positive(
             self, "corner_slack", "merge_distance", "min_depth", "end_fit_length", "grazing_slope", allow_zero=True
         )
+        in_range(self, "resume_margin", 0.0, self.through_margin)
         in_range(self, "ahead_angle_deg", 1.0, 89.0)
         in_range(self, "axis_min_angle_deg", 0.0, 89.0)
         in_range(self, "axis_min_share", 0.05, 1.0)
@@ -133,6 +143,7 @@ class OpeningsConfig:
                 *(self.min_line_distance, self.end_fit_length, self.min_depth, self.grazing_slope),
                 *(self.max_range, self.axis_min_length, math.radians(self.axis_min_angle_deg)),
                 *(self.branch_width, ahead, math.cos(ahead), self.merge_distance, self.axis_min_share),
+                self.resume_margin,
             ]
         )
 
@@ -256,7 +267,7 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, rmin, rmax, out):
     """
     margin, slack, min_len, min_w = prm[P_MARGIN], prm[P_SLACK], prm[P_LINE_LENGTH], prm[P_WIDTH]
     min_c = prm[P_LINE_DISTANCE]
-    end_fit, min_depth, slope = prm[P_END_FIT], prm[P_DEPTH], prm[P_SLOPE]
+    end_fit, min_depth, slope, resume = prm[P_END_FIT], prm[P_DEPTH], prm[P_SLOPE], prm[P_RESUME]
     n = ranges.shape[0]
     ng = 0
     for g in range(nreg):
@@ -312,11 +323,14 @@ def gaps_kernel(ranges, cos_a, sin_a, regions, nreg, prm, rmin, rmax, out):
                         if sgn * (t - last_wall) > slack:  # the passing beams begin too far from the wall
                             break
                         start_t, k_first = last_wall, k
-                    count += 1
-                    k_last, far_t = k, t
                     r_eff = min(ranges[k], rmax) if math.isfinite(ranges[k]) else rmax
                     dk = r_eff * (nx * cos_a[k] + ny * sin_a[k]) - c
                     tk = r_eff * (-ny * cos_a[k] + nx * sin_a[k])
+                    if resume > 0.0 and deep >= margin and r_eff < rmax and dk < resume:
+                        far_t, bounded = tk, True  # the wall goes on beyond the branch
+                        break
+                    count += 1
+                    k_last, far_t = k, t
                     deep = max(deep, dk)
                     d_lo, d_hi = min(d_lo, dk), max(d_hi, dk)
                     p_lo, p_hi = min(p_lo, tk), max(p_hi, tk)

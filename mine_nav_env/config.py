@@ -228,6 +228,7 @@ V2_OPENINGS: dict[str, Any] = {
     "merge_distance": 1.5,
     "grazing_slope": 2.0,
     "axis_min_share": 0.6,
+    "resume_margin": 0.0,
 }
 """The openings finder as ``MineNav-v2`` was built and its models trained with. The detector's
 defaults have found fewer false openings since, but they lose the hand-made slashed crosscuts'

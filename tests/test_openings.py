@@ -169,6 +169,27 @@ def test_a_mouth_begins_where_the_wall_ends_not_where_its_inliers_do() -> None:
         assert all(x < 3.5 for x in starts["v2"])
 
 
+def test_a_mouth_seen_at_a_grazing_angle_ends_where_the_wall_goes_on() -> None:
+    # a 5 m branch leaves the left wall between x = 10.5 and 15.5, 13 m ahead; beyond it the wall
+    # stands 0.3 m back. Seen along the drift, that wall's returns lie metres beyond the near
+    # wall's extension in range: without resume_margin the mouth runs on along it (its centre past
+    # max_range, so no opening at all)
+    segs = np.array(
+        [
+            [-8, -2.5, 40, -2.5], [-8, 2.5, 10.5, 2.5], [10.5, 2.5, 10.5, 17.5], [15.5, 2.8, 15.5, 17.5],
+            [10.5, 17.5, 15.5, 17.5], [15.5, 2.8, 40, 2.8], [-8, -2.5, -8, 2.5], [40, -2.5, 40, 2.8],
+        ],
+        float,
+    )  # fmt: skip
+    for seed in range(3):
+        ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(seed))
+        result = detect(ranges, angles, rng=1)
+        (mouth,) = [o for o in find_openings(result) if o.side is Side.LEFT]
+        assert mouth.start[0] == pytest.approx(10.5, abs=0.3) and mouth.end[0] == pytest.approx(15.5, abs=0.3)
+        assert mouth.bounded
+        assert not [o for o in find_openings(result, {"resume_margin": 0.0}) if o.side is Side.LEFT]
+
+
 def test_the_records_are_the_openings_merged_and_nearest_first() -> None:
     segs, _ = _drift_with_branches(JUNCTIONS["cross"])
     ranges, angles = segments_scan(segs, sigma=0.012, rng=np.random.default_rng(0))
@@ -205,6 +226,8 @@ def test_openings_config_validates() -> None:
         OpeningsConfig(grazing_slope=-2.0)
     with pytest.raises(ValueError, match=r"axis_min_share must lie in \[0.05, 1.0\]"):
         OpeningsConfig(axis_min_share=0.0)
+    with pytest.raises(ValueError, match=r"resume_margin must lie in \[0.0, 0.5\]"):
+        OpeningsConfig(through_margin=0.5, resume_margin=0.6)
     with pytest.raises(ValueError, match="unknown option"):
         find_openings(detect(np.full(11, 3.0), np.linspace(-1, 1, 11)), {"width": 3})
 
