@@ -1,7 +1,7 @@
 """The PID on the commanded opening of one scan (``scan``) or of an ``OpeningTracker`` wrapped
 around the env's finder, fed the sensor's exact motion (``tracked``), per episode.
 
-    python docs/scratch/pid_tracked_openings.py FAMILY SEED EPISODES {scan,tracked}
+    python docs/scratch/pid_tracked_openings.py FAMILY SEED EPISODES {scan,tracked} [ENV_KWARGS_JSON]
 
 It replaces the env's finder and reads the world's sensor pose on purpose: an experiment, not an
 interface (the env's observations are one scan's).
@@ -9,6 +9,7 @@ interface (the env's observations are one scan's).
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 
@@ -23,10 +24,11 @@ from detector import OpeningTracker, find_openings
 
 def main() -> None:
     family, first, episodes, mode = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+    env_kwargs = json.loads(sys.argv[5]) if len(sys.argv) > 5 else {}
     tracker, motion = OpeningTracker(), [(0.0, 0.0, 0.0)]
     if mode == "tracked":
         env_module.find_openings = lambda result, config=None: tracker.update(find_openings(result, config), motion[0])
-    env = gym.make(mine_nav_env.ENV_ID, scenario=family)
+    env = gym.make(mine_nav_env.ENV_ID, scenario=family, **env_kwargs)
     world_env = env.unwrapped
     sense = world_env._sense
 
