@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mine_nav_common.options import in_range, positive
+from mine_nav_common.options import in_range, integer, positive
 
 
 @dataclass(frozen=True)
@@ -84,9 +84,7 @@ class DetectorConfig:
             allow_zero=True,
         )
         for name, lo in (("curvature_window", 1), ("min_region_points", 2), ("max_trials", 1), ("min_inliers", 2)):
-            v = getattr(self, name)
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
-                raise ValueError(f"DetectorConfig.{name} must be an integer >= {lo}, got {v!r}")
+            integer(self, name, lo)
         in_range(self, "stop_probability", 0.0, 0.999999)
         in_range(self, "heading_tolerance_deg", 0.0, 90.0)
         in_range(self, "curvature_threshold_deg", 1.0, 89.0)
