@@ -28,7 +28,8 @@ POSES = 200
 
 def evaluate(job: tuple[dict, int]) -> dict:
     settings, seed = job
-    cfg, lidar = OpeningsConfig(**settings), LidarConfig()
+    # the search ran before resume_margin existed (and it may not exceed through_margin)
+    cfg, lidar = OpeningsConfig(**{"resume_margin": 0.0, **settings}), LidarConfig()
     by_family, by_drift = judge.judge_all(POSES, seed, lidar, cfg)
     junctions, plain = list(by_family.values()), list(by_drift.values())
     return {
