@@ -84,10 +84,6 @@ def moved(opening: Opening, dx: float, dy: float, dtheta: float) -> Opening:
     )  # fmt: skip
 
 
-def _line(o: Opening) -> float:
-    return math.atan2(o.end[1] - o.start[1], o.end[0] - o.start[0])
-
-
 class OpeningTracker:
     """Openings of a sequence of scans from one sensor. Call :meth:`reset` between sequences."""
 
@@ -119,8 +115,8 @@ class OpeningTracker:
         carried = [Track(moved(t.opening, dx, dy, dth), t.sightings, t.travelled + step) for t in self._tracks]
         taken: dict[int, int] = {}  # track -> the opening that continues it
         if openings and carried:
-            new_lines = [_line(o) for o in openings]
-            lines = [_line(t.opening) for t in carried]
+            new_lines = [o.direction for o in openings]
+            lines = [t.opening.direction for t in carried]
             pairs = sorted(
                 (d, i, j)
                 for i, o in enumerate(openings)

@@ -190,6 +190,11 @@ class Opening(NamedTuple):
     def centre(self) -> tuple[float, float]:
         return 0.5 * (self.start[0] + self.end[0]), 0.5 * (self.start[1] + self.end[1])
 
+    @property
+    def direction(self) -> float:
+        """Direction of the mouth's line, from ``start`` to ``end``, rad."""
+        return math.atan2(self.end[1] - self.start[1], self.end[0] - self.start[0])
+
 
 @numba.njit(cache=True)
 def _classify(r, cos_k, sin_k, nx, ny, c, rmin, rmax, margin):

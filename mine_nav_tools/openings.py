@@ -74,8 +74,7 @@ ODOMETRY_NOISE = (0.02, math.radians(0.4))
 
 def line_angle(o: Opening, direction: float) -> float:
     """The angle between an opening's mouth line and a direction, as lines (0 to pi/2), rad."""
-    a = math.atan2(o.end[1] - o.start[1], o.end[0] - o.start[0])
-    return abs(wrap_angle(2.0 * (a - direction))) / 2.0
+    return abs(wrap_angle(2.0 * (o.direction - direction))) / 2.0
 
 
 def _rms_deg(errors: list[float]) -> float:
@@ -155,6 +154,17 @@ def _scan(
     return result, find_openings(result, config)
 
 
+def _generators(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The judge's generators for one family: the roadways, poses and single scans; and the scan
+    sequences' scans and odometry, apart so that every ``history`` is judged on the same poses."""
+    return np.random.default_rng(seed), np.random.default_rng([seed, 1])
+
+
+def _offsets(rng: np.random.Generator) -> tuple[float, float]:
+    """A judged pose's offsets from the route: lateral (m, +-0.8) and yaw (rad, +-5 deg)."""
+    return rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5))
+
+
 def odometry(prev: tuple[float, float, float], pose: tuple[float, float, float], rng) -> tuple[float, float, float]:
     """``pose`` in ``prev``'s frame (dx, dy, dtheta), with ``ODOMETRY_NOISE``."""
     dx, dy = _to_sensor(prev, pose[:2])
@@ -177,10 +187,10 @@ def _approach(
     config: OpeningsConfig,
     tracking: OpeningTrackingConfig,
     history: float,
-) -> tuple[EdgeResult, tuple[Opening, ...], tuple[Opening, ...]]:
+) -> tuple[tuple[float, float, float], EdgeResult, tuple[Opening, ...], tuple[Opening, ...]]:
     """The scan ``s`` m along the route (``offsets``: lateral m, yaw rad) after an ``OpeningTracker``
     has seen the scans every ``STEP`` m along the ``history`` m before it, with noisy odometry:
-    (its result, its own openings, the tracker's)."""
+    (its pose, its result, its own openings, the tracker's)."""
     tracker = OpeningTracker(tracking)
     prev = None
     for k in range(round(history / STEP), -1, -1):
@@ -188,7 +198,7 @@ def _approach(
         result, openings = _scan(segs, pose, lidar, rng, config)
         tracked = tracker.update(openings, (0.0, 0.0, 0.0) if prev is None else odometry(prev, pose, rng))
         prev = pose
-    return result, openings, tracked
+    return pose, result, openings, tracked
 
 
 def _openings_at(
@@ -201,14 +211,15 @@ def _openings_at(
     config: OpeningsConfig,
     tracking: OpeningTrackingConfig | None,
     history: float,
-) -> tuple[EdgeResult, tuple[Opening, ...], tuple[Opening, ...]]:
-    """(result, its own openings, the openings judged) at the pose ``s`` m along the route: one
-    scan's, drawing on ``rngs[0]``, or with ``history`` > 0 the tracker's after the approach
+) -> tuple[tuple[float, float, float], EdgeResult, tuple[Opening, ...], tuple[Opening, ...]]:
+    """(pose, result, its own openings, the openings judged) at the pose ``s`` m along the route:
+    one scan's, drawing on ``rngs[0]``, or with ``history`` > 0 the tracker's after the approach
     (``_approach``), drawing on ``rngs[1]``."""
     if history > 0.0:
         return _approach(segs, route, s, offsets, lidar, rngs[1], config, tracking or OpeningTrackingConfig(), history)
-    result, openings = _scan(segs, pose_on_route(route, s, *offsets), lidar, rngs[0], config)
-    return result, openings, openings
+    pose = pose_on_route(route, s, *offsets)
+    result, openings = _scan(segs, pose, lidar, rngs[0], config)
+    return pose, result, openings, openings
 
 
 def _match(openings, centre: np.ndarray, along: float, width: float) -> Opening | None:
@@ -230,8 +241,7 @@ def judge_junctions(
     """Detection rate, bearing and axis errors of the branch mouths near random poses; with
     ``history`` > 0, of the openings an ``OpeningTracker`` (``tracking``) reports there after the
     approach (``detected_this_scan_rate``: the last scan's own openings on the same poses)."""
-    rng = np.random.default_rng(seed)
-    noise = np.random.default_rng([seed, 1])  # a sequence's scans and odometry: the same poses at any history
+    rng, noise = _generators(seed)
     judged = detected = judged_near = detected_near = judged_whole = detected_whole = entrances = 0
     detected_alone = 0
     bearing_err, axis_err, crossing_err, false_scans, with_walls = [], [], [], 0, 0
@@ -241,10 +251,9 @@ def judge_junctions(
         scenario = generate(family, rng)
         junction = scenario.junctions[int(rng.integers(len(scenario.junctions)))]
         s = junction.s + float(rng.uniform(-18.0, 3.0))
-        offsets = (rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
-        pose = pose_on_route(scenario.route, s, *offsets)
+        offsets = _offsets(rng)
         segs, nominal = scenario.wall_segments(), scenario.wall_segments(rough=False)
-        result, alone, openings = _openings_at(
+        pose, result, alone, openings = _openings_at(
             segs, scenario.route, s, offsets, lidar, (rng, noise), config, tracking, history
         )
         area = _area(scenario)
@@ -324,16 +333,14 @@ def judge_plain(
 ) -> dict:
     """Share of scans with a false opening at random poses in a plain drift (with ``history`` > 0:
     among the tracker's openings after the approach, as ``judge_junctions``)."""
-    rng = np.random.default_rng(seed)
-    noise = np.random.default_rng([seed, 1])
+    rng, noise = _generators(seed)
     family = name.split(",")[0]
     false_scans, example = 0, None
     for _ in range(poses):
         scenario = generate(family, rng, RoadwayConfig(**roadway))
         length = float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
-        s, offsets = rng.uniform(0, length), (rng.uniform(-0.8, 0.8), math.radians(rng.uniform(-5, 5)))
-        pose = pose_on_route(scenario.route, s, *offsets)
-        result, _, openings = _openings_at(
+        s, offsets = rng.uniform(0, length), _offsets(rng)
+        pose, result, _, openings = _openings_at(
             scenario.wall_segments(), scenario.route, s, offsets, lidar, (rng, noise), config, tracking, history
         )
         area = _area(scenario)
