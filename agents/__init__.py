@@ -3,6 +3,6 @@
 Agents use only the environment's public API (observations, actions, ``info``, ``config``).
 """
 
-from .pid import FollowMode, OracleFollower, PIDFollower, PIDGains
+from .pid import EDGES_ONLY, BlindTurn, FollowMode, OracleFollower, PIDFollower, PIDGains
 
-__all__ = ["FollowMode", "OracleFollower", "PIDFollower", "PIDGains"]
+__all__ = ["EDGES_ONLY", "BlindTurn", "FollowMode", "OracleFollower", "PIDFollower", "PIDGains"]

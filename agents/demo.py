@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--gif", type=Path, help="save every 2nd frame as an animated GIF")
     args = ap.parse_args(argv)
     render = args.png or args.gif
-    env = gym.make(ENV_ID, scenario=args.scenario, render_mode="rgb_array" if render else None)
+    env = gym.make(ENV_ID, scenario=args.scenario, observation="both", render_mode="rgb_array" if render else None)
     pid = PIDFollower.for_env(env)
     obs, info = env.reset(seed=args.seed)
     pid.reset()

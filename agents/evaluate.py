@@ -63,13 +63,14 @@ class Controller:
 def make_controller(
     spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None, policy_env_id: str | None = None
 ) -> Controller:
-    """``pid``, ``pid-left``, ``pid-right`` (with ``pid_gains``, else the defaults), ``oracle``
-    (which need the env) or ``ppo:PATH`` (a policy trained on ``policy_env_id``; None: on the
-    version of ``env``, else the newest)."""
+    """``pid``, ``pid-left``, ``pid-right`` (with ``pid_gains``, else the defaults for the env's
+    observation, ``PIDFollower.for_config``; they read what the env gives), ``oracle`` (which
+    need the env) or ``ppo:PATH`` (a policy trained on ``policy_env_id``; None: on the version of
+    ``env``, else the newest)."""
     if spec in ("pid", "pid-centre", "pid-left", "pid-right"):
         mode = spec.split("-")[1] if "-" in spec else "centre"
         pid = PIDFollower.for_env(env, pid_gains, mode=mode)
-        return Controller(spec, "edges", pid.reset, lambda obs, info: pid.act(obs))
+        return Controller(spec, env.unwrapped.config.observation.value, pid.reset, lambda obs, info: pid.act(obs))
     if spec == "oracle":
         oracle = OracleFollower.for_env(env)
         return Controller(spec, "edges", oracle.reset, oracle.act_info)
@@ -161,8 +162,12 @@ def evaluate(
         driven: list[tuple[str, str, list[dict[str, Any]]]] = []  # (name, spec, episodes)
         first_scenario = None
         for spec in controllers:
-            # a PPO policy brings its own observation mode; the others drive the edges env
-            env = None if spec.startswith("ppo:") else gym.make(env_id, scenario=scenario, **env_kwargs)
+            # a PPO policy brings its own observation mode; the PID reads "both" (the raw scan at
+            # junctions), the oracle the edges
+            env = None
+            if not spec.startswith("ppo:"):
+                observation = "both" if spec.startswith("pid") else "edges"
+                env = gym.make(env_id, scenario=scenario, **{"observation": observation, **env_kwargs})
             ctrl = make_controller(spec, env, pid_gains, env_id)
             if env is None:
                 options = {**env_kwargs, **ctrl.env_options}

@@ -23,7 +23,7 @@ from mine_nav_common.options import positive
 from mine_nav_env import EnvConfig
 
 from .envs import TrainingWrappers, VecEnvKind, make_training_vec_env
-from .pid import PIDFollower
+from .pid import EDGES_ONLY, PIDFollower
 from .residual import RESIDUAL_LAYOUT as R
 from .residual import ResidualConfig
 
@@ -71,7 +71,7 @@ class _PIDTeacher:
 
     def __init__(self, n_envs: int, observation: str, env_kwargs: dict[str, Any]) -> None:
         cfg = EnvConfig.from_options(env_kwargs)
-        self.pids = [PIDFollower.for_config(cfg) for _ in range(n_envs)]
+        self.pids = [PIDFollower.for_config(cfg, EDGES_ONLY) for _ in range(n_envs)]
         self.observation = observation
 
     def start(self, obs: Any, venv: Any) -> None:

@@ -1,8 +1,9 @@
 """A classic PID roadway follower on the edge detector's features, and a ground-truth oracle.
 
-The follower reads only the ``edges`` observation of ``MineNav`` (layout in the env's
-docstring): wall distances and angles per side, own speed and articulation, the route command
-and, since ``MineNav-v2``, the commanded branch. A PID on a look-ahead lateral error sets the
+The follower reads the ``edges`` observation of ``MineNav`` (layout in the env's docstring):
+wall distances and angles per side, own speed and articulation, the route command and, since
+``MineNav-v2``, the commanded branch; given the ``both`` observation, also the raw scan, for
+junction turns made blind (below). A PID on a look-ahead lateral error sets the
 desired articulation angle; a proportional loop turns that into the articulation-rate action. At
 a junction whose command is left or right, the follower holds the wall on that side. When that
 wall opens into the mouth, it lays a virtual centre line turning into the branch and pursues it,
@@ -17,11 +18,19 @@ back to where the branch leaves (at a square crosscut wherever it lies before th
 turn then rounded).
 Straight on, where the walls stand wider than the drift (a stope) or out of view, it aims along
 the axis of the opening ahead.
+
+Until a wall of the commanded branch is taken, the plan is blind: its 90 deg corner is a guess.
+With the raw scan (``BlindTurn.CONTOUR``, the default on a ``both`` env) the follower then steers
+along the commanded side's wall itself, holding a probe ahead of the sensor a fixed distance from
+that wall's nearest return, so it bends with the wall into a branch whose walls it cannot yet
+see (a cut-back Y); once a branch wall is taken it pursues the plan. A slashed crosscut's chamfer
+(``wall_mouth_ratio``) keeps the square plan.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any, NamedTuple
@@ -34,6 +43,8 @@ from mine_nav_common.options import build, enum_value, in_range, positive
 from mine_nav_env import EDGE_BRANCH_LAYOUT as E
 
 HALF_PI = 0.5 * math.pi
+CONTOUR_CONE = math.radians(5.0)
+"""``BlindTurn.CONTOUR`` reads the returns more than this off dead ahead and astern, rad."""
 MEMORY_LAYOUT = Layout(
     [
         Field("plan", 0, 1, "1 while pursuing a planned junction turn"),
@@ -68,6 +79,18 @@ class Odometry(StrEnum):
     """With the mean of those readings and the previous step's (the trapezoid rule)."""
     STEP_END = "step_end"
     """With those readings alone (the follower of the models saved before ``STEP_MEAN``)."""
+
+
+class BlindTurn(StrEnum):
+    """How a junction turn is steered while no wall of the commanded branch has been taken."""
+
+    CONTOUR = "contour"
+    """Along the commanded side's wall on the raw scan, ``contour_clearance`` m from its nearest
+    return at a probe ``contour_probe`` m ahead of the sensor, so the loader bends with the wall
+    into whatever the branch turns out to be. Reads the raw scan: ``observation="both"``."""
+    PLAN = "plan"
+    """Pursue the dead-reckoned 90 deg plan (``turn_delay``). Reads the ``edges`` observation alone
+    (a residual policy's PID, DAgger's teacher, the follower of the models saved before ``CONTOUR``)."""
 
 
 class FollowMode(StrEnum):
@@ -159,6 +182,13 @@ class PIDGains:
     also ends once the front axle is this far along the branch past the corner, m; 0: never."""
     odometry: Odometry = Odometry.STEP_MEAN
     """How a junction plan dead-reckons the loader's pose."""
+    blind_turn: BlindTurn = BlindTurn.CONTOUR
+    """How a junction turn is steered until a wall of the commanded branch is taken (and unless its
+    mouth is a slashed crosscut's, ``wall_mouth_ratio``, whose square plan serves)."""
+    contour_clearance: float = 3.0
+    """``BlindTurn.CONTOUR``: distance kept between the probe and the commanded side's nearest return, m."""
+    contour_probe: float = 3.0
+    """``BlindTurn.CONTOUR``: the probe lies this far ahead of the sensor along the front body, m."""
 
     def __post_init__(self) -> None:
         positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
@@ -169,10 +199,12 @@ class PIDGains:
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
         positive(self, "lone_wall_jump", "handover_free", "handover_past", allow_zero=True)
         positive(self, "turn_shift", "line_lead", "turn_radius", "wall_mouth_ratio", allow_zero=True)
+        positive(self, "contour_clearance", "contour_probe")
         in_range(self, "square_cone_deg", 0.0, 90.0)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
         object.__setattr__(self, "odometry", enum_value(Odometry, self.odometry, "PIDGains.odometry"))
+        object.__setattr__(self, "blind_turn", enum_value(BlindTurn, self.blind_turn, "PIDGains.blind_turn"))
 
     @classmethod
     def from_saved(cls, saved: dict[str, Any]) -> PIDGains:
@@ -180,7 +212,12 @@ class PIDGains:
         return build(cls, {**GAINS_BEFORE, **saved}, "saved PID gains")
 
 
+EDGES_ONLY = PIDGains(blind_turn=BlindTurn.PLAN)
+"""The default gains of a follower that reads the ``edges`` observation alone (a residual policy's
+PID, DAgger's teacher)."""
+
 GAINS_BEFORE: dict[str, Any] = {
+    "blind_turn": BlindTurn.PLAN,
     "lone_wall_jump": 0.0,
     "handover_free": 2.0,
     "handover_past": 0.0,
@@ -228,7 +265,12 @@ def _require_rate_steering(cfg: Any, who: str) -> None:
 
 
 class PIDFollower:
-    """Reactive wall/centre follower. Call :meth:`reset` per episode, :meth:`act` per step."""
+    """Reactive wall/centre follower. Call :meth:`reset` per episode, :meth:`act` per step.
+
+    ``beam_angles`` (rad, the scan's beams in order) let it read the raw scan of a ``both``
+    observation, which its default ``BlindTurn.CONTOUR`` needs; without them its defaults are
+    ``EDGES_ONLY``, the follower of the ``edges`` observation alone.
+    """
 
     def __init__(
         self,
@@ -242,14 +284,21 @@ class PIDFollower:
         default_width: float = 5.0,
         axles: tuple[float, float] = (1.8, 1.9),
         sensor_ahead: float = 4.0,
+        beam_angles: np.ndarray | None = None,
     ) -> None:
-        self.gains = gains or PIDGains()
+        if gains is not None and gains.blind_turn is BlindTurn.CONTOUR and beam_angles is None:
+            raise ValueError("PIDGains.blind_turn='contour' reads the raw scan: give beam_angles")
+        self.gains = gains or (PIDGains() if beam_angles is not None else EDGES_ONLY)
         self.mode = enum_value(FollowMode, mode, "mode")
         self.range_scale, self.max_speed, self.dt = range_scale, max_speed, dt
         self.max_articulation = max_articulation
         self.l1, self.l2 = axles
         self.default_width = default_width
         self.sensor_ahead = sensor_ahead
+        self._beams: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        if beam_angles is not None:
+            a = np.asarray(beam_angles, dtype=np.float64)
+            self._beams = (a, np.cos(a), np.sin(a))
         self.reset()
 
     @classmethod
@@ -263,8 +312,21 @@ class PIDFollower:
     def for_config(
         cls, cfg: Any, gains: PIDGains | None = None, mode: FollowMode | str = FollowMode.CENTRE
     ) -> PIDFollower:
-        """A follower scaled to a ``mine_nav_env.EnvConfig``; it commands articulation rates."""
+        """A follower scaled to a ``mine_nav_env.EnvConfig``; it commands articulation rates.
+
+        ``BlindTurn.CONTOUR`` reads the raw scan, which an env gives with ``observation="both"`` at
+        the lidar's full resolution (no ``scan_beams``). Without ``gains``, the follower takes the
+        defaults on such an env and ``EDGES_ONLY`` on any other; gains with ``CONTOUR`` on another
+        raise.
+        """
         _require_rate_steering(cfg, "the PID follower")
+        reads_scan = cfg.observation.value == "both" and cfg.scan_beams is None
+        if gains is not None and gains.blind_turn is BlindTurn.CONTOUR and not reads_scan:
+            raise ValueError(
+                "PIDGains.blind_turn='contour' steers junction turns on the raw scan: needs an env with "
+                f"observation='both' and scan_beams=None, got observation={cfg.observation.value!r}, "
+                f"scan_beams={cfg.scan_beams!r} (or use blind_turn='plan')"
+            )
         return cls(
             gains,
             mode,
@@ -275,6 +337,7 @@ class PIDFollower:
             default_width=cfg.roadway.width,
             axles=(cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint),
             sensor_ahead=cfg.lidar.mount_x,
+            beam_angles=cfg.lidar.angles if reads_scan else None,
         )
 
     def reset(self) -> None:
@@ -285,6 +348,8 @@ class PIDFollower:
         self.last_articulation: float | None = None
         self.last_speed = 0.0
         self._rearm = False
+        self._side = 0.0  # the planned turn's side: 1 left, -1 right
+        self._chamfer = False  # the plan's mouth was too wide to take its branch wall (wall_mouth_ratio)
 
     def memory(self) -> np.ndarray:
         """The follower's memory (float32, laid out as ``MEMORY_LAYOUT``), after :meth:`act`.
@@ -326,9 +391,49 @@ class PIDFollower:
         speed = g.slow_speed if slow else g.cruise_speed
         return steer, 2.0 * speed / self.max_speed - 1.0
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """Action for one ``edges`` observation (``mine_nav_env.EDGE_LAYOUT``, or ``EDGE_BRANCH_LAYOUT`` from v2)."""
+    def act(self, obs: np.ndarray | Mapping[str, np.ndarray]) -> np.ndarray:
+        """Action for one observation: ``edges`` (``mine_nav_env.EDGE_LAYOUT``, or ``EDGE_BRANCH_LAYOUT``
+        from v2), or the ``both`` mapping, whose raw scan ``BlindTurn.CONTOUR`` needs."""
+        scan = None
+        if isinstance(obs, Mapping):
+            obs, scan = obs["edges"], obs["scan"]
+        contour = self.gains.blind_turn is BlindTurn.CONTOUR
+        if contour and scan is None:
+            raise ValueError(
+                "PIDGains.blind_turn='contour' steers junction turns on the raw scan: act() takes the "
+                "observation='both' mapping, from an env at the lidar's full resolution (no scan_beams)"
+            )
         o = np.asarray(obs, dtype=np.float64)
+        action = self._act(o)
+        if contour and self.plan is not None and not self._exit and self._sightings == 0 and not self._chamfer:
+            return self._follow_contour(o, np.asarray(scan, dtype=np.float64), action)
+        return action
+
+    def _follow_contour(self, o: np.ndarray, scan: np.ndarray, planned: np.ndarray) -> np.ndarray:
+        """``BlindTurn.CONTOUR``: the PID on the distance from a probe ahead to the planned side's wall.
+
+        The probe lies ``contour_probe`` m ahead of the sensor; its distance to the nearest return on
+        that side (beams more than ``CONTOUR_CONE`` off dead ahead and astern) is held at
+        ``contour_clearance``. Where the wall bends away into a branch, the distance grows and
+        the loader bends after it, whatever the branch's angle or its corner's rounding. With no
+        return on that side, the plan's action (``planned``) stands."""
+        angles, cos, sin = self._beams
+        ranges = scan[: angles.shape[0]] * self.range_scale
+        side = self._side
+        wall = (
+            (ranges < 0.999 * self.range_scale)
+            & (side * angles > CONTOUR_CONE)
+            & (np.abs(angles) < math.pi - CONTOUR_CONE)
+        )
+        if not wall.any():
+            return planned
+        r = ranges[wall]
+        distance = float(np.min(np.hypot(r * cos[wall] - self.gains.contour_probe, r * sin[wall])))
+        articulation = o[E.articulation] * self.max_articulation
+        steer, _ = self._pid(side * (distance - self.gains.contour_clearance), articulation, 0.0, True)
+        return np.array([steer, 2.0 * self.gains.slow_speed / self.max_speed - 1.0], dtype=np.float32)
+
+    def _act(self, o: np.ndarray) -> np.ndarray:
         g = self.gains
         lv, rv = o[E.left_valid] > 0.5, o[E.right_valid] > 0.5
         dl, dr = o[E.left_distance] * self.range_scale, o[E.right_distance] * self.range_scale
@@ -445,6 +550,7 @@ class PIDFollower:
         branch = side * n
         self.plan = np.array([origin - 5.0 * d, corner, corner + 30.0 * branch])
         self._corner = self._base = corner
+        self._side, self._chamfer = side, False
         self._line_t: float | None = None
         self._on_line = False
         self._drift, self._axis, self._sightings, self._exit = (origin, d), math.atan2(branch[1], branch[0]), 0, False
@@ -509,6 +615,7 @@ class PIDFollower:
         exit plan follows the mouth and its axis.
         """
         g = self.gains
+        self._chamfer |= sighting.walls and not self._wall_fits(sighting.width)
         if math.hypot(self.pose[0] - self._corner[0], self.pose[1] - self._corner[1]) < g.branch_freeze:
             return
         mouth, width, axis, walls, line = sighting

@@ -28,7 +28,7 @@ from . import imitation
 from .encoders import ScanCNN
 from .envs import TrainingWrappers, VecEnvKind, make_training_vec_env
 from .imitation import CriticWarmup, DaggerConfig, ImitationRegulariser
-from .pid import PIDFollower, PIDGains
+from .pid import EDGES_ONLY, PIDFollower, PIDGains
 from .residual import ResidualAgent, ResidualConfig
 from .symmetry import MirrorLatch, MirrorStraight, MirrorTurn
 
@@ -573,7 +573,7 @@ def train(
         **policy_settings(observation, scenario, seed, n_envs, cfg, pretrain if resume is None else None, residual),
         "vec_env": kind.value,
         "workers": workers if kind is VecEnvKind.NATIVE else None,
-        "pid_gains": asdict(PIDGains()) if residual is not None else None,
+        "pid_gains": asdict(EDGES_ONLY) if residual is not None else None,
     }
     initial: list[dict[str, float]] = []
     if resume is not None and (curve_file := _policy_dir(resume) / "eval_curve.json").is_file():

@@ -5,7 +5,8 @@ The learned policy outputs a correction that is added to the PID's action,
 observation followed by the PID's action and its memory (``PIDFollower.memory``). A zero
 residual is the PID itself. ``agents.imitation`` fits the residual to the oracle's corrections
 by DAgger before PPO fine-tunes it; without that, PPO starts from exactly the PID. The PID runs
-on the observation alone, as everywhere else in ``agents``.
+on the observation alone, as everywhere else in ``agents``: the edges, so its junction turns
+without a branch wall in view are its dead-reckoned plan (``agents.pid.EDGES_ONLY``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from mine_nav_common.layout import Field, Layout
 from mine_nav_common.options import in_range, positive
 from mine_nav_env import BRANCH_LAYOUT, EDGE_LAYOUT
 
-from .pid import MEMORY_LAYOUT, PIDFollower
+from .pid import EDGES_ONLY, MEMORY_LAYOUT, PIDFollower
 
 RESIDUAL_LAYOUT = (
     EDGE_LAYOUT + Layout([Field("pid_action", -1, 1, "the PID's action for this observation", size=2)]) + MEMORY_LAYOUT
@@ -90,7 +91,7 @@ class PIDResidual(gym.Wrapper):
         cfg = env.unwrapped.config
         if cfg.observation.value != "edges":
             raise ValueError(f"PIDResidual needs observation='edges', got {cfg.observation.value!r}")
-        self.agent = ResidualAgent(PIDFollower.for_config(cfg), config or ResidualConfig())
+        self.agent = ResidualAgent(PIDFollower.for_config(cfg, EDGES_ONLY), config or ResidualConfig())
         layout = RESIDUAL_BRANCH_LAYOUT if cfg.branch else RESIDUAL_LAYOUT
         self.observation_space = spaces.Box(-np.inf, np.inf, (layout.size,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)

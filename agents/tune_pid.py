@@ -38,7 +38,7 @@ def score(gains: PIDGains, episodes: int, oracle: bool = False) -> dict:
     """Success rate and lateral RMS per family for one set of gains."""
     out = {}
     for fam in FAMILIES:
-        env = gym.make(ENV_ID, scenario=fam)
+        env = gym.make(ENV_ID, scenario=fam, observation="both")  # the PID reads the raw scan at junctions
         ctrl = (OracleFollower if oracle else PIDFollower).for_env(env, gains)
         wins, lat = 0, []
         for ep in range(episodes):

@@ -122,7 +122,8 @@ def drive(
         result = tracker.detect(ranges, rng=rng)  # every scan, so that the heading gate tracks as in the env
         if step % every == 0:
             frames.append(_frame(info, ranges, result, config, path))
-        obs, _, terminated, truncated, info = env.step(ctrl.act(obs[ctrl.observation], info))
+        seen = obs if ctrl.observation == "both" else obs[ctrl.observation]
+        obs, _, terminated, truncated, info = env.step(ctrl.act(seen, info))
         path.append(info["pose"][:2])
         step += 1
         if terminated or truncated:

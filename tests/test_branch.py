@@ -1,6 +1,7 @@
 """The commanded branch in the ``edges`` observation (since MineNav-v2) and the PID that plans along it."""
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -13,7 +14,7 @@ from hypothesis.extra.numpy import arrays
 import mine_nav_env
 from agents import PIDFollower, PIDGains
 from agents.evaluate import make_controller, run_episode
-from agents.pid import rounded_corner
+from agents.pid import EDGES_ONLY, rounded_corner
 from detector import Opening, Side, detect, find_openings
 from mine_nav_env import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT
 from mine_nav_env.observation import BRANCH_PART, branch_axis, branch_features, commanded_opening
@@ -151,26 +152,15 @@ def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius
     assert rounded_corner(corner, d, a, 0.0) == [corner]
 
 
-HAND_MADE = sorted((Path(__file__).parents[1] / "scenarios").glob("*.yaml"))
-PID_SHORT = {
-    "y_left_60_narrow": "no branch wall is seen beyond the cut-back Y's mouth, which drops out of view",
-}
-"""Hand-made files the PID does not yet drive (README, hand-made scenarios), and why."""
+SCENARIOS = Path(__file__).parents[1] / "scenarios"
+HAND_MADE = sorted(SCENARIOS.glob("*.yaml"))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "path",
-    [
-        pytest.param(p, marks=pytest.mark.xfail(reason=PID_SHORT[p.stem], strict=True)) if p.stem in PID_SHORT else p
-        for p in HAND_MADE
-    ],
-    ids=[p.stem for p in HAND_MADE],
-)
+@pytest.mark.parametrize("path", HAND_MADE, ids=[p.stem for p in HAND_MADE])
 def test_the_pid_drives_each_hand_made_scenario_to_its_goal(path: Path) -> None:
-    """Seeds 0-2 of each file reach the goal; the files the PID falls short on are expected to fail
-    (strictly: one that passes is news)."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario=str(path))
+    """Seeds 0-2 of each file reach the goal."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario=str(path), observation="both")
     pid = make_controller("pid", env)
     assert all(run_episode(env, pid, seed)["success"] for seed in range(3))
 
@@ -181,7 +171,8 @@ def test_the_square_branch_rule_turns_into_slashed_crosscuts(name: str) -> None:
     """Slashed corners open the drift's wall early, so the turn timed from that opening comes late
     and the loader meets the far corner (every episode with the rule off); with the corner on the
     square branch's measured centre line, rounded (the defaults), it reaches the goal."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario=str(Path(__file__).parents[1] / "scenarios" / f"{name}.yaml"))
+    path = Path(__file__).parents[1] / "scenarios" / f"{name}.yaml"
+    env = gym.make(mine_nav_env.ENV_ID, scenario=str(path), observation="both")
     square = make_controller("pid", env)
     timed = make_controller("pid", env, PIDGains(square_cone_deg=0.0, turn_radius=0.0))
     assert all(run_episode(env, square, seed)["success"] for seed in range(3))
@@ -193,7 +184,7 @@ def test_a_plan_hands_over_in_a_narrow_branch_whose_walls_begin_just_ahead() -> 
     widened exit narrows to the branch, the detector reads no run ahead of either wall (each is a
     region of its own, beginning just ahead of the sensor). Waiting for one, the plan pursued its
     dead-reckoned line into the wall; 8 m into the branch it hands over to the walls instead."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario="irregular_intersection")
+    env = gym.make(mine_nav_env.ENV_ID, scenario="irregular_intersection", observation="both")
     seeds = (3056, 3080)
     default = make_controller("pid", env)
     waiting = make_controller("pid", env, PIDGains(handover_past=0.0))
@@ -206,18 +197,52 @@ def test_a_turn_into_a_slashed_crosscut_keeps_its_square_plan_past_the_chamfer()
     off the branch, for the branch's wall, and the plan turned along it into the corner. Beyond a
     mouth three drift widths wide (the slashes and the branch together) the walls' direction is
     not taken, and the square plan reaches the goal."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario="slashed_crosscut")
+    env = gym.make(mine_nav_env.ENV_ID, scenario="slashed_crosscut", observation="both")
     seeds = (3025, 3026, 3029)
-    default = make_controller("pid", env)
-    taking_walls = make_controller("pid", env, PIDGains(wall_mouth_ratio=0.0))
+    default = make_controller("pid", env, PIDGains(blind_turn="plan"))  # the plan's rule, alone
+    taking_walls = make_controller("pid", env, PIDGains(blind_turn="plan", wall_mouth_ratio=0.0))
     assert all(run_episode(env, default, seed)["success"] for seed in seeds)
     assert not any(run_episode(env, taking_walls, seed)["success"] for seed in seeds)
+
+
+def test_a_blind_turn_follows_the_wall_into_a_branch_whose_walls_come_into_view_too_late() -> None:
+    """The 60 deg Y of a 4.8 m drift, its corners cut back 6 m: the branch's left wall faces away
+    until the sensor is 37 m along the drift, too late to place the turn, so the plan turns 90 deg
+    at its timed corner into the nose. Following the left wall's contour on the raw scan, the
+    loader bends with the cut-back corner into the branch."""
+    env = gym.make(mine_nav_env.ENV_ID, scenario=str(SCENARIOS / "y_left_60_narrow.yaml"), observation="both")
+    contour = make_controller("pid", env)
+    planned = make_controller("pid", env, PIDGains(blind_turn="plan"))
+    assert all(run_episode(env, contour, seed)["success"] for seed in range(3))
+    assert not any(run_episode(env, planned, seed)["success"] for seed in range(3))
+
+
+def test_the_contour_turn_needs_the_raw_scan() -> None:
+    edges = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
+    assert PIDFollower.for_env(edges).gains == EDGES_ONLY  # the edges alone: the dead-reckoned plan
+    with pytest.raises(ValueError, match="observation='both' and scan_beams=None, got observation='edges'"):
+        PIDFollower.for_env(edges, PIDGains())
+    coarse = gym.make(mine_nav_env.ENV_ID, observation="both", scan_beams=60)
+    with pytest.raises(ValueError, match="scan_beams=60"):
+        PIDFollower.for_env(coarse, PIDGains())
+    both = gym.make(mine_nav_env.ENV_ID, scenario="intersection", observation="both")
+    pid = PIDFollower.for_env(both)
+    assert pid.gains == PIDGains()
+    obs, _ = both.reset(seed=0)
+    with pytest.raises(ValueError, match="act\\(\\) takes the observation='both' mapping"):
+        pid.act(obs["edges"])
+    with pytest.raises(ValueError, match="give beam_angles"):
+        PIDFollower(PIDGains())
+    with pytest.raises(ValueError, match=r"PIDGains\.blind_turn"):
+        PIDGains(blind_turn="sideways")
+    with pytest.raises(ValueError, match="contour_clearance"):
+        PIDGains(contour_clearance=0.0)
 
 
 def _plan_end_errors(odometry: str) -> np.ndarray:
     """Where the dead-reckoned front axle ends each junction turn, less where it is (plan frame), m."""
     env = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
-    pid = PIDFollower.for_env(env, PIDGains(odometry=odometry))
+    pid = PIDFollower.for_env(env, replace(EDGES_ONLY, odometry=odometry))  # on the plan it dead-reckons
     l1 = env.unwrapped.config.vehicle.front_axle_to_joint
 
     def axle(info: dict) -> tuple[np.ndarray, float]:
@@ -258,8 +283,8 @@ def test_dead_reckoning_with_the_steps_mean_readings_keeps_the_turn_on_its_path(
     assert np.median(np.abs(mean[:, 0])) < 0.6 * np.median(np.abs(end[:, 0]))
 
 
-def _successes(env_id: str, family: str, seeds: range, gains: PIDGains | None = None) -> int:
-    env = gym.make(env_id, scenario=family)
+def _successes(env_id: str, family: str, seeds: range, gains: PIDGains | None = None, observation: str = "both") -> int:
+    env = gym.make(env_id, scenario=family, observation=observation)
     pid = make_controller("pid", env, gains)
     return sum(run_episode(env, pid, seed)["success"] for seed in seeds)
 
@@ -269,7 +294,7 @@ def test_the_pid_takes_oblique_branches_with_the_branch_in_view() -> None:
     """Seeds 3000-3019 (tuning seeds): on v1's observation the PID plans a 90 deg turn; with v2's
     commanded branch (and the newest version's) it turns along the branch."""
     seeds = range(3000, 3020)
-    assert _successes("MineNav-v1", "irregular_intersection", seeds) <= 14
+    assert _successes("MineNav-v1", "irregular_intersection", seeds, observation="edges") <= 14
     assert _successes("MineNav-v2", "irregular_intersection", seeds) >= 18
     assert _successes(mine_nav_env.ENV_ID, "irregular_intersection", seeds) >= 18
 
@@ -280,7 +305,7 @@ def test_the_pid_crosses_stopes_without_chasing_a_lone_chamber_wall() -> None:
     veers into the chamber's far wall; holding its heading there, it crosses, on v1 (blind to
     the exit) and on v2 (aiming at it)."""
     seeds = range(3000, 3020)
-    assert _successes("MineNav-v1", "stope", seeds, PIDGains(lone_wall_jump=0.0)) <= 14
+    assert _successes("MineNav-v1", "stope", seeds, replace(EDGES_ONLY, lone_wall_jump=0.0), "edges") <= 14
     assert _successes("MineNav-v1", "stope", seeds) >= 18
     assert _successes("MineNav-v2", "stope", seeds) >= 18
 
@@ -305,7 +330,7 @@ def test_a_lone_wall_far_beyond_the_drift_is_not_followed() -> None:
     both[[B.left_valid, B.right_valid]] = 1.0
     both[[B.left_distance, B.right_distance]] = 2.5 / 20.0
     both[B.command] = (0.0, 1.0, 0.0)
-    for gains, steers_left in ((PIDGains(), False), (PIDGains(lone_wall_jump=0.0), True)):
+    for gains, steers_left in ((EDGES_ONLY, False), (replace(EDGES_ONLY, lone_wall_jump=0.0), True)):
         pid = PIDFollower(gains)
         pid.act(both)  # a 5 m drift: half-width 2.5 m
         action = pid.act(_chamber_observation(6.7))
@@ -318,11 +343,11 @@ def test_a_lone_wall_far_beyond_the_drift_is_not_followed() -> None:
 def test_gains_saved_before_a_field_existed_keep_its_value_of_then() -> None:
     added = (
         *("lone_wall_jump", "handover_free", "handover_past", "odometry", "square_cone_deg", "turn_radius"),
-        "wall_mouth_ratio",
+        *("wall_mouth_ratio", "blind_turn"),
     )
     saved = {k: v for k, v in PIDGains().__dict__.items() if k not in added}
     old = PIDGains.from_saved(saved)
-    assert [getattr(old, k) for k in added] == [0.0, 2.0, 0.0, "step_end", 0.0, 0.0, 0.0]
+    assert [getattr(old, k) for k in added] == [0.0, 2.0, 0.0, "step_end", 0.0, 0.0, 0.0, "plan"]
     assert PIDGains.from_saved(PIDGains(handover_free=3.0).__dict__) == PIDGains(handover_free=3.0)
     with pytest.raises(ValueError, match=r"unknown option\(s\) \['not_a_gain'\]; valid options: \['kp'"):
         PIDGains.from_saved({"not_a_gain": 1.0})
