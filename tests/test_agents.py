@@ -11,7 +11,7 @@ import torch
 import yaml
 from stable_baselines3.common.vec_env import VecNormalize
 
-from agents import PIDFollower, PIDGains
+from agents import EDGES_ONLY, PIDFollower, PIDGains
 from agents.envs import TrainingWrappers, make_vec_env
 from agents.evaluate import METRICS
 from agents.evaluate import main as evaluate_main
@@ -315,7 +315,7 @@ def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> No
     assert history[-1]["loss"] < 0.01, "the actor fits the PID's actions"
     assert model.policy.log_std.detach().mean().item() == pytest.approx(DaggerConfig().log_std)
     env = gym.make(ENV_ID, scenario=scenario, observation="both")
-    pid = PIDFollower.for_env(env)
+    pid = PIDFollower.for_env(env, EDGES_ONLY)  # the teacher's: on the edges alone
     obs, _ = env.reset(seed=5)
     pid.reset()
     gaps = []
@@ -438,10 +438,10 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
     # the residual is bound to the PID it was trained on: its gains travel in meta.json
     meta_file = final / "meta.json"
     meta = json.loads(meta_file.read_text())
-    assert meta["pid_gains"] == dataclasses.asdict(PIDGains())
+    assert meta["pid_gains"] == dataclasses.asdict(EDGES_ONLY)  # on the edges alone: the plan
     meta["pid_gains"]["kp"] = 0.9
     meta_file.write_text(json.dumps(meta))
-    assert load_policy(final).driver().agent.pid.gains == dataclasses.replace(PIDGains(), kp=0.9)
+    assert load_policy(final).driver().agent.pid.gains == dataclasses.replace(EDGES_ONLY, kp=0.9)
 
 
 def test_pid_memory_flags_the_junction_plan() -> None:

@@ -29,6 +29,7 @@ OFF = bool(os.environ.get("OFF"))
 HYBRID = bool(os.environ.get("HYBRID"))
 ARC = bool(os.environ.get("ARC"))
 NOCHAMFER = bool(os.environ.get("NOCHAMFER"))
+CHR = float(os.environ.get("CHR", "3"))  # a chamfer: walls beyond a mouth this many drift widths wide
 ARC_S = float(os.environ.get("ARC_S", "6"))
 ARC_C = float(os.environ.get("ARC_C", "2.0"))
 ARC_M = float(os.environ.get("ARC_M", "0"))
@@ -62,7 +63,7 @@ class ContourPID(PIDFollower):
                 self.contour = (
                     1 if (self.plan[-1] - self.plan[-2]) @ np.array([-self._drift[1][1], self._drift[1][0]]) > 0 else -1
                 )
-            if self._sightings > 0 or (NOCHAMFER and self._chamfer):
+            if self._sightings > 0 or (NOCHAMFER and self._proto_chamfer):
                 return out
         else:
             if side and (START == "always" or (self.plan is not None and not self._exit)):
@@ -101,13 +102,13 @@ class ContourPID(PIDFollower):
         return np.array([steer, 2.0 * self.gains.slow_speed / self.max_speed - 1.0], dtype=np.float32)
 
     def _refine(self, command, sighting):
-        if sighting.walls and not self._wall_fits(sighting.width):
-            self._chamfer = True
+        if sighting.walls and sighting.width > CHR * self.default_width:
+            self._proto_chamfer = True
         super()._refine(command, sighting)
 
     def _lay_plan(self, *a, **k):
         super()._lay_plan(*a, **k)
-        self._chamfer = False
+        self._proto_chamfer = False
 
     def _arc(self, r, side):
         """The curvature, most to ``side``, of a front-axle arc of ARC_S m that keeps ARC_C m from every return
