@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 import mine_nav_env
+from mine_nav_common.angles import wrap_angle
 from agents.pid import E, PIDFollower, PIDGains
 
 LQ = float(os.environ.get("LQ", "4"))  # look-ahead of the distance probe, ahead of the sensor
@@ -29,7 +30,9 @@ OFF = bool(os.environ.get("OFF"))
 HYBRID = bool(os.environ.get("HYBRID"))
 ARC = bool(os.environ.get("ARC"))
 NOCHAMFER = bool(os.environ.get("NOCHAMFER"))
-CHR = float(os.environ.get("CHR", "3"))  # a chamfer: walls beyond a mouth this many drift widths wide
+CHR = float(os.environ.get("CHR", "3"))
+TURNED = float(os.environ.get("TURNED", "0"))  # deg: past this off the drift, the contour keeps the turn
+MINSIGHT = int(os.environ.get("MINSIGHT", "1"))  # branch-wall sightings that hand the turn to the plan  # a chamfer: walls beyond a mouth this many drift widths wide
 ARC_S = float(os.environ.get("ARC_S", "6"))
 ARC_C = float(os.environ.get("ARC_C", "2.0"))
 ARC_M = float(os.environ.get("ARC_M", "0"))
@@ -63,7 +66,11 @@ class ContourPID(PIDFollower):
                 self.contour = (
                     1 if (self.plan[-1] - self.plan[-2]) @ np.array([-self._drift[1][1], self._drift[1][0]]) > 0 else -1
                 )
-            if self._sightings > 0 or (NOCHAMFER and self._proto_chamfer):
+            d = self._drift[1]
+            turned = abs(wrap_angle(self.pose[2] - math.atan2(d[1], d[0])))
+            if TURNED and turned > math.radians(TURNED):
+                self._committed = True  # the contour has begun the turn: it keeps it
+            if not self._committed and (self._sightings >= MINSIGHT or (NOCHAMFER and self._proto_chamfer)):
                 return out
         else:
             if side and (START == "always" or (self.plan is not None and not self._exit)):
@@ -109,6 +116,7 @@ class ContourPID(PIDFollower):
     def _lay_plan(self, *a, **k):
         super()._lay_plan(*a, **k)
         self._proto_chamfer = False
+        self._committed = False
 
     def _arc(self, r, side):
         """The curvature, most to ``side``, of a front-axle arc of ARC_S m that keeps ARC_C m from every return
