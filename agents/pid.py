@@ -24,7 +24,9 @@ With the raw scan (``BlindTurn.CONTOUR``, the default on a ``both`` env) the fol
 along the commanded side's wall itself, holding a probe ahead of the sensor a fixed distance from
 that wall's nearest return, so it bends with the wall into a branch whose walls it cannot yet
 see (a cut-back Y); once a branch wall is taken it pursues the plan. A slashed crosscut's chamfer
-(``wall_mouth_ratio``) keeps the square plan.
+(``wall_mouth_ratio``) keeps the square plan. With the raw scan, last, a shield
+(``shield_margin``) rolls both bodies out for ``shield_horizon`` s under the chosen steering and,
+if they would come too near a return, takes the nearest steering that keeps clear.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ from mine_nav_env import EDGE_BRANCH_LAYOUT as E
 HALF_PI = 0.5 * math.pi
 CONTOUR_CONE = math.radians(5.0)
 """``BlindTurn.CONTOUR`` reads the returns more than this off dead ahead and astern, rad."""
+SHIELD_RATES = np.linspace(-1.0, 1.0, 9)
+"""The articulation-rate actions the shield chooses among."""
 MEMORY_LAYOUT = Layout(
     [
         Field("plan", 0, 1, "1 while pursuing a planned junction turn"),
@@ -189,6 +193,13 @@ class PIDGains:
     """``BlindTurn.CONTOUR``: distance kept between the probe and the commanded side's nearest return, m."""
     contour_probe: float = 3.0
     """``BlindTurn.CONTOUR``: the probe lies this far ahead of the sensor along the front body, m."""
+    shield_margin: float = 0.35
+    """Reading the raw scan: the steering taken is the one nearest the follower's (of nine rates
+    from -1 to 1) whose rollout over ``shield_horizon`` keeps both bodies this far from every
+    return, m; 0: no shield (the follower of the edges alone)."""
+    shield_horizon: float = 2.0
+    """The shield's rollout: this long at the current speed (or half the commanded, if faster) and
+    a steady articulation rate, s."""
 
     def __post_init__(self) -> None:
         positive(self, "kp", "derivative_tau", "integral_limit", "look_ahead", "k_articulation")
@@ -199,12 +210,18 @@ class PIDGains:
         positive(self, "pursuit_distance", "branch_freeze", "chamber_width")
         positive(self, "lone_wall_jump", "handover_free", "handover_past", allow_zero=True)
         positive(self, "turn_shift", "line_lead", "turn_radius", "wall_mouth_ratio", allow_zero=True)
-        positive(self, "contour_clearance", "contour_probe")
+        positive(self, "contour_clearance", "contour_probe", "shield_horizon")
+        positive(self, "shield_margin", allow_zero=True)
         in_range(self, "square_cone_deg", 0.0, 90.0)
         in_range(self, "exit_cone_deg", 1.0, 90.0)
         in_range(self, "branch_weight", 0.0, 1.0)
         object.__setattr__(self, "odometry", enum_value(Odometry, self.odometry, "PIDGains.odometry"))
         object.__setattr__(self, "blind_turn", enum_value(BlindTurn, self.blind_turn, "PIDGains.blind_turn"))
+
+    @property
+    def reads_scan(self) -> bool:
+        """Does a follower with these gains need the raw scan (``CONTOUR`` or the shield)?"""
+        return self.blind_turn is BlindTurn.CONTOUR or self.shield_margin > 0.0
 
     @classmethod
     def from_saved(cls, saved: dict[str, Any]) -> PIDGains:
@@ -212,12 +229,13 @@ class PIDGains:
         return build(cls, {**GAINS_BEFORE, **saved}, "saved PID gains")
 
 
-EDGES_ONLY = PIDGains(blind_turn=BlindTurn.PLAN)
+EDGES_ONLY = PIDGains(blind_turn=BlindTurn.PLAN, shield_margin=0.0)
 """The default gains of a follower that reads the ``edges`` observation alone (a residual policy's
 PID, DAgger's teacher)."""
 
 GAINS_BEFORE: dict[str, Any] = {
     "blind_turn": BlindTurn.PLAN,
+    "shield_margin": 0.0,
     "lone_wall_jump": 0.0,
     "handover_free": 2.0,
     "handover_past": 0.0,
@@ -285,9 +303,11 @@ class PIDFollower:
         axles: tuple[float, float] = (1.8, 1.9),
         sensor_ahead: float = 4.0,
         beam_angles: np.ndarray | None = None,
+        body: tuple[float, float, float] = (4.6, 5.9, 2.7),
+        max_articulation_rate: float = math.radians(15.0),
     ) -> None:
-        if gains is not None and gains.blind_turn is BlindTurn.CONTOUR and beam_angles is None:
-            raise ValueError("PIDGains.blind_turn='contour' reads the raw scan: give beam_angles")
+        if gains is not None and gains.reads_scan and beam_angles is None:
+            raise ValueError("PIDGains.blind_turn='contour' and shield_margin > 0 read the raw scan: give beam_angles")
         self.gains = gains or (PIDGains() if beam_angles is not None else EDGES_ONLY)
         self.mode = enum_value(FollowMode, mode, "mode")
         self.range_scale, self.max_speed, self.dt = range_scale, max_speed, dt
@@ -295,6 +315,7 @@ class PIDFollower:
         self.l1, self.l2 = axles
         self.default_width = default_width
         self.sensor_ahead = sensor_ahead
+        self.body, self.max_articulation_rate = body, max_articulation_rate
         self._beams: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         if beam_angles is not None:
             a = np.asarray(beam_angles, dtype=np.float64)
@@ -321,11 +342,11 @@ class PIDFollower:
         """
         _require_rate_steering(cfg, "the PID follower")
         reads_scan = cfg.observation.value == "both" and cfg.scan_beams is None
-        if gains is not None and gains.blind_turn is BlindTurn.CONTOUR and not reads_scan:
+        if gains is not None and gains.reads_scan and not reads_scan:
             raise ValueError(
-                "PIDGains.blind_turn='contour' steers junction turns on the raw scan: needs an env with "
+                "PIDGains.blind_turn='contour' and shield_margin > 0 read the raw scan: need an env with "
                 f"observation='both' and scan_beams=None, got observation={cfg.observation.value!r}, "
-                f"scan_beams={cfg.scan_beams!r} (or use blind_turn='plan')"
+                f"scan_beams={cfg.scan_beams!r} (or use blind_turn='plan', shield_margin=0: EDGES_ONLY)"
             )
         return cls(
             gains,
@@ -338,6 +359,8 @@ class PIDFollower:
             axles=(cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint),
             sensor_ahead=cfg.lidar.mount_x,
             beam_angles=cfg.lidar.angles if reads_scan else None,
+            body=(cfg.vehicle.front_overhang, cfg.vehicle.rear_overhang, cfg.vehicle.width),
+            max_articulation_rate=math.radians(cfg.vehicle.max_articulation_rate_deg),
         )
 
     def reset(self) -> None:
@@ -397,19 +420,73 @@ class PIDFollower:
         scan = None
         if isinstance(obs, Mapping):
             obs, scan = obs["edges"], obs["scan"]
-        contour = self.gains.blind_turn is BlindTurn.CONTOUR
-        if contour and scan is None:
+        if self.gains.reads_scan and scan is None:
             raise ValueError(
-                "PIDGains.blind_turn='contour' steers junction turns on the raw scan: act() takes the "
+                "PIDGains.blind_turn='contour' and shield_margin > 0 read the raw scan: act() takes the "
                 "observation='both' mapping, from an env at the lidar's full resolution (no scan_beams)"
             )
         o = np.asarray(obs, dtype=np.float64)
         action = self._act(o)
-        if contour and self.plan is not None and not self._exit and self._sightings == 0 and not self._chamfer:
-            return self._follow_contour(o, np.asarray(scan, dtype=np.float64), action)
+        if scan is None or not self.gains.reads_scan:
+            return action
+        ranges = np.asarray(scan, dtype=np.float64)[: self._beams[0].shape[0]] * self.range_scale
+        blind = self.plan is not None and not self._exit and self._sightings == 0 and not self._chamfer
+        if self.gains.blind_turn is BlindTurn.CONTOUR and blind:
+            action = self._follow_contour(o, ranges, action)
+        if self.gains.shield_margin > 0.0:
+            action = self._shield(o, ranges, action)
         return action
 
-    def _follow_contour(self, o: np.ndarray, scan: np.ndarray, planned: np.ndarray) -> np.ndarray:
+    def _shield(self, o: np.ndarray, ranges: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """The steering nearest ``action``'s whose rollout keeps both bodies ``shield_margin`` m from
+        every return (``PIDGains.shield_margin``); ``action`` itself when none does.
+
+        The rollout drives the articulated kinematics for ``shield_horizon`` s in 0.2 s steps at a
+        steady articulation rate (held at the joint's limit), from the front axle's pose now; the
+        returns are where the scan saw them, so only walls in view are kept clear."""
+        _, cos, sin = self._beams
+        hit = ranges < 0.999 * self.range_scale
+        if not hit.any():
+            return action
+        off = self.sensor_ahead - self.l1
+        px, py = off + ranges[hit] * cos[hit], ranges[hit] * sin[hit]
+        g = self.gains
+        commanded = 0.5 * (float(action[1]) + 1.0) * self.max_speed
+        v = max(max(o[E.speed], 0.0) * self.max_speed, 0.5 * commanded)
+        ahead, behind, width = self.body
+        half, margin = 0.5 * width + g.shield_margin, g.shield_margin
+        dt = 0.2
+        steps = round(g.shield_horizon / dt)
+        start = o[E.articulation] * self.max_articulation
+
+        def clear(u: float) -> bool:
+            x = y = th = 0.0
+            gamma = start
+            for _ in range(steps):
+                rate = u * self.max_articulation_rate
+                if abs(gamma + rate * dt) >= self.max_articulation:
+                    rate = 0.0
+                th_dot = (v * math.sin(gamma) + self.l2 * rate) / (self.l1 * math.cos(gamma) + self.l2)
+                x, y = x + v * dt * math.cos(th), y + v * dt * math.sin(th)
+                th, gamma = th + th_dot * dt, gamma + rate * dt
+                jx, jy = x - self.l1 * math.cos(th), y - self.l1 * math.sin(th)
+                for heading, lo, hi in ((th, 0.0, ahead + margin), (th - gamma, -behind - margin, 0.0)):
+                    c, s = math.cos(heading), math.sin(heading)
+                    dx, dy = px - jx, py - jy
+                    along, across = c * dx + s * dy, -s * dx + c * dy
+                    if np.any((along > lo) & (along < hi) & (np.abs(across) < half)):
+                        return False
+            return True
+
+        chosen = float(action[0])
+        if clear(chosen):
+            return action
+        for u in sorted(SHIELD_RATES, key=lambda u: abs(u - chosen)):
+            if clear(u):
+                return np.array([u, action[1]], dtype=np.float32)
+        return action
+
+    def _follow_contour(self, o: np.ndarray, ranges: np.ndarray, planned: np.ndarray) -> np.ndarray:
         """``BlindTurn.CONTOUR``: the PID on the distance from a probe ahead to the planned side's wall.
 
         The probe lies ``contour_probe`` m ahead of the sensor; its distance to the nearest return on
@@ -418,7 +495,6 @@ class PIDFollower:
         the loader bends after it, whatever the branch's angle or its corner's rounding. With no
         return on that side, the plan's action (``planned``) stands."""
         angles, cos, sin = self._beams
-        ranges = scan[: angles.shape[0]] * self.range_scale
         side = self._side
         wall = (
             (ranges < 0.999 * self.range_scale)

@@ -18,8 +18,8 @@ import gymnasium as gym
 import numpy as np
 
 import mine_nav_env
-from mine_nav_common.angles import wrap_angle
 from agents.pid import E, PIDFollower, PIDGains
+from mine_nav_common.angles import wrap_angle
 
 LQ = float(os.environ.get("LQ", "4"))  # look-ahead of the distance probe, ahead of the sensor
 CLR = os.environ.get("CLR", "half")  # clearance: 'half' (half-width estimate) or metres
@@ -32,7 +32,12 @@ ARC = bool(os.environ.get("ARC"))
 NOCHAMFER = bool(os.environ.get("NOCHAMFER"))
 CHR = float(os.environ.get("CHR", "3"))
 TURNED = float(os.environ.get("TURNED", "0"))  # deg: past this off the drift, the contour keeps the turn
-MINSIGHT = int(os.environ.get("MINSIGHT", "1"))  # branch-wall sightings that hand the turn to the plan  # a chamfer: walls beyond a mouth this many drift widths wide
+MINSIGHT = int(os.environ.get("MINSIGHT", "1"))
+SHIELD = bool(os.environ.get("SHIELD"))  # a collision shield on the final steering
+SHIELD_M = float(os.environ.get("SHIELD_M", "0.2"))
+SHIELD_T = float(
+    os.environ.get("SHIELD_T", "2.0")
+)  # branch-wall sightings that hand the turn to the plan  # a chamfer: walls beyond a mouth this many drift widths wide
 ARC_S = float(os.environ.get("ARC_S", "6"))
 ARC_C = float(os.environ.get("ARC_C", "2.0"))
 ARC_M = float(os.environ.get("ARC_M", "0"))
@@ -50,6 +55,55 @@ class ContourPID(PIDFollower):
         self.contour = 0  # side being followed (+1 left, -1 right), 0 none
 
     def act(self, obs):
+        action = self._choose(obs)
+        if SHIELD:
+            action = self._shield(obs, action)
+        return action
+
+    def _shield(self, obs, action):
+        """The steering nearest the chosen one whose 2 s rollout keeps both bodies SHIELD_M m from every return."""
+        o = np.asarray(obs["edges"], dtype=np.float64)
+        r = np.asarray(obs["scan"], dtype=np.float64) * self.range_scale
+        hit = r < 0.999 * self.range_scale
+        off = self.sensor_ahead - self.l1
+        P = np.stack([off + r[hit] * self.cos[hit], r[hit] * self.sin[hit]], axis=1)
+        if P.shape[0] == 0:
+            return action
+        v = max(o[E.speed], 0.0) * self.max_speed
+        v = max(v, 0.5 * (action[1] + 1.0) * self.max_speed * 0.5)
+        g0 = o[E.articulation] * self.max_articulation
+        rate = math.radians(15.0)
+        half = 1.35 + SHIELD_M
+
+        def safe(u):
+            x, y, th, g = 0.0, 0.0, 0.0, g0
+            dt = 0.2
+            for _ in range(int(SHIELD_T / dt)):
+                gd = u * rate if abs(g + u * rate * dt) < self.max_articulation else 0.0
+                thd = (v * math.sin(g) + self.l2 * gd) / (self.l1 * math.cos(g) + self.l2)
+                x += v * dt * math.cos(th)
+                y += v * dt * math.sin(th)
+                th += thd * dt
+                g += gd * dt
+                jx, jy = x - self.l1 * math.cos(th), y - self.l1 * math.sin(th)
+                # a point inside either inflated rectangle is a hit
+                for bx, by, bth, lo, hi in ((jx, jy, th, 0.0, 4.6 + SHIELD_M), (jx, jy, th - g, -5.9 - SHIELD_M, 0.0)):
+                    cb, sb = math.cos(bth), math.sin(bth)
+                    dx, dy = P[:, 0] - bx, P[:, 1] - by
+                    a, b = cb * dx + sb * dy, -sb * dx + cb * dy
+                    if np.any((a > lo) & (a < hi) & (np.abs(b) < half)):
+                        return False
+            return True
+
+        u0 = float(action[0])
+        if safe(u0):
+            return action
+        for u in sorted(np.linspace(-1, 1, 9), key=lambda u: abs(u - u0)):
+            if safe(u):
+                return np.array([u, action[1]], dtype=np.float32)
+        return action
+
+    def _choose(self, obs):
         o = np.asarray(obs["edges"], dtype=np.float64)
         r = np.asarray(obs["scan"], dtype=np.float64) * self.range_scale
         command = int(np.argmax(o[E.command]))
@@ -151,7 +205,7 @@ class ContourPID(PIDFollower):
 
 
 def make(env, gains=None):
-    b = PIDFollower.for_env(env, PIDGains(blind_turn="plan", **(gains or {})))
+    b = PIDFollower.for_env(env, PIDGains(blind_turn="plan", shield_margin=0.0, **(gains or {})))
     return ContourPID(
         b.gains,
         range_scale=b.range_scale,
