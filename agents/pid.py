@@ -416,7 +416,7 @@ class PIDFollower:
 
     def act(self, obs: np.ndarray | Mapping[str, np.ndarray]) -> np.ndarray:
         """Action for one observation: ``edges`` (``mine_nav_env.EDGE_LAYOUT``, or ``EDGE_BRANCH_LAYOUT``
-        from v2), or the ``both`` mapping, whose raw scan ``BlindTurn.CONTOUR`` needs."""
+        from v2), or the ``both`` mapping, whose raw scan ``BlindTurn.CONTOUR`` and the shield read."""
         scan = None
         if isinstance(obs, Mapping):
             obs, scan = obs["edges"], obs["scan"]
