@@ -469,10 +469,9 @@ class PIDFollower:
                 th_dot = (v * math.sin(gamma) + self.l2 * rate) / (self.l1 * math.cos(gamma) + self.l2)
                 x, y = x + v * dt * math.cos(th), y + v * dt * math.sin(th)
                 th, gamma = th + th_dot * dt, gamma + rate * dt
-                jx, jy = x - self.l1 * math.cos(th), y - self.l1 * math.sin(th)
+                dx, dy = px - (x - self.l1 * math.cos(th)), py - (y - self.l1 * math.sin(th))  # from the joint
                 for heading, lo, hi in ((th, 0.0, ahead + margin), (th - gamma, -behind - margin, 0.0)):
                     c, s = math.cos(heading), math.sin(heading)
-                    dx, dy = px - jx, py - jy
                     along, across = c * dx + s * dy, -s * dx + c * dy
                     if np.any((along > lo) & (along < hi) & (np.abs(across) < half)):
                         return False

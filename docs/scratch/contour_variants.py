@@ -13,11 +13,13 @@ ARC_C m from every return, in place of the contour's PID. Prints successes and f
 import math
 import os
 import sys
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
 
 import mine_nav_env
+from agents.evaluate import Controller, run_episode
 from agents.pid import E, PIDFollower, PIDGains
 from mine_nav_common.angles import wrap_angle
 
@@ -48,6 +50,8 @@ class ContourPID(PIDFollower):
     def __init__(self, *a, angles=None, **k):
         super().__init__(*a, **k)
         self.angles = angles
+        shield = replace(self.gains, shield_margin=SHIELD_M, shield_horizon=SHIELD_T)
+        self._shielder = PIDFollower(shield, *a[1:], beam_angles=angles, **k)
         self.cos, self.sin = np.cos(angles), np.sin(angles)
 
     def reset(self):
@@ -61,47 +65,10 @@ class ContourPID(PIDFollower):
         return action
 
     def _shield(self, obs, action):
-        """The steering nearest the chosen one whose 2 s rollout keeps both bodies SHIELD_M m from every return."""
+        """The PID's own shield (``PIDGains.shield_margin`` SHIELD_M m, ``shield_horizon`` SHIELD_T s)."""
         o = np.asarray(obs["edges"], dtype=np.float64)
-        r = np.asarray(obs["scan"], dtype=np.float64) * self.range_scale
-        hit = r < 0.999 * self.range_scale
-        off = self.sensor_ahead - self.l1
-        P = np.stack([off + r[hit] * self.cos[hit], r[hit] * self.sin[hit]], axis=1)
-        if P.shape[0] == 0:
-            return action
-        v = max(o[E.speed], 0.0) * self.max_speed
-        v = max(v, 0.5 * (action[1] + 1.0) * self.max_speed * 0.5)
-        g0 = o[E.articulation] * self.max_articulation
-        rate = math.radians(15.0)
-        half = 1.35 + SHIELD_M
-
-        def safe(u):
-            x, y, th, g = 0.0, 0.0, 0.0, g0
-            dt = 0.2
-            for _ in range(int(SHIELD_T / dt)):
-                gd = u * rate if abs(g + u * rate * dt) < self.max_articulation else 0.0
-                thd = (v * math.sin(g) + self.l2 * gd) / (self.l1 * math.cos(g) + self.l2)
-                x += v * dt * math.cos(th)
-                y += v * dt * math.sin(th)
-                th += thd * dt
-                g += gd * dt
-                jx, jy = x - self.l1 * math.cos(th), y - self.l1 * math.sin(th)
-                # a point inside either inflated rectangle is a hit
-                for bx, by, bth, lo, hi in ((jx, jy, th, 0.0, 4.6 + SHIELD_M), (jx, jy, th - g, -5.9 - SHIELD_M, 0.0)):
-                    cb, sb = math.cos(bth), math.sin(bth)
-                    dx, dy = P[:, 0] - bx, P[:, 1] - by
-                    a, b = cb * dx + sb * dy, -sb * dx + cb * dy
-                    if np.any((a > lo) & (a < hi) & (np.abs(b) < half)):
-                        return False
-            return True
-
-        u0 = float(action[0])
-        if safe(u0):
-            return action
-        for u in sorted(np.linspace(-1, 1, 9), key=lambda u: abs(u - u0)):
-            if safe(u):
-                return np.array([u, action[1]], dtype=np.float32)
-        return action
+        ranges = np.asarray(obs["scan"], dtype=np.float64) * self.range_scale
+        return self._shielder._shield(o, ranges, action)
 
     def _choose(self, obs):
         o = np.asarray(obs["edges"], dtype=np.float64)
@@ -226,19 +193,13 @@ def run(spec, first, n):
     else:
         env = gym.make(mine_nav_env.ENV_ID, scenario=spec, **kw)
     pid = make(env)
+    ctrl = Controller("prototype", "both", pid.reset, lambda obs, info: pid.act(obs))
     ok, failed = 0, []
     for seed in range(first, first + n):
-        obs, info = env.reset(seed=seed)
-        pid.reset()
-        while True:
-            obs, _, term, trunc, info = env.step(pid.act(obs))
-            if term or trunc:
-                break
-        ok += bool(info["success"])
-        if not info["success"]:
-            failed.append(
-                (seed, "C" if info["collision"] else "S" if info["stalled"] else "O" if info["off_route"] else "T")
-            )
+        e = run_episode(env, ctrl, seed)
+        ok += e["success"]
+        if not e["success"]:
+            failed.append((seed, "C" if e["collision"] else "O" if e["off_route"] else "T"))  # T: time or stall
     return ok, failed
 
 
