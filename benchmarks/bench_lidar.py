@@ -16,7 +16,7 @@ from _timing import pin_one_core, sample, summary
 
 from mine_nav_env.sim.geometry import polylines_to_segments
 from mine_nav_env.sim.lidar import LidarConfig, raycast, scan
-from mine_nav_env.sim.roadways import Roughness, roughen
+from mine_nav_env.sim.scenario import Roughness, roughen
 
 
 def roadway_400() -> np.ndarray:

@@ -21,23 +21,10 @@ from .config import (
 from .env import MineNavEnv
 from .observation import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT, STATE_LAYOUT, edge_layout
 from .sim.dxf import PlanConfig, PlanError, read_plan
+from .sim.generator import FAMILIES, Family, RoadwayConfig, generate
 from .sim.lidar import LidarConfig, LidarPreset
-from .sim.roadways import (
-    FAMILIES,
-    Branch,
-    Command,
-    Family,
-    Junction,
-    Mouth,
-    RoadwayConfig,
-    Roughness,
-    Scenario,
-    ScenarioError,
-    generate,
-    load_scenario,
-    save_scenario,
-    scenario_from_dict,
-)
+from .sim.scenario import Branch, Command, Junction, Mouth, Roughness, Scenario, ScenarioError
+from .sim.scenario_io import load_scenario, save_scenario, scenario_from_dict
 from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
 

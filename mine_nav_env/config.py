@@ -12,8 +12,8 @@ from typing import Any
 from detector import DetectorConfig, OpeningsConfig, TrackingConfig
 from mine_nav_common.options import build, enum_value, in_range, positive
 
+from .sim.generator import RoadwayConfig
 from .sim.lidar import LidarConfig
-from .sim.roadways import RoadwayConfig
 from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
 

@@ -26,8 +26,10 @@ from .observation import (
     edge_layout,
     edge_tracker,
 )
+from .sim.generator import FAMILIES, generate
 from .sim.geometry import clamp, pose_on_route
-from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, generate, load_scenario
+from .sim.scenario import Command, Scenario
+from .sim.scenario_io import SCENARIO_SUFFIXES, load_scenario
 from .sim.vehicle import VehicleConfig
 from .sim.world import Sensed, World
 

@@ -37,8 +37,10 @@ from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, env_id
 from .env import MineNavEnv
 from .observation import edge_tracker
 from .sim.dxf import PlanConfig
+from .sim.generator import FAMILIES
 from .sim.geometry import cumulative_length
-from .sim.roadways import FAMILIES, SCENARIO_SUFFIXES, Command, Scenario, ScenarioError, load_scenario
+from .sim.scenario import Command, Scenario, ScenarioError
+from .sim.scenario_io import SCENARIO_SUFFIXES, load_scenario
 from .sim.vehicle import VehicleConfig, body_corners
 from .sim.world import sensor_pose
 

@@ -52,10 +52,10 @@ from shapely.geometry import Polygon
 from detector import EdgeResult, Opening, OpeningsConfig, OpeningTracker, OpeningTrackingConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.options import add_config_arguments, config_from_arguments
+from mine_nav_env import RoadwayConfig, Scenario, generate
 from mine_nav_env.config import VERSIONS
 from mine_nav_env.sim.geometry import pose_on_route, segments_intersect
 from mine_nav_env.sim.lidar import LidarConfig, scan
-from mine_nav_env.sim.roadways import RoadwayConfig, Scenario, generate
 from mine_nav_env.sim.vehicle import VehicleConfig
 
 JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersection")

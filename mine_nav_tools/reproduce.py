@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from detector import DetectorConfig, detect
+from mine_nav_env import RoadwayConfig, generate
 from mine_nav_env.sim.geometry import pose_on_route
 from mine_nav_env.sim.lidar import LidarConfig, scan
-from mine_nav_env.sim.roadways import RoadwayConfig, generate
 from mine_nav_env.sim.world import wall_truth
 
 SCENES = {  # paper label -> family; the pose is placed by ``_representative_s``

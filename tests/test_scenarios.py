@@ -156,7 +156,7 @@ def test_the_real_mine_families() -> None:
 
 
 def test_a_slashed_corner_widens_the_mouth_by_its_legs() -> None:
-    from mine_nav_env.sim.roadways import _Builder
+    from mine_nav_env.sim.generator import _Builder
 
     for slash in (0.0, 3.0, 6.0):
         b = _Builder(np.random.default_rng(0), 5.0)
@@ -170,7 +170,7 @@ def test_a_slashed_corner_widens_the_mouth_by_its_legs() -> None:
 
 
 def test_narrow_drifts_are_redrawn_until_the_loader_fits() -> None:
-    from mine_nav_env.sim.roadways import _FIT_CLEARANCE, _Builder, _loader_fits
+    from mine_nav_env.sim.generator import _FIT_CLEARANCE, _Builder, _loader_fits
     from mine_nav_env.sim.vehicle import VehicleConfig
 
     vehicle = VehicleConfig()

@@ -22,8 +22,7 @@ from agents.residual import ResidualConfig
 from agents.symmetry import CommandMirror, MirrorLatch, MirrorStraight, mirror_edges, mirror_scan
 from mine_nav_env import EDGE_BRANCH_LAYOUT as L
 from mine_nav_env import STATE_LAYOUT as S
-from mine_nav_env import Command, MineNavEnv
-from mine_nav_env.sim.roadways import generate
+from mine_nav_env import Command, MineNavEnv, generate
 
 LEFT, STRAIGHT, RIGHT = range(L.size)[L.command]
 

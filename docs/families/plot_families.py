@@ -11,7 +11,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from mine_nav_env.sim.roadways import Family, generate
+from mine_nav_env import Family, generate
 
 FAMILIES = (Family.Y_JUNCTION, Family.SLASHED_CROSSCUT, Family.NARROW_ROUGH, Family.S_BEND, Family.CLOSE_JUNCTIONS)
 EXAMPLES = 3

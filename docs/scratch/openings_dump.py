@@ -19,10 +19,10 @@ import numpy as np
 
 from agents.pid import PIDFollower
 from detector import detect, find_openings
+from mine_nav_env import generate
 from mine_nav_env.config import V2_OPENINGS
 from mine_nav_env.sim.geometry import pose_on_route
 from mine_nav_env.sim.lidar import LidarConfig, scan
-from mine_nav_env.sim.roadways import generate
 
 FAMILIES = (
     "intersection", "multi_intersection", "irregular_intersection", "stope", "y_junction",

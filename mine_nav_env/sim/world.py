@@ -17,7 +17,7 @@ from mine_nav_common.options import integer, positive
 from . import lidar
 from .contact import ContactModel
 from .geometry import cumulative_length, project_on_route
-from .roadways import Command, Scenario
+from .scenario import Command, Scenario
 from .vehicle import ArticulatedVehicle, VehicleConfig
 
 
