@@ -28,6 +28,7 @@ from _timing import pin_one_core
 from agents.pid import OracleFollower
 from detector import find_openings
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
+from mine_nav_env.observation import edge_tracker
 
 Act = Callable[[object, dict], np.ndarray]
 
@@ -76,6 +77,7 @@ def vector_steps_per_second(observation: str, n: int, steps: int) -> float:
 def breakdown(steps: int) -> None:
     """Median time of each stage of a step, on the states of a short drive (us)."""
     env = gym.make(ENV_ID, scenario="multi_intersection", observation="edges").unwrapped
+    tracker = edge_tracker(env.config)
     rng = np.random.default_rng(0)
     parts: dict[str, list[float]] = {
         "physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector (features)": [],
@@ -90,9 +92,9 @@ def breakdown(steps: int) -> None:
         t1 = time.perf_counter()
         sensed = world.sense(rng, env._s)
         t2 = time.perf_counter()
-        env._detector.features(sensed.ranges, rng=rng)
+        tracker.features(sensed.ranges, rng=rng)
         t3 = time.perf_counter()
-        find_openings(env._detector.detect(sensed.ranges, rng=rng))
+        find_openings(tracker.detect(sensed.ranges, rng=rng))
         t4 = time.perf_counter()
         for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
             parts[key].append(dt)

@@ -12,20 +12,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from detector import find_openings
-
 from .config import EnvConfig, ObservationMode, StartNoise, Steering, check_version, default_time_limit, env_id
-from .observation import (
-    BRANCH_PART,
-    DETECTOR_PART,
-    EDGE_BRANCH_LAYOUT,
-    STATE_LAYOUT,
-    STATE_PART,
-    branch_features,
-    commanded_opening,
-    edge_layout,
-    edge_tracker,
-)
+from .observation import EDGE_BRANCH_LAYOUT, Reading, observation_type
 from .sim.generator import FAMILIES, generate
 from .sim.geometry import clamp, pose_on_route
 from .sim.scenario import Command, Scenario
@@ -119,7 +107,8 @@ class MineNavEnv(gym.Env):
     A NaN, infinite or wrongly shaped action raises ``ValueError`` and leaves the state untouched;
     finite values outside [-1, 1] are clipped.
 
-    **Observation space** (``observation=``):
+    **Observation space** (``observation=``; each mode is an ``ObservationType`` of
+    ``mine_nav_env.observation``, chosen by ``observation_type``):
 
     - ``"edges"`` (default): ``Box(-1, 1, (24,), float32)``, laid out as
       ``mine_nav_env.EDGE_BRANCH_LAYOUT`` (read it by name: ``obs[EDGE_BRANCH_LAYOUT.left_distance]``;
@@ -257,34 +246,14 @@ class MineNavEnv(gym.Env):
         self._scenarios = _resolve_scenarios(scenario, cfg.vehicle)
 
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        n_beams = cfg.lidar.n_beams
-        self._n_scan = cfg.scan_beams or n_beams
-        self._groups = (
-            None if self._n_scan == n_beams else np.linspace(0, n_beams, self._n_scan + 1).astype(np.int64)[:-1]
-        )
-        self._mode = cfg.observation
-        self._range_max = cfg.lidar.range_max
+        self._observation = observation_type(cfg)
+        self.observation_space = self._observation.space
         self._max_speed = cfg.vehicle.max_speed
         self._max_rate = cfg.vehicle.max_articulation_rate
         self._dt = cfg.physics.dt
         self._angle_time = cfg.steering_time_constant or self._dt
         self._max_articulation = cfg.vehicle.max_articulation
         self._angle_steering = cfg.steering is Steering.ANGLE
-        self._n_edges = edge_layout(cfg).size
-        edges = spaces.Box(-1.0, 1.0, (self._n_edges,), np.float32)
-        scan = spaces.Box(0.0, 1.0, (self._n_scan,), np.float32)
-        if cfg.scan_state:
-            low = np.concatenate([np.zeros(self._n_scan), [f.low for f in STATE_LAYOUT.fields for _ in range(f.size)]])
-            scan = spaces.Box(low.astype(np.float32), np.float32(1.0), dtype=np.float32)
-        mode = cfg.observation
-        self.observation_space = (
-            edges
-            if mode is ObservationMode.EDGES
-            else scan
-            if mode is ObservationMode.SCAN
-            else spaces.Dict({"edges": edges, "scan": scan})
-        )
-        self._detector = edge_tracker(cfg)
         self._world: World | None = None
         self._renderer: Any = None
         self._last_scan: np.ndarray | None = None
@@ -334,7 +303,7 @@ class MineNavEnv(gym.Env):
             self._world.route_length, self.config.vehicle.max_speed
         )
         self._stall_mark = (self._s, 0.0)  # (progress, time) when progress last grew by 1 m
-        self._detector.reset()
+        self._observation.reset()
         sensed = self._sense()
         obs = self._observe(sensed)
         info = self._info(sensed, Outcome(self._world.collided, False, False, False), dict.fromkeys(REWARD_TERMS, 0.0))
@@ -397,40 +366,13 @@ class MineNavEnv(gym.Env):
         return sensed
 
     def _observe(self, sensed: Sensed) -> Any:
-        """The observation of the configured mode from a sensed scan."""
+        """The observation of the configured type (``observation.OBSERVATION_TYPES``) from a sensed scan."""
         world = self._world
-        mode = self._mode
-        command = world.next_command(self._s)
-        obs: Any
-        if mode is not ObservationMode.SCAN:
-            edges = np.empty(self._n_edges, dtype=np.float32)
-            if self.config.branch:
-                result = self._detector.detect(sensed.ranges, rng=self.np_random)
-                edges[DETECTOR_PART] = self._detector.last_features
-                opening = commanded_opening(find_openings(result, self.config.openings), command)
-                branch_features(opening, self._detector.heading, self._range_max, edges[BRANCH_PART])
-            else:
-                edges[DETECTOR_PART] = self._detector.features(sensed.ranges, rng=self.np_random)
-            self._write_state(edges[STATE_PART], command)
-            obs = edges
-        if mode is not ObservationMode.EDGES:
-            scan = sensed.scaled if self._groups is None else np.minimum.reduceat(sensed.scaled, self._groups)
-            if self.config.scan_state:
-                ranges, scan = scan, np.empty(self._n_scan + STATE_LAYOUT.size, dtype=np.float32)
-                scan[: self._n_scan] = ranges
-                self._write_state(scan[self._n_scan :], command)
-            obs = scan if mode is ObservationMode.SCAN else {"edges": edges, "scan": scan}
-        return obs
-
-    def _write_state(self, state: np.ndarray, command: int) -> None:
-        """Write ``STATE_LAYOUT``'s values into ``state`` (a view of the observation)."""
-        world = self._world
-        # np.clip would be slower than these two clamps
         _, _, heading, rear_heading = world.pose
-        state[STATE_LAYOUT.speed] = clamp(world.speed / self._max_speed, -1.0, 1.0)
-        state[STATE_LAYOUT.articulation] = clamp((heading - rear_heading) / self._max_articulation, -1.0, 1.0)
-        state[STATE_LAYOUT.command] = 0.0
-        state[STATE_LAYOUT.command.start + command] = 1.0
+        reading = Reading(
+            sensed.ranges, sensed.scaled, world.speed, heading - rear_heading, world.next_command(self._s)
+        )
+        return self._observation.observe(reading, self.np_random)
 
     def _outcome(self, sensed: Sensed) -> Outcome:
         task, world = self.config.task, self._world
@@ -514,7 +456,7 @@ class MineNavEnv(gym.Env):
         sensor = self._world.sensor_pose()
         c, s = math.cos(sensor[2]), math.sin(sensor[2])
         lines = []
-        for rec in self._detector.last_lines:
+        for rec in self._observation.edge_lines():
             if rec[0] > 0:
                 p = np.array([[rec[3], rec[4]], [rec[5], rec[6]]])
                 lines.append(

@@ -1,5 +1,10 @@
-"""The ``edges`` observation's layout, defined once: every reader indexes it by name.
+"""What the agent observes: the observation types (``edges``, ``scan``, ``both``) and their layouts.
 
+Each mode of ``EnvConfig.observation`` is an ``ObservationType`` with ``space`` and ``observe``,
+chosen by ``observation_type`` from ``OBSERVATION_TYPES``: a new observation is a new class and an
+entry there, not new branches in the env.
+
+The ``edges`` observation's layout is defined once, and every reader indexes it by name:
 ``EDGE_LAYOUT`` is the detector's features (``detector.FEATURES``) followed by the loader's own
 state and the route command. ``obs[EDGE_LAYOUT.left_distance]``, ``obs[EDGE_LAYOUT.command]``.
 Since ``MineNav-v2`` the commanded branch follows (``BRANCH_LAYOUT``): the whole observation is
@@ -10,16 +15,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+from gymnasium import spaces
 
-from detector import FEATURES, EdgeTracker, Opening, Side
+from detector import FEATURES, EdgeTracker, Opening, Side, find_openings
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.layout import Field, Layout
 
+from .sim.geometry import clamp
+
 if TYPE_CHECKING:
-    from .config import EnvConfig
+    from .config import EnvConfig, ObservationMode
 
 STATE_LAYOUT = Layout(
     [
@@ -119,6 +127,151 @@ def branch_features(opening: Opening | None, heading: float, range_scale: float,
     out[7] = min(math.hypot(x, y) / range_scale, 1.0)
 
 
+class Reading(NamedTuple):
+    """What one observation is made of: the scan and the loader's own state at this step."""
+
+    ranges: np.ndarray
+    """The lidar scan, m."""
+    scaled: np.ndarray
+    """The same over ``lidar.range_max``, float32."""
+    speed: float
+    """Front-axle speed, m/s."""
+    articulation: float
+    """Articulation angle, rad."""
+    command: int
+    """The next junction's command (0 left, 1 straight, 2 right)."""
+
+
+class ObservationType:
+    """One observation mode: its ``space``, and ``observe`` for each step's ``Reading``.
+
+    ``reset`` clears what it carries from step to step (the detector's heading gate) at each
+    episode's start; ``edge_lines`` are the detector's lines of the last observation, for drawing.
+    """
+
+    def __init__(self, config: EnvConfig) -> None:
+        self.config = config
+        self._max_speed = config.vehicle.max_speed
+        self._max_articulation = config.vehicle.max_articulation
+
+    @property
+    def space(self) -> spaces.Space:
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        """A new episode starts."""
+
+    def observe(self, reading: Reading, rng: np.random.Generator) -> Any:
+        raise NotImplementedError
+
+    def edge_lines(self) -> np.ndarray:
+        """The detector's line records of the last observation (``EdgeTracker.last_lines``; none here)."""
+        return np.zeros((0, 7))
+
+    def write_state(self, state: np.ndarray, reading: Reading) -> None:
+        """Write ``STATE_LAYOUT``'s values into ``state`` (a view of the observation)."""
+        # np.clip would be slower than these two clamps
+        state[STATE_LAYOUT.speed] = clamp(reading.speed / self._max_speed, -1.0, 1.0)
+        state[STATE_LAYOUT.articulation] = clamp(reading.articulation / self._max_articulation, -1.0, 1.0)
+        state[STATE_LAYOUT.command] = 0.0
+        state[STATE_LAYOUT.command.start + reading.command] = 1.0
+
+
+class EdgesObservation(ObservationType):
+    """``edges``: the detector's features, the loader's state and, with ``branch``, the commanded branch."""
+
+    def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
+        self.detector = edge_tracker(config)
+        self._n = edge_layout(config).size
+        self._range_max = config.lidar.range_max
+        self._space = spaces.Box(-1.0, 1.0, (self._n,), np.float32)
+
+    @property
+    def space(self) -> spaces.Box:
+        return self._space
+
+    def reset(self) -> None:
+        self.detector.reset()
+
+    def observe(self, reading: Reading, rng: np.random.Generator) -> np.ndarray:
+        edges = np.empty(self._n, dtype=np.float32)
+        if self.config.branch:
+            result = self.detector.detect(reading.ranges, rng=rng)
+            edges[DETECTOR_PART] = self.detector.last_features
+            opening = commanded_opening(find_openings(result, self.config.openings), reading.command)
+            branch_features(opening, self.detector.heading, self._range_max, edges[BRANCH_PART])
+        else:
+            edges[DETECTOR_PART] = self.detector.features(reading.ranges, rng=rng)
+        self.write_state(edges[STATE_PART], reading)
+        return edges
+
+    def edge_lines(self) -> np.ndarray:
+        return self.detector.last_lines
+
+
+class ScanObservation(ObservationType):
+    """``scan``: the ranges over ``lidar.range_max`` (``scan_beams``: the minimum over each group of
+    beams), then with ``scan_state`` the loader's state (``STATE_LAYOUT``)."""
+
+    def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
+        n_beams = config.lidar.n_beams
+        self._n = config.scan_beams or n_beams
+        self._groups = None if self._n == n_beams else np.linspace(0, n_beams, self._n + 1).astype(np.int64)[:-1]
+        self._space = spaces.Box(0.0, 1.0, (self._n,), np.float32)
+        if config.scan_state:
+            low = np.concatenate([np.zeros(self._n), [f.low for f in STATE_LAYOUT.fields for _ in range(f.size)]])
+            self._space = spaces.Box(low.astype(np.float32), np.float32(1.0), dtype=np.float32)
+
+    @property
+    def space(self) -> spaces.Box:
+        return self._space
+
+    def observe(self, reading: Reading, rng: np.random.Generator) -> np.ndarray:
+        scan = reading.scaled if self._groups is None else np.minimum.reduceat(reading.scaled, self._groups)
+        if self.config.scan_state:
+            ranges, scan = scan, np.empty(self._n + STATE_LAYOUT.size, dtype=np.float32)
+            scan[: self._n] = ranges
+            self.write_state(scan[self._n :], reading)
+        return scan
+
+
+class BothObservation(ObservationType):
+    """``both``: ``Dict(edges=..., scan=...)``, each as its own mode gives it (the edges first)."""
+
+    def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
+        self.edges, self.scan = EdgesObservation(config), ScanObservation(config)
+        self._space = spaces.Dict({"edges": self.edges.space, "scan": self.scan.space})
+
+    @property
+    def space(self) -> spaces.Dict:
+        return self._space
+
+    def reset(self) -> None:
+        self.edges.reset()
+
+    def observe(self, reading: Reading, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        return {"edges": self.edges.observe(reading, rng), "scan": self.scan.observe(reading, rng)}
+
+    def edge_lines(self) -> np.ndarray:
+        return self.edges.edge_lines()
+
+
+OBSERVATION_TYPES: dict[str, type[ObservationType]] = {
+    "edges": EdgesObservation,
+    "scan": ScanObservation,
+    "both": BothObservation,
+}
+"""The observation type of each ``ObservationMode`` value."""
+
+
+def observation_type(config: EnvConfig, mode: ObservationMode | str | None = None) -> ObservationType:
+    """The observation type of ``mode`` (default: ``config.observation``) under ``config``."""
+    return OBSERVATION_TYPES[str(mode or config.observation)](config)
+
+
 __all__ = [
     "BRANCH_LAYOUT",
     "BRANCH_PART",
@@ -126,11 +279,18 @@ __all__ = [
     "DETECTOR_PART",
     "EDGE_BRANCH_LAYOUT",
     "EDGE_LAYOUT",
+    "OBSERVATION_TYPES",
     "STATE_LAYOUT",
     "STATE_PART",
+    "BothObservation",
+    "EdgesObservation",
+    "ObservationType",
+    "Reading",
+    "ScanObservation",
     "branch_axis",
     "branch_features",
     "commanded_opening",
     "edge_layout",
     "edge_tracker",
+    "observation_type",
 ]
