@@ -1,7 +1,7 @@
 """Can the loader take the roadways the generator draws? The ground-truth oracle drives many of them.
 
     python -m agents.drivability [--episodes 1000] [--seed 7000] [--families a,b] [--roadway JSON]
-        [--workers 2] [--json PATH]
+        [--workers N] [--env-version N] [--json PATH]
 
 Per family: the share the oracle finishes, and every failure by kind with its seed: a collision at
 the first step (the start pose already touches a wall: start noise, not the layout), a collision
@@ -13,25 +13,43 @@ from __future__ import annotations
 
 import argparse
 import json
-from concurrent.futures import ProcessPoolExecutor
+import math
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 
+from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES  # importing mine_nav_env registers the env
+from mine_nav_env.config import VERSIONS, env_id
 
 from .pid import OracleFollower
 
 KINDS = ("collision_at_start", "collision", "off_route", "stalled", "time_limit")
 
 
-def drive(family: str, episodes: int, seed: int, roadway: dict[str, Any]) -> dict[str, Any]:
-    """The oracle on ``episodes`` roadways of a family, seeds ``seed``, ``seed + 1``, ..."""
-    env = gym.make(ENV_ID, scenario=family, roadway=roadway)
+def drive(
+    family: str, episodes: int, seed: int, roadway: dict[str, Any], env_id: str = ENV_ID, workers: int = 1
+) -> dict[str, Any]:
+    """The oracle on ``episodes`` roadways of a family in ``env_id``, seeds ``seed``, ``seed + 1``,
+    ...; over ``workers`` processes (the result does not depend on it)."""
+    chunk = max(1, math.ceil(episodes / (4 * workers)))
+    parts = run_tasks(
+        lambda first: _failures(family, range(first, min(first + chunk, episodes)), seed, roadway, env_id),
+        list(range(0, episodes, chunk)),
+        workers,
+        lambda first: f"the oracle on {family}, seeds from {seed + first}",
+    )
+    failures = {k: sorted(s for part in parts for s in part[k]) for k in KINDS}
+    failed = sum(len(v) for v in failures.values())
+    return {"episodes": episodes, "finished": (episodes - failed) / episodes, "failures": failures}
+
+
+def _failures(family: str, episodes: range, seed: int, roadway: dict[str, Any], env_id: str) -> dict[str, list[int]]:
+    env = gym.make(env_id, scenario=family, roadway=roadway)
     oracle = OracleFollower.for_env(env)
     failures: dict[str, list[int]] = {k: [] for k in KINDS}
-    for i in range(episodes):
+    for i in episodes:
         obs, info = env.reset(seed=seed + i)
         oracle.reset()
         steps = 0
@@ -48,8 +66,7 @@ def drive(family: str, episodes: int, seed: int, roadway: dict[str, Any]) -> dic
             kind = "off_route" if info["off_route"] else "stalled" if info["stalled"] else "time_limit"
         failures[kind].append(seed + i)
     env.close()
-    failed = sum(len(v) for v in failures.values())
-    return {"episodes": episodes, "finished": (episodes - failed) / episodes, "failures": failures}
+    return failures
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -60,7 +77,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument(
         "--roadway", type=json.loads, default={}, help="RoadwayConfig fields as JSON, e.g. '{\"exit_widening\": 6}'"
     )
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--workers", type=int, default=default_workers(), help="processes (the results do not depend on it)"
+    )
+    ap.add_argument("--env-version", type=int, choices=sorted(VERSIONS), help=f"default: the newest, {ENV_ID}")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     families = [f for f in args.families.split(",") if f]
@@ -69,11 +89,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         ap.error(f"unknown families {bad}; valid: {list(FAMILIES)}")
     if args.episodes < 1:
         ap.error("--episodes must be >= 1")
-    gym.make(ENV_ID, roadway=args.roadway)  # one clear error for a bad --roadway before any work
-    with ProcessPoolExecutor(args.workers) as pool:
-        jobs = {f: pool.submit(drive, f, args.episodes, args.seed, args.roadway) for f in families}
-        results = {f: job.result() for f, job in jobs.items()}
-    print(f"oracle, {args.episodes} roadways per family from seed {args.seed}, roadway {args.roadway or 'defaults'}")
+    if args.workers < 1:
+        ap.error("--workers must be >= 1")
+    version = env_id(args.env_version)
+    gym.make(version, roadway=args.roadway)  # one clear error for a bad --roadway before any work
+    results = {f: drive(f, args.episodes, args.seed, args.roadway, version, args.workers) for f in families}
+    print(
+        f"oracle on {version}, {args.episodes} roadways per family from seed {args.seed}, "
+        f"roadway {args.roadway or 'defaults'}"
+    )
     print(f"{'family':24s} {'finished':>9s} " + " ".join(f"{k:>18s}" for k in KINDS))
     for f, r in results.items():
         counts = " ".join(f"{len(r['failures'][k]):18d}" for k in KINDS)
@@ -84,7 +108,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 print(f"  {f} {k}: seeds {r['failures'][k][:20]}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"roadway": args.roadway, "seed": args.seed, "results": results}, indent=1))
+        record = {"env_id": version, "roadway": args.roadway, "seed": args.seed, "results": results}
+        args.json.write_text(json.dumps(record, indent=1))
     return results
 
 

@@ -1,16 +1,19 @@
 """Scripted evaluation of controllers on scenario families or files.
 
-    python -m agents.evaluate --controller pid --controller oracle --controller ppo:models/edges \\
+    python -m agents.evaluate --controller pid --controller oracle --controller ppo:models/scan \\
         --scenarios straight,turn,intersection --episodes 20 --seed 0 --json out.json --plots out/
+        [--workers N]             # processes (default: every core); the results do not depend on it
         [--pid-FIELD VALUE ...]   # the PID controllers' gains, agents.pid.PIDGains
         [--env-version N]         # an older env version (default: the newest, mine_nav_env.ENV_ID)
 
-Per scenario and controller: success rate (goal without collision), collision rate, lateral
-error RMS and max (m), heading error RMS (deg), minimum wall clearance (m), mean speed (m/s),
-time to goal (s, successful episodes), articulation effort (mean |steering action|: the
-articulation rate, or the angle with ``steering='angle'``) and articulation rate (mean |rate
-commanded| / the rate limit, whichever the steering: how hard the joint is driven).
-Episode i of every controller uses ``reset(seed=seed + i)``, so all see the same roadways.
+Per scenario and controller: how the episodes ended (``OUTCOMES``: success, collision, off route
+or a wrong branch, stall, timeout), lateral error RMS and max (m), heading error RMS (deg),
+minimum wall clearance (m), mean speed (m/s), time to goal (s, successful episodes),
+articulation effort (mean |steering action|: the articulation rate, or the angle with
+``steering='angle'``) and articulation rate (mean |rate commanded| / the rate limit, whichever
+the steering: how hard the joint is driven). Given more than one scenario file, a row ``all
+files`` pools their episodes. Episode i of every controller uses ``reset(seed=seed + i)``, so all
+see the same roadways.
 """
 
 from __future__ import annotations
@@ -29,14 +32,19 @@ from tqdm import tqdm
 
 import mine_nav_env
 from mine_nav_common.options import add_config_arguments, config_from_arguments
+from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES
 from mine_nav_env.config import VERSIONS
 
 from .pid import OracleFollower, PIDFollower, PIDGains
 
+OUTCOMES = ("success", "collision", "off_route", "stall", "timeout")
+"""How an episode ends, one of these: the goal; wall contact; the joint more than
+``task.max_route_deviation`` from the route (a wrong branch, or off the roadway); a stall
+truncation (less than 1 m of progress in ``task.stall_time``); the time limit."""
+
 METRICS = (
-    "success_rate",
-    "collision_rate",
+    *(f"{o}_rate" for o in OUTCOMES),
     "lateral_rms",
     "lateral_max",
     "heading_rms_deg",
@@ -46,6 +54,9 @@ METRICS = (
     "articulation_effort",
     "articulation_rate",
 )
+
+ALL_FILES = "all files"
+"""The row that pools every scenario file's episodes (``pooled``)."""
 
 
 @dataclass
@@ -58,6 +69,22 @@ class Controller:
     act: Callable[[np.ndarray, dict], np.ndarray]
     env_options: dict[str, Any] = field(default_factory=dict)
     """Env options it must drive with (a PPO policy's ``LoadedPolicy.env_options``)."""
+
+
+def controller_name(spec: str, observation: str | None = None) -> str:
+    """A controller's name in tables: its spec, or for a policy directory named ``final`` or
+    ``best`` ``ppo-OBSERVATION`` (``-best``; the observation from its ``meta.json`` unless
+    given), else ``ppo:DIRECTORY``."""
+    if not spec.startswith("ppo:"):
+        return spec
+    path = Path(spec[4:])
+    directory = path.parent if path.suffix == ".zip" else path
+    if directory.name in ("final", "best") and observation is None:
+        meta = directory / "meta.json"
+        observation = json.loads(meta.read_text()).get("observation", "edges") if meta.is_file() else "edges"
+    return {"final": f"ppo-{observation}", "best": f"ppo-{observation}-best"}.get(
+        directory.name, f"ppo:{directory.name}"
+    )
 
 
 def make_controller(
@@ -80,16 +107,25 @@ def make_controller(
         if policy_env_id is None:
             policy_env_id = ENV_ID if env is None else mine_nav_env.config.env_id(env.unwrapped.version)
         policy = load_policy(spec[4:], policy_env_id)
-        leaf = spec[4:].rstrip("/").split("/")[-1]
-        name = {"final": f"ppo-{policy.observation}", "best": f"ppo-{policy.observation}-best"}.get(
-            leaf, f"ppo:{Path(spec[4:]).name}"
-        )
         driver = policy.driver()
+        name = controller_name(spec, policy.observation)
         return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs), policy.env_options)
     raise ValueError(f"unknown controller {spec!r}; valid: pid, pid-left, pid-right, oracle, ppo:PATH")
 
 
+def outcome(info: dict[str, Any]) -> str:
+    """How an episode ended (one of ``OUTCOMES``), from its last info."""
+    if info["success"]:
+        return "success"
+    if info["collision"]:
+        return "collision"
+    if info["off_route"]:
+        return "off_route"
+    return "stall" if info["stalled"] else "timeout"
+
+
 def run_episode(env: gym.Env, ctrl: Controller, seed: int) -> dict[str, Any]:
+    """One episode of ``ctrl`` from ``env.reset(seed=seed)``: how it ended and its metrics."""
     obs, info = env.reset(seed=seed)
     ctrl.reset()
     lat, head, speed, effort, rate, clearance, path = [], [], [], [], [], [], [info["pose"][:2]]
@@ -106,6 +142,7 @@ def run_episode(env: gym.Env, ctrl: Controller, seed: int) -> dict[str, Any]:
         if term or trunc:
             break
     return {
+        "outcome": outcome(info),
         "success": bool(info["success"]),
         "collision": bool(info["collision"]),
         "off_route": bool(info["off_route"]),
@@ -122,11 +159,12 @@ def run_episode(env: gym.Env, ctrl: Controller, seed: int) -> dict[str, Any]:
 
 
 def summarise(episodes: list[dict[str, Any]]) -> dict[str, float]:
+    """The metrics (``METRICS``) over episodes: the share ending each way, the RMS errors over the
+    episodes, the least clearance, and means of speed, articulation and (successful) time."""
     ok = [e for e in episodes if e["success"]]
     return {
         "episodes": len(episodes),
-        "success_rate": float(np.mean([e["success"] for e in episodes])),
-        "collision_rate": float(np.mean([e["collision"] for e in episodes])),
+        **{f"{o}_rate": float(np.mean([e["outcome"] == o for e in episodes])) for o in OUTCOMES},
         "lateral_rms": float(np.sqrt(np.mean([e["lateral_rms"] ** 2 for e in episodes]))),
         "lateral_max": float(np.max([e["lateral_max"] for e in episodes])),
         "heading_rms_deg": float(np.sqrt(np.mean([e["heading_rms_deg"] ** 2 for e in episodes]))),
@@ -136,6 +174,45 @@ def summarise(episodes: list[dict[str, Any]]) -> dict[str, float]:
         "articulation_effort": float(np.mean([e["articulation_effort"] for e in episodes])),
         "articulation_rate": float(np.mean([e["articulation_rate"] for e in episodes])),
     }
+
+
+def pooled(results: dict[str, dict[str, dict[str, float]]]) -> dict[str, dict[str, float]]:
+    """Each controller's metrics over every episode of ``results`` (scenario -> controller ->
+    ``summarise``), as if they were one set: rates and means weighted by episodes, RMS errors over
+    all episodes, the least clearance, the mean time of every successful episode."""
+    out: dict[str, dict[str, float]] = {}
+    for name in dict.fromkeys(n for r in results.values() for n in r):
+        rows = [r[name] for r in results.values() if name in r]
+        n = np.array([r["episodes"] for r in rows], dtype=float)
+
+        def mean(key: str, square: bool = False, rows: list = rows, n: np.ndarray = n) -> float:
+            v = np.array([r[key] for r in rows], dtype=float)
+            return float(np.sqrt(n @ v**2 / n.sum())) if square else float(n @ v / n.sum())
+
+        wins = n * np.array([r["success_rate"] for r in rows])
+        times = np.nan_to_num(np.array([r["time_to_goal"] for r in rows], dtype=float))
+        out[name] = {
+            "episodes": int(n.sum()),
+            **{f"{o}_rate": mean(f"{o}_rate") for o in OUTCOMES},
+            "lateral_rms": mean("lateral_rms", square=True),
+            "lateral_max": float(max(r["lateral_max"] for r in rows)),
+            "heading_rms_deg": mean("heading_rms_deg", square=True),
+            "min_clearance": float(min(r["min_clearance"] for r in rows)),
+            "mean_speed": mean("mean_speed"),
+            "time_to_goal": float(wins @ times / wins.sum()) if wins.sum() > 0 else math.nan,
+            "articulation_effort": mean("articulation_effort"),
+            "articulation_rate": mean("articulation_rate"),
+        }
+    return out
+
+
+def label(scenario: str) -> str:
+    """A scenario's name in tables: the family, or the file's stem."""
+    return scenario if scenario in FAMILIES else Path(scenario).stem
+
+
+Task = tuple[int, int, int, int]
+"""(scenario index, controller index, first episode, end episode)."""
 
 
 def evaluate(
@@ -148,20 +225,22 @@ def evaluate(
     env_kwargs: dict[str, Any] | None = None,
     pid_gains: PIDGains | None = None,
     env_id: str = ENV_ID,
+    workers: int = 1,
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Results[scenario][controller] = summary; writes one trajectory plot per scenario.
+
     ``env_kwargs``: env options for every controller (e.g. ``{"roadway": {"exit_widening": 0}}``);
     ``pid_gains``: the PID controllers' (a residual policy brings the gains it was trained with);
-    ``env_id``: the env version driven (a PPO policy must have been trained on it)."""
+    ``env_id``: the env version driven (a PPO policy must have been trained on it); ``workers``:
+    processes the episodes are spread over. The results do not depend on it: episode i of every
+    controller is ``reset(seed=seed + i)``, on an env and a controller of its own process.
+    """
     env_kwargs = env_kwargs or {}
-    results: dict[str, dict[str, dict[str, float]]] = {}
-    total = len(scenarios) * len(controllers) * episodes
-    bar = tqdm(total=total, desc="evaluating", disable=not progress)
-    for scenario in scenarios:
-        label = Path(scenario).stem if scenario not in FAMILIES else scenario
-        driven: list[tuple[str, str, list[dict[str, Any]]]] = []  # (name, spec, episodes)
-        first_scenario = None
-        for spec in controllers:
+    drivers: dict[tuple[int, int], tuple[gym.Env, Controller]] = {}  # each process builds its own
+
+    def driver(si: int, ci: int) -> tuple[gym.Env, Controller]:
+        if (si, ci) not in drivers:
+            scenario, spec = scenarios[si], controllers[ci]
             # a PPO policy brings its own observation mode; the PID reads "both" (the raw scan at
             # junctions), the oracle the edges
             env = None
@@ -172,22 +251,49 @@ def evaluate(
             if env is None:
                 options = {**env_kwargs, **ctrl.env_options}
                 env = gym.make(env_id, scenario=scenario, observation=ctrl.observation, **options)
-            eps = []
-            for i in range(episodes):
-                eps.append(run_episode(env, ctrl, seed + i))
-                if i == 0:
-                    first_scenario = env.unwrapped.scenario
-                bar.update()
-            driven.append((ctrl.name, spec, eps))
-            env.close()
-        names = [n for n, _, _ in driven]
-        # controllers of one name (two ppo-edges policies, say) are told apart by their specs
-        named = {(n if names.count(n) == 1 else f"{n} ({spec})"): eps for n, spec, eps in driven}
-        results[label] = {name: summarise(eps) for name, eps in named.items()}
-        paths = {name: [eps[0]["path"]] for name, eps in named.items()}
-        if plots is not None and first_scenario is not None:
-            plot_trajectories(first_scenario, paths, plots / f"trajectories_{label}.png", label)
+            drivers[si, ci] = env, ctrl
+        return drivers[si, ci]
+
+    def run(task: Task) -> tuple[list[dict[str, Any]], Any]:
+        si, ci, first, end = task
+        env, ctrl = driver(si, ci)
+        eps = [run_episode(env, ctrl, seed + i) for i in range(first, end)]
+        return eps, env.unwrapped.scenario if first == 0 else None
+
+    def describe(task: Task) -> str:
+        si, ci, first, end = task
+        seeds = f"seed {seed + first}" if end == first + 1 else f"seeds {seed + first}-{seed + end - 1}"
+        return f"{controllers[ci]} on {label(scenarios[si])}, episodes {first}-{end - 1} ({seeds})"
+
+    # chunks of episodes, so that each process builds a (scenario, controller) only a few times
+    chunk = max(1, math.ceil(episodes / (4 * workers))) if workers > 1 else episodes
+    tasks = [
+        (si, ci, first, min(first + chunk, episodes))
+        for si in range(len(scenarios))
+        for ci in range(len(controllers))
+        for first in range(0, episodes, chunk)
+    ]
+    bar = tqdm(total=len(scenarios) * len(controllers) * episodes, desc="evaluating", disable=not progress)
+    done = run_tasks(run, tasks, workers, describe, on_result=lambda task, r: bar.update(len(r[0])))
     bar.close()
+    for env, _ in drivers.values():
+        env.close()
+    results: dict[str, dict[str, dict[str, float]]] = {}
+    for si, scenario in enumerate(scenarios):
+        driven: list[tuple[str, str, list[dict[str, Any]]]] = []  # (name, spec, episodes)
+        first_scenario = None
+        for ci, spec in enumerate(controllers):
+            parts = [(task[2], r) for task, r in zip(tasks, done, strict=True) if task[:2] == (si, ci)]
+            eps = [e for _, (chunk_eps, _) in sorted(parts, key=lambda p: p[0]) for e in chunk_eps]
+            first_scenario = first_scenario or next(sc for first, (_, sc) in parts if first == 0)
+            driven.append((controller_name(spec), spec, eps))
+        names = [n for n, _, _ in driven]
+        # controllers of one name (two ppo-scan policies, say) are told apart by their specs
+        named = {(n if names.count(n) == 1 else f"{n} ({spec})"): eps for n, spec, eps in driven}
+        results[label(scenario)] = {name: summarise(eps) for name, eps in named.items()}
+        if plots is not None:
+            paths = {name: [eps[0]["path"]] for name, eps in named.items()}
+            plot_trajectories(first_scenario, paths, plots / f"trajectories_{label(scenario)}.png", label(scenario))
     return results
 
 
@@ -216,40 +322,35 @@ def plot_trajectories(
     plt.close(fig)
 
 
+TABLE_COLUMNS = (
+    ("success", "success_rate", "{:.0%}"),
+    ("collision", "collision_rate", "{:.0%}"),
+    ("off route", "off_route_rate", "{:.0%}"),
+    ("stall", "stall_rate", "{:.0%}"),
+    ("timeout", "timeout_rate", "{:.0%}"),
+    ("lat RMS m", "lateral_rms", "{:.2f}"),
+    ("min clear m", "min_clearance", "{:.2f}"),
+    ("speed m/s", "mean_speed", "{:.2f}"),
+    ("t goal s", "time_to_goal", "{:.1f}"),
+    ("artic. rate", "articulation_rate", "{:.2f}"),
+)
+"""The columns of ``markdown_table``: heading, metric, format (``results.json`` has every metric)."""
+
+
 def markdown_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
-    head = [
-        "scenario",
-        "controller",
-        "success",
-        "collision",
-        "lat RMS m",
-        "lat max m",
-        "head RMS deg",
-        "min clear m",
-        "speed m/s",
-        "t goal s",
-        "effort",
-        "rate",
-    ]
+    """A row per scenario and controller: how the episodes ended and the main metrics."""
+    head = ["scenario", "controller", *(h for h, _, _ in TABLE_COLUMNS)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for scenario, ctrls in results.items():
         for name, r in ctrls.items():
             cells = [
-                scenario,
-                name,
-                f"{100 * r['success_rate']:.0f} %",
-                f"{100 * r['collision_rate']:.0f} %",
-                f"{r['lateral_rms']:.2f}",
-                f"{r['lateral_max']:.2f}",
-                f"{r['heading_rms_deg']:.1f}",
-                f"{r['min_clearance']:.2f}",
-                f"{r['mean_speed']:.2f}",
-                "-" if math.isnan(r["time_to_goal"]) else f"{r['time_to_goal']:.1f}",
-                f"{r['articulation_effort']:.2f}",
-                f"{r['articulation_rate']:.2f}",
+                "-" if isinstance(r[key], float) and math.isnan(r[key]) else fmt.format(r[key])
+                for _, key, fmt in TABLE_COLUMNS
             ]
-            lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+            lines.append(
+                "| " + " | ".join([f"**{scenario}**" if scenario == ALL_FILES else scenario, name, *cells]) + " |"
+            )
+    return "\n".join(lines).replace("%", " %")
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -270,6 +371,7 @@ def main(argv: list[str] | None = None) -> dict:
     )
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=default_workers(), help="processes the episodes are spread over")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--plots", type=Path)
     ap.add_argument(
@@ -298,6 +400,8 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"unknown scenario families {bad}; valid: {list(FAMILIES)}")
     if args.episodes < 1:
         ap.error("--episodes must be >= 1")
+    if args.workers < 1:
+        ap.error("--workers must be >= 1")
     for f in args.scenario_file:
         mine_nav_env.load_scenario(f)  # one clear error before any work
     version = mine_nav_env.config.env_id(args.env_version)
@@ -322,7 +426,10 @@ def main(argv: list[str] | None = None) -> dict:
         env_kwargs=args.env_kwargs,
         pid_gains=gains,
         env_id=version,
+        workers=args.workers,
     )
+    if len(args.scenario_file) > 1:
+        results[ALL_FILES] = pooled({label(f): results[label(f)] for f in args.scenario_file})
     print(markdown_table(results))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -16,17 +16,18 @@ SCENARIOS = sorted((Path(__file__).parents[1] / "scenarios").glob("*.yaml"))
 def test_a_turn_into_a_narrow_branch_needs_the_widening_to_go_on(seed: int) -> None:
     """Seeds where the oracle, holding the route, touched a 4 m branch's wall with the front body
     just past the turn (v0's roadways): with the widening continued 6 m into the branch (v1) it finishes."""
-    as_v0 = drive("irregular_intersection", 1, seed, {"exit_widening": 0.0})
+    as_v0 = drive("irregular_intersection", 1, seed, {"exit_widening": 0.0}, "MineNav-v3")
     assert as_v0["failures"]["collision"] == [seed]
-    assert drive("irregular_intersection", 1, seed, {})["finished"] == 1.0
+    assert drive("irregular_intersection", 1, seed, {}, "MineNav-v3")["finished"] == 1.0
 
 
 @pytest.mark.parametrize("seed", [7006, 7017])
 def test_a_mixed_roadway_goes_back_to_its_design_width_after_a_narrow_branch(seed: int) -> None:
     """Seeds where the pieces after a 4.0-4.4 m branch kept its width and the oracle met a wall in
     their turns (v0's roadways with the exit widening): back at the design width (v1) it finishes."""
-    assert drive("mixed", 1, seed, {"design_width_after_junction": False})["failures"]["collision"] == [seed]
-    assert drive("mixed", 1, seed, {})["finished"] == 1.0
+    narrow_kept = drive("mixed", 1, seed, {"design_width_after_junction": False}, "MineNav-v3")
+    assert narrow_kept["failures"]["collision"] == [seed]
+    assert drive("mixed", 1, seed, {}, "MineNav-v3")["finished"] == 1.0
 
 
 def test_exit_widening_validates() -> None:
