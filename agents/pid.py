@@ -355,7 +355,7 @@ class PIDFollower:
             max_speed=cfg.vehicle.max_speed,
             max_articulation=cfg.vehicle.max_articulation,
             dt=cfg.physics.dt,
-            default_width=cfg.roadway.width,
+            default_width=cfg.roadway.design_width,
             axles=(cfg.vehicle.front_axle_to_joint, cfg.vehicle.rear_axle_to_joint),
             sensor_ahead=cfg.lidar.mount_x,
             beam_angles=cfg.lidar.angles if reads_scan else None,

@@ -9,10 +9,12 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+import numpy as np
+
 from detector import DetectorConfig, OpeningsConfig, TrackingConfig
 from mine_nav_common.options import build, enum_value, in_range, positive
 
-from .sim.generator import RoadwayConfig
+from .sim.generator import RoadwayConfig, Span, draw, span
 from .sim.lidar import LidarConfig
 from .sim.vehicle import VehicleConfig
 from .sim.world import PhysicsConfig
@@ -91,9 +93,10 @@ class TaskConfig:
     start_noise: StartNoise = StartNoise.CLEAR
     """'clear': the start perturbation stays within the footprint's clearance; 'uniform': it
     ignores the walls (``MineNav-v0``)."""
-    start_clearance: float = 0.2
+    start_clearance: float = 0.35
     """With ``start_noise='clear'``: the least distance from both bodies' rectangles to a wall line
-    that a perturbed start keeps, m."""
+    that a perturbed start keeps, m (v0-v3: 0.2; since v4 drifts may be 4 m wide, where a start
+    0.2 m from a wall and turned towards it leaves no room for the first correction)."""
     start_along_route: float = 0.0
     """Probability (0-1) that ``reset`` starts the loader at rest at a point drawn uniformly along
     the route (both bodies in line with it) instead of at the route's start: a training
@@ -109,6 +112,34 @@ class TaskConfig:
             positive(self, "time_limit")
         if self.stall_time is not None:
             positive(self, "stall_time")
+
+
+@dataclass(frozen=True)
+class LidarNoiseConfig:
+    """Domain randomisation of the lidar's noise: each ``reset`` draws the episode's noise from these
+    ranges (``[lo, hi]``, or a value), for training a policy that holds up on other scanners and
+    in dust. None, the default for each: the ``lidar`` config's own value, drawing nothing."""
+
+    range_sigma: Span | None = None
+    """Gaussian range noise (1 sigma), m, within [0, 0.2] (the presets: 0.008-0.03)."""
+    dropout_prob: Span | None = None
+    """Probability that a beam reports no return, within [0, 0.5]."""
+    dust_prob: Span | None = None
+    """Probability that a beam returns from dust, within [0, 0.5]."""
+
+    def __post_init__(self) -> None:
+        for name, hi in (("range_sigma", 0.2), ("dropout_prob", 0.5), ("dust_prob", 0.5)):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, span(self, name, 0.0, hi))
+
+    def __bool__(self) -> bool:
+        return any(v is not None for v in (self.range_sigma, self.dropout_prob, self.dust_prob))
+
+    def draw(self, lidar: LidarConfig, rng: np.random.Generator) -> tuple[float, float, float]:
+        """The episode's (range_sigma, dust_prob, dropout_prob): each drawn, or the lidar's own."""
+        own = {"range_sigma": lidar.range_sigma, "dust_prob": lidar.dust_prob, "dropout_prob": lidar.dropout_prob}
+        sigma, dust, dropout = (own[k] if getattr(self, k) is None else draw(rng, getattr(self, k)) for k in own)
+        return sigma, dust, dropout
 
 
 @dataclass(frozen=True)
@@ -135,6 +166,8 @@ class EnvConfig:
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     lidar: LidarConfig = field(default_factory=LidarConfig)
+    lidar_noise: LidarNoiseConfig = field(default_factory=LidarNoiseConfig)
+    """Per-episode lidar noise (domain randomisation; off by default)."""
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     """How the detector's heading gate follows the roadway from step to step (``edges``)."""
@@ -214,8 +247,8 @@ def default_time_limit(route_length: float, max_speed: float) -> float:
     return 20.0 + 3.0 * route_length / max_speed
 
 
-LATEST_VERSION = 3
-"""The newest env version: ``MineNav-v3``."""
+LATEST_VERSION = 4
+"""The newest env version: ``MineNav-v4``."""
 
 V2_OPENINGS: dict[str, Any] = {
     "end_fit_length": 0.0,
@@ -235,20 +268,42 @@ defaults have found fewer false openings since, but they lose the hand-made slas
 branch walls (README), so ``MineNav-v3`` keeps these settings but for ``axis_min_share``."""
 
 V3_OPENINGS: dict[str, Any] = {**V2_OPENINGS, "axis_min_share": 0.3}
-"""``MineNav-v3``'s openings finder: v2's, with a T's wall across the heading taken as the branch
-wall (``axis_min_share`` 0.3, the detector's default)."""
+"""``MineNav-v3``'s (and ``-v4``'s) openings finder: v2's, with a T's wall across the heading taken
+as the branch wall (``axis_min_share`` 0.3, the detector's default)."""
+
+V3_ROADWAYS: dict[str, Any] = {
+    "width": 5.0,
+    "roughness": 0.05,
+    "lead": 0.0,
+    "branch_width_ratio": 1.0,
+    "square_jitter_deg": 0.0,
+    "turn_radius": 1.0,
+    "min_turn_radius": 0.0,
+    "curve_radius": (8.0, 15.0),
+    "curve_angle": (30.0, 120.0),
+    "turn_widening": 2.0,
+    "bell": 1.0,
+    "corner_radius": 0.0,
+    "slash": 0.0,
+    "fit_clearance": None,
+    "mixed_pieces": "paper",
+    "piece_gap": 5.0,
+}
+"""The generator as ``MineNav-v1`` to ``-v3`` lay their roadways: one width, junction turns mined out
+along the turn with a bell, no corner cut back, mixed roadways of the paper's pieces."""
 
 VERSIONS: dict[int, dict[str, Any]] = {
     0: {
         "branch": False,
         "physics": {"exact_placement": False},
-        "task": {"start_noise": StartNoise.UNIFORM},
-        "roadway": {"exit_widening": 0.0, "design_width_after_junction": False},
+        "task": {"start_noise": StartNoise.UNIFORM, "start_clearance": 0.2},
+        "roadway": {**V3_ROADWAYS, "exit_widening": 0.0, "design_width_after_junction": False},
         "openings": V2_OPENINGS,
     },
-    1: {"branch": False, "openings": V2_OPENINGS},
-    2: {"openings": V2_OPENINGS},
-    3: {"openings": V3_OPENINGS},
+    1: {"branch": False, "openings": V2_OPENINGS, "roadway": V3_ROADWAYS, "task": {"start_clearance": 0.2}},
+    2: {"openings": V2_OPENINGS, "roadway": V3_ROADWAYS, "task": {"start_clearance": 0.2}},
+    3: {"openings": V3_OPENINGS, "roadway": V3_ROADWAYS, "task": {"start_clearance": 0.2}},
+    4: {"openings": V3_OPENINGS},
 }
 """Each env version's defaults where they differ from the dataclasses' (which are the newest's,
 but for ``openings``, whose dataclass is the detector's): a field's value, or a concern's

@@ -170,15 +170,15 @@ class MineNavEnv(gym.Env):
     offset across the route by up to ``task.start_lateral_noise`` (0.4 m) and turned by up to
     ``task.start_heading_noise_deg`` (5 deg), drawn uniformly. Since v1
     (``task.start_noise='clear'``) that draw is scaled down, in steps of a twentieth, until both
-    bodies keep ``task.start_clearance`` (0.2 m) from every wall, down to the exact start: a
+    bodies keep ``task.start_clearance`` (0.35 m; v0-v3 0.2 m) from every wall, down to the exact start: a
     drivable scenario never starts in contact, however narrow.
     With ``task.start_along_route`` p > 0 (a training curriculum; 0 by default), an episode
     starts with probability p at a point drawn uniformly along the route short of the goal, in
     line with the route there (stepped back where the loader would not fit), with the same noise.
 
     **Options.** ``config=`` an ``EnvConfig`` or mapping, and/or its fields as keywords
-    (``physics``, ``vehicle``, ``lidar``, ``detector``, ``tracking``, ``openings``, ``roadway``,
-    ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``; ``scan_state``;
+    (``physics``, ``vehicle``, ``lidar``, ``lidar_noise``, ``detector``, ``tracking``, ``openings``,
+    ``roadway``, ``reward``, ``task`` as mappings or dataclasses; ``observation``; ``scan_beams``; ``scan_state``;
     ``branch``; ``steering``; ``steering_time_constant``); unknown names raise with the valid ones
     listed. ``version=`` (set by the registered ID; default the newest): the env version whose
     defaults fill the fields not given (``mine_nav_env.config.VERSIONS``).
@@ -189,6 +189,18 @@ class MineNavEnv(gym.Env):
 
     **Version history**
 
+    - v4: the generated roadways are laid as real mines lay them, not in one shape
+      (``RoadwayConfig``'s defaults; v0-v3 keep ``mine_nav_env.config.V3_ROADWAYS``): drift widths
+      4-7 m; square junctions' branches 0.8-1.25 times the drift's width, at 90 +- 15 deg; junction
+      turns with a bell 40 % of the time, mined out 0-2 m along the turn, rock corners cut back to
+      0-6 m, on a route arc of 1-2.5 drift widths and at least 6 m; curves of 7-25 m radius turning
+      20-135 deg; 0-30 m of straight before the first piece; wall roughness 0-0.15 m; mixed
+      roadways of every family's pieces with 3-20 m between them; every roadway redrawn until the
+      loader fits along its route (``roadway.fit_clearance``, ``fit_yaw_deg``). Starts keep 0.35 m
+      from the walls (``task.start_clearance``; v3 0.2). Observations, rewards and dynamics as in
+      v3. New, off by default: ``lidar_noise`` (the lidar's noise drawn per episode). A policy
+      trained on v3's roadways stopped or drove straight on at junctions without the v3 turns'
+      widening (the README's generalisation report).
     - v3: the commanded branch's axis and centre line also come from a wall across the heading,
       the far wall of a T's two branches (``openings.axis_min_share`` 0.3, v2 0.6:
       ``mine_nav_env.config.V3_OPENINGS``). Observation layout, rewards, dynamics and roadways as
@@ -290,6 +302,8 @@ class MineNavEnv(gym.Env):
         else:
             world.place(start)
         self._world = world
+        if self.config.lidar_noise:
+            world.set_lidar_noise(*self.config.lidar_noise.draw(self.config.lidar, rng))
         if task.start_noise is StartNoise.CLEAR and world.clearance() < task.start_clearance:
             # the largest fraction of the draw that keeps the footprint clear; the exact start at worst
             k = next(

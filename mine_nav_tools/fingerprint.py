@@ -57,17 +57,19 @@ def streams(steps: int) -> Iterator[tuple[str, str]]:
     """(name, digest) of every stream."""
     import mine_nav_env
     from agents.pid import EDGES_ONLY, OracleFollower, PIDFollower
-    from mine_nav_env import FAMILIES, generate
+    from mine_nav_env import FAMILIES, EnvConfig, generate
     from mine_nav_env.config import VERSIONS, env_id
 
     files = sorted(str(p) for p in SCENARIO_DIR.glob("*.yaml"))
-    for family in FAMILIES:
-        h = hashlib.sha256()
-        for seed in range(5):
-            sc = generate(family, np.random.default_rng(seed))
-            _update(h, {"walls": np.concatenate(sc.walls), "route": sc.route, "start": np.array(sc.start)})
-            _update(h, [(j.s, int(j.command), j.mouths()) for j in sc.junctions])
-        yield f"generate {family}", h.hexdigest()
+    for version in VERSIONS:
+        roadway = EnvConfig.from_options({}, version).roadway
+        for family in FAMILIES:
+            h = hashlib.sha256()
+            for seed in range(5):
+                sc = generate(family, np.random.default_rng(seed), roadway)
+                _update(h, {"walls": np.concatenate(sc.walls), "route": sc.route, "start": np.array(sc.start)})
+                _update(h, [(j.s, int(j.command), j.mouths()) for j in sc.junctions])
+            yield f"generate v{version} {family}", h.hexdigest()
     for version in VERSIONS:
         for observation, extra in (("edges", {}), ("scan", {"scan_state": True}), ("both", {"scan_beams": 90})):
             for scenario in (*FAMILIES, *files):
@@ -81,21 +83,19 @@ def streams(steps: int) -> Iterator[tuple[str, str]]:
 
                 name = scenario if scenario in FAMILIES else "file " + Path(scenario).stem
                 yield f"v{version} {observation} {name}", _drive(env, act, 1, steps)
-    latest = env_id(mine_nav_env.LATEST_VERSION)
-    for observation, gains in (("both", None), ("edges", EDGES_ONLY)):
-        for scenario in (*FAMILIES, *files):
-            env = gym.make(latest, scenario=scenario, observation=observation)
-            pid = PIDFollower.for_env(env, gains)
+    for version in sorted({3, mine_nav_env.LATEST_VERSION}):
+        for observation, gains in (("both", None), ("edges", EDGES_ONLY)):
+            for scenario in (*FAMILIES, *files):
+                env = gym.make(env_id(version), scenario=scenario, observation=observation)
+                pid = PIDFollower.for_env(env, gains)
 
-            def act(obs: Any, info: dict, pid=pid) -> np.ndarray:
-                if info["time"] == 0.0:
-                    pid.reset()
-                return pid.act(obs)
+                def act(obs: Any, info: dict, pid=pid) -> np.ndarray:
+                    if info["time"] == 0.0:
+                        pid.reset()
+                    return pid.act(obs)
 
-            yield (
-                f"pid {observation} {scenario if scenario in FAMILIES else 'file ' + Path(scenario).stem}",
-                _drive(env, act, 2, 4 * steps, pid.memory),
-            )
+                name = scenario if scenario in FAMILIES else "file " + Path(scenario).stem
+                yield f"pid v{version} {observation} {name}", _drive(env, act, 2, 4 * steps, pid.memory)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,3 +19,12 @@ def v2_policy(tmp_path: Path) -> Path:
     meta = json.loads((old / "meta.json").read_text())
     (old / "meta.json").write_text(json.dumps({**meta, "env_id": "MineNav-v2"}))
     return old
+
+
+@pytest.fixture(scope="session")
+def v3_roadway():
+    """The generator's settings of ``MineNav-v3`` (``V3_ROADWAYS``): the tests of particular
+    generated layouts were written on them."""
+    from mine_nav_env import EnvConfig
+
+    return EnvConfig.from_options({}, 3).roadway

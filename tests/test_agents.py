@@ -232,7 +232,8 @@ def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: P
     out = tmp_path / "eval.json"
     specs = [f"ppo:{tmp_path / run / 'final'}" for run in ("a", "b")]
     argv = ["--controller", "pid", "--scenario-file", str(f), "--episodes", "1", "--json", str(out)]
-    evaluate_main([*argv, "--controller", specs[0], "--controller", specs[1]])
+    version = json.loads((shipped / "meta.json").read_text())["env_id"].split("-v")[1]
+    evaluate_main([*argv, "--controller", specs[0], "--controller", specs[1], "--env-version", version])
     names = list(json.loads(out.read_text())["results"]["drift"])
     assert names == ["pid", f"ppo-scan ({specs[0]})", f"ppo-scan ({specs[1]})"]
 
@@ -248,7 +249,7 @@ def test_evaluate_drives_the_env_version_it_is_given(tmp_path: Path, v2_policy: 
     policy = ["--controller", f"ppo:{v2_policy}", "--scenario-file", str(drift), "--episodes", "1"]
     with pytest.raises(SystemExit, match="2"):
         evaluate_main(policy)
-    assert "trained on MineNav-v2, not MineNav-v3 (--env-version" in capsys.readouterr().err
+    assert f"trained on MineNav-v2, not {ENV_ID} (--env-version" in capsys.readouterr().err
     assert evaluate_main([*policy, "--env-version", "2"])["drift"]["ppo:old"]["success_rate"] == 1.0
 
 
@@ -451,7 +452,8 @@ def test_pid_memory_flags_the_junction_plan() -> None:
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=3)
     pid.reset()
-    np.testing.assert_array_equal(pid.memory(), np.float32([0, 0, 0, 0, 2.5 / 5]))
+    half_width = env.unwrapped.config.roadway.design_width / 2
+    np.testing.assert_array_equal(pid.memory(), np.float32([0, 0, 0, 0, half_width / 5]))
     planned = []
     for _ in range(400):
         obs, _, term, trunc, _ = env.step(pid.act(obs))
@@ -500,8 +502,10 @@ def test_oracle_teacher_drives_the_oracle_and_labels_only_roadway_following() ->
 
 @pytest.mark.parametrize("name", ["edges", "scan"])
 def test_shipped_models_drive_a_straight_drift_to_the_goal(name: str) -> None:
-    policy = load_policy(Path(__file__).parents[1] / "models" / name)
-    env = gym.make(ENV_ID, scenario="straight", observation=policy.observation)
+    path = Path(__file__).parents[1] / "models" / name
+    env_id = json.loads((path / "meta.json").read_text())["env_id"]
+    policy = load_policy(path, env_id)
+    env = gym.make(env_id, scenario="straight", observation=policy.observation, **policy.env_options)
     driver = policy.driver()
     obs, _ = env.reset(seed=0)
     driver.reset()
@@ -599,6 +603,7 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
 
 def test_a_policy_refuses_another_env_id(tmp_path: Path) -> None:
     shipped = Path(__file__).parents[1] / "models" / "edges"
-    assert load_policy(shipped).meta["env_id"] == "MineNav-v3"
-    with pytest.raises(PolicyFileError, match="trained on MineNav-v3, not MineNav-v1"):
+    trained_on = json.loads((shipped / "meta.json").read_text())["env_id"]
+    assert load_policy(shipped, trained_on).meta["env_id"] == trained_on
+    with pytest.raises(PolicyFileError, match=f"trained on {trained_on}, not MineNav-v1"):
         load_policy(shipped, env_id="MineNav-v1")

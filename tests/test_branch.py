@@ -20,6 +20,7 @@ from mine_nav_env import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT
 from mine_nav_env.observation import BRANCH_PART, branch_axis, branch_features, commanded_opening
 
 B = EDGE_BRANCH_LAYOUT
+V3 = "MineNav-v3"  # the tests of the PID at generated junctions were written on v3's roadways
 
 
 def _drive(env: gym.Env, seed: int, actions: list[np.ndarray] | None = None) -> tuple[list, list]:
@@ -48,7 +49,7 @@ def test_v2_observation_is_v1s_with_the_branch_after_it() -> None:
 
 
 def test_the_commanded_branch_is_seen_at_a_left_turn_and_never_in_a_straight_drift() -> None:
-    env = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
+    env = gym.make(V3, scenario="intersection")
     pid = PIDFollower.for_env(env)
     seen = []
     for seed in range(3000, 3040):  # left turns at a 90 deg branch
@@ -65,7 +66,7 @@ def test_the_commanded_branch_is_seen_at_a_left_turn_and_never_in_a_straight_dri
     assert len(seen) >= 8
     axis_error, bearing_error = np.abs(np.array(seen)).T
     assert np.median(axis_error) < math.radians(3.0) and np.median(bearing_error) < math.radians(10.0)
-    straight = gym.make(mine_nav_env.ENV_ID, scenario="straight")
+    straight = gym.make(V3, scenario="straight")
     for seed in range(3):
         assert all(o[B.branch_valid] == 0.0 for o in _drive(straight, seed)[0])
 
@@ -196,7 +197,7 @@ def test_a_plan_hands_over_in_a_narrow_branch_whose_walls_begin_just_ahead() -> 
     widened exit narrows to the branch, the detector reads no run ahead of either wall (each is a
     region of its own, beginning just ahead of the sensor). Waiting for one, the plan pursued its
     dead-reckoned line into the wall; 8 m into the branch it hands over to the walls instead."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario="irregular_intersection", observation="both")
+    env = gym.make(V3, scenario="irregular_intersection", observation="both")
     seeds = (3056, 3080)
     default = make_controller("pid", env, EDGES_ONLY)  # the plan's rule, alone
     waiting = make_controller("pid", env, replace(EDGES_ONLY, handover_past=0.0))
@@ -209,7 +210,7 @@ def test_a_turn_into_a_slashed_crosscut_keeps_its_square_plan_past_the_chamfer()
     off the branch, for the branch's wall, and the plan turned along it into the corner. Beyond a
     mouth three drift widths wide (the slashes and the branch together) the walls' direction is
     not taken, and the square plan reaches the goal."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario="slashed_crosscut", observation="both")
+    env = gym.make(V3, scenario="slashed_crosscut", observation="both")
     seeds = (3025, 3026, 3029)
     default = make_controller("pid", env, EDGES_ONLY)  # the plan's rule, alone
     taking_walls = make_controller("pid", env, replace(EDGES_ONLY, wall_mouth_ratio=0.0))
@@ -233,7 +234,7 @@ def test_the_shield_keeps_a_follower_off_the_wall_it_steers_for() -> None:
     """Told to hold 0.8 m from the left wall with a body 1.35 m half-wide, the wall follower hits it
     in every episode; the shield, keeping the bodies' rollout 0.35 m from the returns, overrides it
     for a few."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario="straight", observation="both")
+    env = gym.make(V3, scenario="straight", observation="both")
     seeds = range(3000, 3010)
     hugging = make_controller("pid-left", env, PIDGains(clearance=0.8, shield_margin=0.0))
     shielded = make_controller("pid-left", env, PIDGains(clearance=0.8))
@@ -242,14 +243,14 @@ def test_the_shield_keeps_a_follower_off_the_wall_it_steers_for() -> None:
 
 
 def test_the_contour_turn_needs_the_raw_scan() -> None:
-    edges = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
+    edges = gym.make(V3, scenario="intersection")
     assert PIDFollower.for_env(edges).gains == EDGES_ONLY  # the edges alone: the dead-reckoned plan
     with pytest.raises(ValueError, match="observation='both' and scan_beams=None, got observation='edges'"):
         PIDFollower.for_env(edges, PIDGains())
     coarse = gym.make(mine_nav_env.ENV_ID, observation="both", scan_beams=60)
     with pytest.raises(ValueError, match="scan_beams=60"):
         PIDFollower.for_env(coarse, PIDGains())
-    both = gym.make(mine_nav_env.ENV_ID, scenario="intersection", observation="both")
+    both = gym.make(V3, scenario="intersection", observation="both")
     pid = PIDFollower.for_env(both)
     assert pid.gains == PIDGains()
     obs, _ = both.reset(seed=0)
@@ -268,7 +269,7 @@ def test_the_contour_turn_needs_the_raw_scan() -> None:
 
 def _plan_end_errors(odometry: str) -> np.ndarray:
     """Where the dead-reckoned front axle ends each junction turn, less where it is (plan frame), m."""
-    env = gym.make(mine_nav_env.ENV_ID, scenario="intersection")
+    env = gym.make(V3, scenario="intersection")
     pid = PIDFollower.for_env(env, replace(EDGES_ONLY, odometry=odometry))  # on the plan it dead-reckons
     l1 = env.unwrapped.config.vehicle.front_axle_to_joint
 
@@ -323,7 +324,7 @@ def test_the_pid_takes_oblique_branches_with_the_branch_in_view() -> None:
     seeds = range(3000, 3020)
     assert _successes("MineNav-v1", "irregular_intersection", seeds, observation="edges") <= 14
     assert _successes("MineNav-v2", "irregular_intersection", seeds) >= 18
-    assert _successes(mine_nav_env.ENV_ID, "irregular_intersection", seeds) >= 18
+    assert _successes(V3, "irregular_intersection", seeds) >= 18
 
 
 @pytest.mark.slow

@@ -391,16 +391,20 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
     v0 = gym.make("MineNav-v0", task={"time_limit": 30.0}).unwrapped.config
     assert v0.task.start_noise is mine_nav_env.StartNoise.UNIFORM and v0.task.time_limit == 30.0
     assert v0.roadway.exit_widening == 0.0 and not v0.roadway.design_width_after_junction
-    v3 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
-    assert mine_nav_env.ENV_ID == "MineNav-v3" and v3.task.start_noise is mine_nav_env.StartNoise.UNIFORM
+    v4 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
+    assert mine_nav_env.ENV_ID == "MineNav-v4" and v4.task.start_noise is mine_nav_env.StartNoise.UNIFORM
+    assert v4.roadway.width == (4.0, 7.0) and v4.task.start_clearance == 0.35 and v4.openings.axis_min_share == 0.3
+    v3 = gym.make("MineNav-v3", roadway={"turn_widening": 1.0}).unwrapped.config
     assert v3.roadway.exit_widening == 6.0 and v3.branch and v3.openings.axis_min_share == 0.3
+    assert v3.roadway.width == 5.0 and v3.roadway.turn_widening == 1.0 and v3.roadway.bell == 1.0
+    assert v3.task.start_clearance == 0.2
     v2 = gym.make("MineNav-v2", openings={"min_width": 4.5}).unwrapped.config
     assert v2.branch and v2.openings.axis_min_share == 0.6 and v2.openings.min_width == 4.5
     v1 = gym.make("MineNav-v1").unwrapped.config
     assert v1.roadway.exit_widening == 6.0 and not v1.branch
     assert gym.make("MineNav-v1", branch=True).unwrapped.config.branch  # a plain field's default gives way too
     assert gym.make_vec("MineNav-v0", num_envs=2).config.roadway.exit_widening == 0.0
-    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2, 3\]"):
+    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2, 3, 4\]"):
         MineNavEnv(version=7)
     with pytest.raises(ValueError, match="valid options: \\['uniform', 'clear'\\]"):
         MineNavEnv(task={"start_noise": "wide"})
@@ -447,8 +451,8 @@ def test_a_steering_time_constant_turns_the_joint_in_proportion_to_its_error() -
 def test_angle_steering_holds_the_commanded_articulation_within_the_rate_limit() -> None:
     import math
 
-    rate_env = MineNavEnv(scenario="straight")
-    angle_env = MineNavEnv(scenario="straight", steering="angle")
+    rate_env = MineNavEnv(scenario="straight", roadway={"width": 6.0})
+    angle_env = MineNavEnv(scenario="straight", steering="angle", roadway={"width": 6.0})
     rate_env.reset(seed=0)
     angle_env.reset(seed=0)
     limit = math.radians(angle_env.config.vehicle.max_articulation_rate_deg) * angle_env.config.physics.dt

@@ -255,12 +255,12 @@ def test_no_evidence_no_opening(ranges: np.ndarray) -> None:
     assert find_openings(detect(ranges, angles)) == ()
 
 
-def test_generated_junctions_know_their_mouths_and_the_env_reports_them() -> None:
+def test_generated_junctions_know_their_mouths_and_the_env_reports_them(v3_roadway) -> None:
     import gymnasium as gym
 
     from mine_nav_env import ENV_ID, generate
 
-    scenario = generate("irregular_intersection", np.random.default_rng(3))
+    scenario = generate("irregular_intersection", np.random.default_rng(3), v3_roadway)
     junction = scenario.junctions[0]
     mouths = scenario.mouths()
     assert len(mouths) == len(junction.branches) >= 1

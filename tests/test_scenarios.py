@@ -1,3 +1,4 @@
+import dataclasses
 import itertools
 import json
 import math
@@ -110,18 +111,22 @@ def test_families_are_reproducible_and_valid(family: str) -> None:
     assert point_segment_distance(np.array([a.start[:2]]), segs)[0] > 1.5
 
 
-def test_family_properties() -> None:
+@pytest.mark.parametrize(("version", "angles"), [(3, (30, 120)), (4, (20, 135))])
+def test_family_properties(version: int, angles: tuple[float, float]) -> None:
+    from mine_nav_env import EnvConfig
+
+    roadway = EnvConfig.from_options({}, version).roadway
     rng = np.random.default_rng(0)
     for _ in range(5):
-        multi = generate("multi_intersection", rng)
+        multi = generate("multi_intersection", rng, roadway)
         assert len(multi.junctions) >= 3
-        inter = generate("intersection", rng)
+        inter = generate("intersection", rng, roadway)
         assert len(inter.junctions) == 1
-        turn = generate("turn", rng)
+        turn = generate("turn", rng, roadway)
         d = np.diff(turn.route, axis=0)
         heading = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-        assert 30 - 1 <= abs(math.degrees(heading[-1] - heading[0])) <= 120 + 1
-    commands = {j.command for _ in range(20) for j in generate("intersection", rng).junctions}
+        assert angles[0] - 1 <= abs(math.degrees(heading[-1] - heading[0])) <= angles[1] + 1
+    commands = {j.command for _ in range(20) for j in generate("intersection", rng, roadway).junctions}
     assert commands == {Command.LEFT, Command.STRAIGHT, Command.RIGHT}
 
 
@@ -130,36 +135,36 @@ def _headings(route: np.ndarray) -> np.ndarray:
     return np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
 
 
-def test_the_real_mine_families() -> None:
+def test_the_real_mine_families(v3_roadway) -> None:
     rng = np.random.default_rng(0)
     for _ in range(10):
-        (y,) = generate("y_junction", rng).junctions
+        (y,) = generate("y_junction", rng, v3_roadway).junctions
         (branch,) = y.branches
         assert 30 - 1e-6 <= abs(math.degrees(branch.angle)) <= 150 + 1e-6
         if not branch.taken:  # no bell and no turn: the mouth is the branch's own width
             (mouth,) = y.mouths()
             assert mouth.width == pytest.approx(branch.width / abs(math.sin(branch.angle)), rel=0.05)
-        narrow = generate("narrow_rough", rng)
+        narrow = generate("narrow_rough", rng, v3_roadway)
         assert 4.0 <= narrow.width <= 4.5 and 0.1 <= narrow.roughness.sigma <= 0.2
         assert not narrow.junctions
-        bend = _headings(generate("s_bend", rng).route)
+        bend = _headings(generate("s_bend", rng, v3_roadway).route)
         turning = np.sign(np.diff(bend))[np.abs(np.diff(bend)) > 1e-3]
         assert np.count_nonzero(np.diff(turning)) == 1, "one bend one way, then one the other way"
-        close = generate("close_junctions", rng, {"width": 5.0})
+        close = generate("close_junctions", rng, v3_roadway)
         centres = [j.centre for j in close.junctions]
         assert 2 <= len(centres) <= 4
         assert all(15.0 - 1e-6 <= math.dist(a, b) <= 30.0 + 1e-6 for a, b in itertools.pairwise(centres))
-        slashed = generate("slashed_crosscut", rng)
+        slashed = generate("slashed_crosscut", rng, v3_roadway)
         assert len(slashed.junctions) == 1 and all(
             abs(b.angle) == pytest.approx(math.pi / 2) for b in slashed.junctions[0].branches
         )
 
 
-def test_a_slashed_corner_widens_the_mouth_by_its_legs() -> None:
+def test_a_slashed_corner_widens_the_mouth_by_its_legs(v3_roadway) -> None:
     from mine_nav_env.sim.generator import _Builder
 
     for slash in (0.0, 3.0, 6.0):
-        b = _Builder(np.random.default_rng(0), 5.0)
+        b = _Builder(np.random.default_rng(0), 5.0, v3_roadway)
         b.straight(8.0)
         b.junction([(math.pi / 2, 5.0), (-math.pi / 2, 5.0)], take=None, bell=False, slash=slash)
         junction = b.finish("slashed", None).junctions[0]
@@ -193,16 +198,20 @@ def test_roadway_width_parameter() -> None:
         generate("spiral", np.random.default_rng(0))
 
 
-def test_side_branch_straight_sets_how_often_a_side_t_is_passed_straight_on() -> None:
-    def straight_share(family: str, p: float | None) -> float:
+def test_side_branch_straight_sets_how_often_a_side_t_is_passed_straight_on(v3_roadway) -> None:
+    """Also on v4's roadways, which are redrawn until the loader fits: the shapes are redrawn for
+    the same layout, so the turns, harder to fit, are not passed over for straight-on passes."""
+
+    def straight_share(family: str, p: float | None, roadway: RoadwayConfig, n: int = 200) -> float:
         rng = np.random.default_rng(0)
-        config = RoadwayConfig() if p is None else RoadwayConfig(side_branch_straight=p)
-        side_ts = [j for _ in range(200) for j in generate(family, rng, config).junctions if len(j.branches) == 1]
+        config = roadway if p is None else dataclasses.replace(roadway, side_branch_straight=p)
+        side_ts = [j for _ in range(n) for j in generate(family, rng, config).junctions if len(j.branches) == 1]
         return np.mean([j.command == Command.STRAIGHT for j in side_ts])
 
     for family in ("intersection", "multi_intersection"):
-        assert straight_share(family, 0.0) == 0.0 and straight_share(family, 1.0) == 1.0
-        assert 0.4 < straight_share(family, None) < 0.6
+        assert straight_share(family, 0.0, v3_roadway) == 0.0 and straight_share(family, 1.0, v3_roadway) == 1.0
+        assert 0.4 < straight_share(family, None, v3_roadway) < 0.6
+    assert 0.4 < straight_share("intersection", None, RoadwayConfig(), 120) < 0.6
     with pytest.raises(ValueError, match="side_branch_straight"):
         RoadwayConfig(side_branch_straight=1.5)
 

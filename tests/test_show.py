@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mine_nav_env import VehicleConfig
+from mine_nav_env import ENV_ID, VehicleConfig
 from mine_nav_env.show import footprint, main, make_controller
 
 SCENARIOS = Path(__file__).parents[1] / "scenarios"
@@ -88,7 +88,7 @@ def test_a_policy_drives_the_version_it_was_trained_on(tmp_path: Path, v2_policy
     straight = ["straight", "--seed", "2", "--drive", f"ppo:{v2_policy}", "--out", str(tmp_path / "s.png")]
     with pytest.raises(SystemExit):
         main(straight, log=lambda _: None)
-    assert "trained on MineNav-v2, not MineNav-v3" in capsys.readouterr().err
+    assert f"trained on MineNav-v2, not {ENV_ID}" in capsys.readouterr().err
     lines: list[str] = []
     assert main([*straight, "--env-version", "2"], log=lines.append) == 0
     assert lines[0].startswith(f"ppo:{v2_policy}: reached the goal")

@@ -340,8 +340,9 @@ def test_with_a_margin_the_open_side_changes_hand_only_when_the_other_half_is_cl
 
 def test_at_the_end_of_every_turn_the_open_side_mirror_stays_as_the_turn_left_it() -> None:
     """The command turns straight on mid-turn; the open-side mirror must not flip the world there.
-    The oracle drives twenty intersections (ten or more with a turn), the scan's two mirrors side by side."""
-    env = gym.make(mine_nav_env.ENV_ID, observation="scan", scan_state=True, scenario="intersection")
+    The oracle drives twenty intersections (ten or more with a turn), the scan's two mirrors side by
+    side, on v3's roadways, whose junction turns all lie on an arc one drift width in radius."""
+    env = gym.make("MineNav-v3", observation="scan", scan_state=True, scenario="intersection")
     oracle = OracleFollower.for_env(env)
     n_turns = 0
     for seed in range(7000, 7020):

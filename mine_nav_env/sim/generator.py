@@ -50,30 +50,87 @@ class Family(StrEnum):
     """Two to four junctions 15-30 m apart, centre to centre (two turns in a row 25-30 m)."""
 
 
+Span = float | tuple[float, float]
+"""A value, or a (lo, hi) range from which each roadway (or each junction) draws one uniformly."""
+
+
+class MixedPieces(StrEnum):
+    """What ``mixed`` roadways are made of."""
+
+    PAPER = "paper"
+    """Straights, turns, intersections, irregular intersections and stopes (``MineNav-v0`` to ``-v3``)."""
+    ALL = "all"
+    """Those, and the real-mine layouts' pieces: Y-junctions, slashed crosscuts, S-bends and
+    closely spaced junctions, in any order and spacing (``piece_gap``)."""
+
+
 @dataclass(frozen=True)
 class RoadwayConfig:
-    """Parameters of the generated families."""
+    """Parameters of the generated families (the newest env version's; older versions pin theirs,
+    ``mine_nav_env.config.VERSIONS``). A field typed ``Span`` takes a value or a ``[lo, hi]`` range,
+    drawn per roadway or per junction as its doc says; a value draws nothing."""
 
-    width: float = 5.0
-    """Roadway design width, m (4-7)."""
+    width: Span = (4.0, 7.0)
+    """Roadway design width, m, within [4, 7]; drawn per roadway (v0-v3: 5)."""
     random_width: bool = False
-    """Sample the width uniformly in [4, 7] m per scenario instead of using ``width``."""
-    roughness: float = 0.05
-    """Wall roughness sigma, m (0-0.3)."""
+    """Draw the width uniformly in [4, 7] m per roadway whatever ``width`` says (the option before
+    ``width`` took a range)."""
+    roughness: Span = (0.0, 0.15)
+    """Wall roughness sigma, m, within [0, 0.3]; drawn per roadway (v0-v3: 0.05)."""
     correlation_length: float = 1.0
     """Roughness correlation length along the wall, m."""
     straight_length: tuple[float, float] = (50.0, 90.0)
     """Length range of the straight family and of straight pieces, m."""
+    lead: Span = (0.0, 30.0)
+    """Extra straight laid before each roadway's first piece, m; drawn per roadway (v0-v3: 0, so
+    the first junction lies about 20 m from the start)."""
     branch_length: float = 15.0
     """Length of the side branches not taken, m."""
-    turn_widening: float = 2.0
+    branch_width_ratio: Span = (0.8, 1.25)
+    """The width of a square junction's branches over the drift's (within [4, 7] m), drawn per
+    branch (v0-v3: 1; the Y-junction and irregular families draw their own)."""
+    square_jitter_deg: float = 15.0
+    """The branches of square junctions (intersections, slashed crosscuts, close junctions) leave at
+    90 deg plus a uniform draw within +- this, deg (v0-v3: 0)."""
+    turn_radius: Span = (1.0, 2.5)
+    """The route's arc through a junction turn, times the drift's width; drawn per junction
+    (v0-v3: 1)."""
+    min_turn_radius: float = 6.0
+    """... and at least this, m (v0-v3: 0): the loader turns on 5.1 m at 40 deg of articulation, and
+    an oracle pursuing a tighter route cuts the inside corner."""
+    curve_radius: Span = (7.0, 25.0)
+    """The radius of the turn family's and the S-bends' curves, m; drawn per curve (v0-v3: 8-15)."""
+    curve_angle: Span = (20.0, 135.0)
+    """The turn family's curve angle, deg, to either side; drawn per curve (v0-v3: 30-120)."""
+    turn_widening: Span = (0.0, 2.0)
     """Where the route turns at a junction, the roadway is mined out this much wider on both
-    sides along the turn (so that a 10 m loader can make it), m."""
+    sides along the turn, m; drawn per junction (v0-v3: 2, so that a 10 m loader can make any turn)."""
     exit_widening: float = 6.0
     """... and that widening goes on this far into the branch beyond the turn, m. The loader's
     front body (4.6 m ahead of the joint) leaves the turn with some heading error: in a 4 m branch
     it touches the wall unless the widening continues (6 m is enough; README, drivability). 0 in
     ``MineNav-v0``."""
+    bell: float = 0.4
+    """The probability that a junction turn of the paper's families has a mined-out bell rounding its
+    inside corners, 0-1 (v0-v3: 1)."""
+    corner_radius: Span = (0.0, 6.0)
+    """Every junction's rock corners are cut back to this radius (the drift's and branches' walls
+    meet on an arc), m; drawn per junction (v0-v3: 0, sharp)."""
+    slash: Span = 0.0
+    """Every junction's corners are slashed: cut off by a triangle with legs this long along both
+    walls, m; drawn per junction (the slashed-crosscut family draws its own, 0-8 m)."""
+    fit_clearance: float | None = 0.4
+    """Redraw a roadway unless a loader centred on the route, each body along the route at its own
+    centre, keeps this far from the rough walls all along it, m (v0-v3: None, which checks the
+    narrow rough drifts alone, at 0.45 m): narrow drifts with square corners do not let a 10.5 m
+    loader turn."""
+    fit_yaw_deg: float = 4.0
+    """With ``fit_clearance``: near a junction turn the loader turned this far either way about the
+    joint must keep a quarter of that clearance as well, deg (0: not checked)."""
+    mixed_pieces: MixedPieces = MixedPieces.ALL
+    """What ``mixed`` roadways are made of (v0-v3: 'paper')."""
+    piece_gap: Span = (3.0, 20.0)
+    """The straight between a mixed roadway's pieces, m; drawn per gap (v0-v3: 5)."""
     design_width_after_junction: bool = True
     """In mixed roadways, after a junction into a branch of another width, the roadway goes back to
     its design width for the pieces that follow (a narrow branch would make their curves too
@@ -83,14 +140,54 @@ class RoadwayConfig:
     the intersection and multi-intersection families), 0-1; otherwise it turns into it."""
 
     def __post_init__(self) -> None:
-        in_range(self, "width", 4.0, 7.0)
+        for name, lo, hi in (
+            ("width", 4.0, 7.0), ("roughness", 0.0, 0.3), ("lead", 0.0, 200.0), ("branch_width_ratio", 0.5, 2.0),
+            ("turn_radius", 0.5, 5.0), ("curve_radius", 3.0, 200.0), ("curve_angle", 5.0, 170.0),
+            ("turn_widening", 0.0, 10.0), ("corner_radius", 0.0, 20.0), ("slash", 0.0, 20.0),
+            ("piece_gap", 0.0, 200.0),
+        ):  # fmt: skip
+            object.__setattr__(self, name, span(self, name, lo, hi))
         in_range(self, "side_branch_straight", 0.0, 1.0)
-        in_range(self, "roughness", 0.0, 0.3)
+        in_range(self, "bell", 0.0, 1.0)
+        in_range(self, "square_jitter_deg", 0.0, 45.0)
+        in_range(self, "fit_yaw_deg", 0.0, 30.0)
         positive(self, "correlation_length", "branch_length")
-        positive(self, "turn_widening", "exit_widening", allow_zero=True)
+        positive(self, "exit_widening", "min_turn_radius", allow_zero=True)
+        if self.fit_clearance is not None:
+            positive(self, "fit_clearance", allow_zero=True)
+        object.__setattr__(
+            self, "mixed_pieces", enum_value(MixedPieces, self.mixed_pieces, "RoadwayConfig.mixed_pieces")
+        )
         lo, hi = self.straight_length
         if not (20.0 <= lo <= hi):
             raise ValueError(f"RoadwayConfig.straight_length must satisfy 20 <= lo <= hi, got {self.straight_length}")
+
+    @property
+    def design_width(self) -> float:
+        """The drift width a controller may take as the design's, m: ``width``, or the middle of its range."""
+        return 0.5 * (self.width[0] + self.width[1]) if isinstance(self.width, tuple) else self.width
+
+
+def span(config: object, name: str, lo: float, hi: float) -> Span:
+    """``config.name`` as a ``Span`` (a number, or a (lo, hi) pair with lo <= hi) within [lo, hi];
+    raises ``ValueError`` naming the field and the valid form."""
+    value = getattr(config, name)
+    where = f"{type(config).__name__}.{name}"
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            raise ValueError(f"{where} must be a number or a [lo, hi] pair of numbers, got {value!r}")
+        a, b = float(value[0]), float(value[1])
+        if not (lo <= a <= b <= hi):
+            raise ValueError(f"{where} must be a range [lo, hi] with {lo:g} <= lo <= hi <= {hi:g}, got {list(value)}")
+        return (a, b)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+        raise ValueError(f"{where} must be a number in [{lo:g}, {hi:g}] or a [lo, hi] range, got {value!r}")
+    return float(value)
+
+
+def draw(rng: np.random.Generator, value: Span) -> float:
+    """A value of a ``Span``: itself, or a uniform draw from its range."""
+    return float(rng.uniform(value[0], value[1])) if isinstance(value, tuple) else value
 
 
 _LEAD = 8.0  # m of closed roadway behind the start and beyond the goal
@@ -103,12 +200,12 @@ class _Builder:
     rng: np.random.Generator
     width: float
     """Width of the drift being laid, m."""
-    branch_length: float = 15.0
-    """Length of the side branches not taken, m."""
-    turn_widening: float = 2.0
-    """Extra mined-out width on both sides along a junction turn, m."""
-    exit_widening: float = 0.0
-    """How far that widening goes on into the branch beyond the turn, m."""
+    cfg: RoadwayConfig = field(default_factory=RoadwayConfig)
+    """What the junctions and curves draw their geometry from."""
+    shapes: np.random.Generator | None = None
+    """The generator of the shapes' draws (``shape``): the radii, widenings, bells, corners, branch
+    widths and angles of square junctions, and the walls' roughness; None: ``rng``. ``generate`` redraws a roadway
+    that does not fit the loader with the same layout and other shapes first."""
     pts: list[tuple[float, float]] = field(default_factory=list)
     heading: float = 0.0
     areas: list[Polygon] = field(default_factory=list)
@@ -118,10 +215,42 @@ class _Builder:
     must_fit: bool = False
     """Redraw unless a loader centred on the route keeps clear of the rough walls all along it
     (narrow drifts, where the roughness alone can close the way)."""
+    corners: list[tuple[np.ndarray, float]] = field(default_factory=list)
+    """(centre, radius) of each junction whose rock corners are cut back (``RoadwayConfig.corner_radius``)."""
     _piece_start: int = 0
 
     def __post_init__(self) -> None:
         self.pts = [(-_LEAD, 0.0), (0.0, 0.0)]
+
+    @property
+    def branch_length(self) -> float:
+        return self.cfg.branch_length
+
+    def draw(self, value: Span) -> float:
+        """A value of a ``Span`` option, drawn from the layout's generator."""
+        return draw(self.rng, value)
+
+    def shape(self, value: Span) -> float:
+        """A value of a ``Span`` option, drawn from the shapes' generator (``shapes``)."""
+        return draw(self.shapes or self.rng, value)
+
+    def square(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """A square junction's left and right branches, (angle rad, width m): at 90 deg within
+        ``square_jitter_deg``, each ``branch_width_ratio`` times the drift's width."""
+        out = []
+        for side in (1.0, -1.0):
+            jitter = self.cfg.square_jitter_deg
+            angle = math.pi / 2 + (math.radians(self.shape((-jitter, jitter))) if jitter else 0.0)
+            ratio = self.cfg.branch_width_ratio
+            width = self.width if ratio == 1.0 else float(np.clip(self.width * self.shape(ratio), 4.0, 7.0))
+            out.append((side * angle, width))
+        return out[0], out[1]
+
+    def lead(self) -> None:
+        """The extra straight before the first piece (``RoadwayConfig.lead``)."""
+        length = self.draw(self.cfg.lead)
+        if length > 0.0:
+            self.straight(length)
 
     @property
     def pos(self) -> np.ndarray:
@@ -132,6 +261,8 @@ class _Builder:
         return float(np.hypot(*np.diff(p, axis=0).T).sum())
 
     def straight(self, length: float) -> None:
+        if length <= 0.0:  # no repeated vertex: the route's segments all have a length
+            return
         c, s = math.cos(self.heading), math.sin(self.heading)
         n = max(1, math.ceil(length / 2.0))
         x, y = self.pts[-1]
@@ -170,25 +301,29 @@ class _Builder:
         through: bool = True,
         approach: float = 12.0,
         bell: bool = True,
-        slash: float = 0.0,
+        slash: float | None = None,
     ) -> None:
         """A junction ``approach`` m ahead. ``branches``: (angle rad, left positive; width m).
 
         ``take`` is the index of the branch the route follows, or ``None`` to go straight on
         (which needs ``through``: the drift continues beyond the junction). ``bell``: a mined-out
         bell rounds the inside corners of a turn. ``slash``: each corner where a branch wall
-        meets the drift's is cut off by a triangle with legs this long along both walls, m.
+        meets the drift's is cut off by a triangle with legs this long along both walls, m (None:
+        ``RoadwayConfig.slash``). ``RoadwayConfig`` sets the rest: the route's radius through the
+        turn, whether a bell is mined (``bell``), the widening along the turn, the corners' radius.
         """
+        cfg = self.cfg
         w = self.width
         taken = branches[take] if take is not None else None
-        radius = 1.0 * w
+        radius = max(self.shape(cfg.turn_radius) * w, cfg.min_turn_radius) if taken else w
         tangent = radius * math.tan(abs(taken[0]) / 2.0) if taken else 0.0
-        self.straight(approach - tangent)
+        self.straight(max(approach, tangent) - tangent)
         d = np.array([math.cos(self.heading), math.sin(self.heading)])
         centre = self.pos + d * tangent
         route_s = self.length() + tangent
-        if taken is not None and bell:  # a mined-out bell rounds the inside corners of the turn
-            self.areas.append(Point(centre).buffer(0.9 * max(w, taken[1])))
+        if taken is not None and bell and (cfg.bell >= 1.0 or self.shape((0.0, 1.0)) < cfg.bell):
+            self.areas.append(Point(centre).buffer(0.9 * max(w, taken[1])))  # a bell rounds the turn's inside corners
+        slash = self.shape(cfg.slash) if slash is None else slash
         if slash > 0:
             self.areas.extend(_slashes(centre, self.heading, w, branches, slash))
         for i, (angle, bw) in enumerate(branches):
@@ -211,16 +346,19 @@ class _Builder:
             self.arc(radius, taken[0])
             # intersections are mined out along the turn (and beyond it) so that a 10 m loader can make it
             swept = np.asarray(self.pts[arc_from:])
-            if self.exit_widening > 0:
+            if cfg.exit_widening > 0:
                 ahead = np.array([math.cos(self.heading), math.sin(self.heading)])
-                swept = np.vstack([swept, swept[-1] + self.exit_widening * ahead])
-            self.areas.append(LineString(swept).buffer(0.5 * w + self.turn_widening))
+                swept = np.vstack([swept, swept[-1] + cfg.exit_widening * ahead])
+            self.areas.append(LineString(swept).buffer(0.5 * w + self.shape(cfg.turn_widening)))
             if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
                 self.areas.append(LineString(np.stack([centre - tangent * d, tip])).buffer(w / 2.0, cap_style="flat"))
             self._close_piece()
             self.width = taken[1]
             self.straight(w)
+        corner = self.shape(cfg.corner_radius)
+        if corner > 0.0:
+            self.corners.append((centre, corner))
 
     def chamber(self, across: float, length: float, drawpoints: int) -> None:
         """A stope: a chamber ``across`` m wide and ``length`` m long along the route, with drawpoints."""
@@ -250,6 +388,10 @@ class _Builder:
         self.straight(tail + _LEAD)
         self._close_piece()
         area = unary_union(self.areas)
+        for centre, radius in self.corners:  # a closing within the junction's reach fills its rock corners
+            reach = Point(centre).buffer(3.0 * self.cfg.branch_length)
+            closed = area.intersection(reach).buffer(radius).buffer(-radius)
+            area = area.union(closed.intersection(Point(centre).buffer(2.0 * self.cfg.branch_length)))
         if area.geom_type != "Polygon":
             raise _Retry
         rings = [area.exterior, *list(area.interiors)]
@@ -297,12 +439,22 @@ def _slashes(
 _FIT_CLEARANCE = 0.45  # m: what a loader centred on the route keeps from the rough walls (``must_fit``)
 
 
-def _loader_fits(scenario: Scenario, vehicle: VehicleConfig, step: float = 0.5) -> bool:
+def _loader_fits(
+    scenario: Scenario,
+    vehicle: VehicleConfig,
+    step: float = 0.5,
+    clearance: float = _FIT_CLEARANCE,
+    yaw: float = 0.0,
+) -> bool:
     """Do both bodies, the joint on the route every ``step`` m and each body along the route's
-    direction at its own centre, keep ``_FIT_CLEARANCE`` from the rough walls? (The margin covers
-    the start noise and the first steering correction.)"""
+    direction at its own centre, keep ``clearance`` from the rough walls? (The narrow drifts' margin,
+    ``_FIT_CLEARANCE``, covers the start noise and the first steering correction.) With ``yaw``
+    (rad), from a loader's length before each junction turn to two after its centre, so must the
+    loader turned by it about the joint either way, by a quarter of the clearance: a loader leaves a
+    junction turn with some heading error, into a branch that may be narrow."""
     segs = scenario.wall_segments()
     model = ContactModel(segs, vehicle.boxes, 2.0 * vehicle.length)
+    turns = [j.s for j in scenario.junctions if j.command is not Command.STRAIGHT]
     route = resample(scenario.route, step)
     s = cumulative_length(route)
     heading = np.unwrap(np.arctan2(*np.diff(route, axis=0).T[::-1]))
@@ -311,8 +463,12 @@ def _loader_fits(scenario: Scenario, vehicle: VehicleConfig, step: float = 0.5) 
     for k in range(len(route)):  # the closed lead-in and lead-out hold the bodies at either end
         th_f = float(np.interp(s[k] + front, s, heading))
         th_r = float(np.interp(s[k] - rear, s, heading))
-        if model.distance(float(route[k, 0]), float(route[k, 1]), th_f, th_r) < _FIT_CLEARANCE:
+        x, y = float(route[k, 0]), float(route[k, 1])
+        if model.distance(x, y, th_f, th_r) < clearance:
             return False
+        if yaw and any(-vehicle.length <= s[k] - t <= 2.0 * vehicle.length for t in turns):
+            if min(model.distance(x, y, th_f + d, th_r + d) for d in (-yaw, yaw)) < 0.25 * clearance:
+                return False
     return True
 
 
@@ -359,14 +515,14 @@ class _Retry(Exception):
     """The random layout overlapped itself; draw again."""
 
 
-def _turn_angle(rng: np.random.Generator, lo: float = 30.0, hi: float = 120.0) -> float:
-    return math.radians(rng.uniform(lo, hi)) * rng.choice([-1.0, 1.0])
+def _turn_angle(rng: np.random.Generator, angle: Span) -> float:
+    """A turn of ``angle`` deg (drawn from its range) to either side, rad, left positive."""
+    return math.radians(draw(rng, angle)) * rng.choice([-1.0, 1.0])
 
 
 def _intersection(b: _Builder, rng: np.random.Generator, kind: str | None = None, straight: float = 0.5) -> None:
-    w = b.width
     kind = kind or str(rng.choice(["side_t", "end_t", "cross"]))
-    left, right = (math.pi / 2, w), (-math.pi / 2, w)
+    left, right = b.square()
     if kind == "cross":
         b.junction([left, right], take=[0, 1, None][rng.integers(3)])
     elif kind == "end_t":
@@ -394,20 +550,23 @@ def _chamber(b: _Builder, rng: np.random.Generator) -> None:
 
 
 def _lay_straight(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(float(rng.uniform(*cfg.straight_length)))
 
 
 def _lay_turn(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig | None = None, lead: float = 20.0) -> None:
     b.straight(lead)
-    b.arc(float(rng.uniform(8.0, 15.0)), _turn_angle(rng))
+    b.arc(b.shape(b.cfg.curve_radius), _turn_angle(rng, b.cfg.curve_angle))
 
 
 def _lay_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(8.0)
     _intersection(b, rng, straight=cfg.side_branch_straight)
 
 
 def _lay_multi_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(8.0)
     for k in range(int(rng.integers(3, 5))):
         _intersection(b, rng, kind="cross" if k % 2 else "side_t", straight=cfg.side_branch_straight)
@@ -415,27 +574,35 @@ def _lay_multi_intersection(b: _Builder, rng: np.random.Generator, cfg: RoadwayC
 
 
 def _lay_irregular(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(8.0)
     _irregular(b, rng)
 
 
 def _lay_stope(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(10.0)
     _chamber(b, rng)
 
 
-def _lay_y_junction(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
-    b.straight(8.0)
+def _y(b: _Builder, rng: np.random.Generator) -> None:
+    """One branch at 30-150 deg to either side, no bell; the route takes it (up to 95 deg) 60 % of the time."""
     angle = math.radians(rng.uniform(30.0, 150.0)) * float(rng.choice([-1.0, 1.0]))
     bw = float(np.clip(b.width * rng.uniform(0.8, 1.2), 4.0, 7.0))
     take = 0 if abs(angle) <= math.radians(95.0) and rng.random() < 0.6 else None
     b.junction([(angle, bw)], take=take, bell=False)
 
 
-def _lay_slashed_crosscut(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+def _lay_y_junction(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(8.0)
-    w, slash = b.width, float(rng.uniform(0.0, 8.0))
-    left, right = (math.pi / 2, w), (-math.pi / 2, w)
+    _y(b, rng)
+
+
+def _slashed(b: _Builder, rng: np.random.Generator) -> None:
+    """A square crossing or side junction whose corners are slashed by 0-8 m."""
+    slash = float(rng.uniform(0.0, 8.0))
+    left, right = b.square()
     if rng.random() < 0.5:  # a crossing
         b.junction([left, right], take=[0, 1, None][rng.integers(3)], bell=False, slash=slash)
     else:
@@ -443,28 +610,42 @@ def _lay_slashed_crosscut(b: _Builder, rng: np.random.Generator, cfg: RoadwayCon
         b.junction([branch], take=None if rng.random() < 0.5 else 0, bell=False, slash=slash)
 
 
+def _lay_slashed_crosscut(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
+    b.straight(8.0)
+    _slashed(b, rng)
+
+
 def _lay_narrow_rough(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
     b.width = float(rng.uniform(4.0, 4.5))  # from the start: nothing is laid yet
     b.roughness = float(rng.uniform(0.1, 0.2))
     b.must_fit = True
+    b.lead()
     b.straight(float(rng.uniform(15.0, 30.0)))
-    b.arc(float(rng.uniform(20.0, 30.0)), _turn_angle(rng, 10.0, 30.0))
+    b.arc(float(rng.uniform(20.0, 30.0)), _turn_angle(rng, (10.0, 30.0)))
     b.straight(float(rng.uniform(10.0, 25.0)))
 
 
-def _lay_s_bend(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
-    b.straight(15.0)
-    first = _turn_angle(rng, 30.0, 90.0)
-    b.arc(float(rng.uniform(8.0, 15.0)), first)
+def _s_bend(b: _Builder, rng: np.random.Generator) -> None:
+    """Reverse curves of 30-90 deg each, 0-10 m apart."""
+    first = _turn_angle(rng, (30.0, 90.0))
+    b.arc(b.shape(b.cfg.curve_radius), first)
     b.straight(float(rng.uniform(0.0, 10.0)))
-    b.arc(float(rng.uniform(8.0, 15.0)), -math.copysign(math.radians(rng.uniform(30.0, 90.0)), first))
+    b.arc(b.shape(b.cfg.curve_radius), -math.copysign(math.radians(rng.uniform(30.0, 90.0)), first))
 
 
-def _lay_close_junctions(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
-    b.straight(8.0)
+def _lay_s_bend(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
+    b.straight(15.0)
+    _s_bend(b, rng)
+
+
+def _close_junctions(b: _Builder, rng: np.random.Generator, first_approach: float = 12.0) -> None:
+    """Two to four square junctions 15-30 m apart, centre to centre (two turns in a row 25-30 m)."""
+    first = len(b.junctions)
     for _ in range(int(rng.integers(2, 5))):
         w = b.width
-        left, right = (math.pi / 2, w), (-math.pi / 2, w)
+        left, right = b.square()
         branches = [left, right] if rng.random() < 0.5 else [left if rng.random() < 0.5 else right]
         take = int(rng.integers(len(branches))) if rng.random() < 0.4 else None
         # centre to centre: the 2 w the last junction leaves behind (straight on, or through its
@@ -472,27 +653,50 @@ def _lay_close_junctions(b: _Builder, rng: np.random.Generator, cfg: RoadwayConf
         # (two turns in a row, 25-30 m: closer, the oracle's pure pursuit cuts the second's corner)
         turns_twice = take is not None and b.junctions and b.junctions[-1].command != Command.STRAIGHT
         spacing = float(rng.uniform(25.0 if turns_twice else 15.0, 30.0))
-        b.junction(branches, take=take, approach=max(spacing - 2.0 * w, w) if b.junctions else 12.0)
+        b.junction(
+            branches, take=take, approach=max(spacing - 2.0 * w, w) if len(b.junctions) > first else first_approach
+        )
+
+
+def _lay_close_junctions(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
+    b.straight(8.0)
+    _close_junctions(b, rng)
 
 
 # the pieces of a mixed roadway, each with its probability
-_MIXED_PIECES: dict[str, tuple[float, Callable[[_Builder, np.random.Generator], None]]] = {
+_PAPER_PIECES: dict[str, tuple[float, Callable[[_Builder, np.random.Generator], None]]] = {
     "straight": (0.2, lambda b, rng: b.straight(float(rng.uniform(15.0, 35.0)))),
     "turn": (0.25, lambda b, rng: _lay_turn(b, rng, lead=5.0)),
     "intersection": (0.3, _intersection),
     "irregular": (0.15, _irregular),
     "stope": (0.1, _chamber),
 }
+_ALL_PIECES: dict[str, tuple[float, Callable[[_Builder, np.random.Generator], None]]] = {
+    "straight": (0.12, _PAPER_PIECES["straight"][1]),
+    "turn": (0.16, _PAPER_PIECES["turn"][1]),
+    "intersection": (0.2, _intersection),
+    "irregular": (0.12, _irregular),
+    "stope": (0.08, _chamber),
+    "y_junction": (0.12, _y),
+    "slashed_crosscut": (0.08, _slashed),
+    "s_bend": (0.06, _s_bend),
+    "close_junctions": (0.06, _close_junctions),
+}
+MIXED_PIECES = {MixedPieces.PAPER: _PAPER_PIECES, MixedPieces.ALL: _ALL_PIECES}
+"""The pieces a mixed roadway draws from, each with its probability (``RoadwayConfig.mixed_pieces``)."""
 
 
 def _lay_mixed(b: _Builder, rng: np.random.Generator, cfg: RoadwayConfig) -> None:
+    b.lead()
     b.straight(10.0)
-    names = list(_MIXED_PIECES)
-    weights = [p for p, _ in _MIXED_PIECES.values()]
+    pieces = MIXED_PIECES[cfg.mixed_pieces]
+    names = list(pieces)
+    weights = [p for p, _ in pieces.values()]
     design = b.width
     for _piece in range(int(rng.integers(3, 6))):
-        _MIXED_PIECES[str(rng.choice(names, p=weights))][1](b, rng)
-        b.straight(5.0)
+        pieces[str(rng.choice(names, p=weights))][1](b, rng)
+        b.straight(b.draw(cfg.piece_gap))
         if cfg.design_width_after_junction:
             b.design_width(design)
 
@@ -517,22 +721,36 @@ LAYOUTS: dict[Family, LayoutFn] = {
 """Each family's layout function: a new family is an entry here (and a ``Family`` member)."""
 
 
+SHAPE_TRIES = 10
+"""How many shapes ``generate`` tries for one layout before it draws another layout (since v4)."""
+
+
 def generate(family: str | Family, rng: np.random.Generator, config: RoadwayConfig | Mapping | None = None) -> Scenario:
     """Generate a scenario of a built-in family, reproducibly from ``rng``."""
     fam = enum_value(Family, family, "scenario family")
     cfg = build(RoadwayConfig, config, "RoadwayConfig")
-    for _ in range(50):
-        width = float(rng.uniform(4.0, 7.0)) if cfg.random_width else cfg.width
-        b = _Builder(
-            rng, width, branch_length=cfg.branch_length, turn_widening=cfg.turn_widening,
-            exit_widening=cfg.exit_widening,
-        )  # fmt: skip
+    # Since v4 a roadway that does not fit is redrawn with the same layout (the same draws from
+    # rng) and other shapes, up to SHAPE_TRIES times, before the layout is redrawn: rejecting whole
+    # roadways would favour the layouts that fit most easily, straight-on passes over turns.
+    shapes = np.random.default_rng(rng.bit_generator.random_raw()) if cfg.fit_clearance is not None else None
+    layout = rng.bit_generator.state
+    for attempt in range(50 * SHAPE_TRIES if shapes is not None else 50):
+        if shapes is not None:
+            if attempt % SHAPE_TRIES:
+                rng.bit_generator.state = layout
+            else:
+                layout = rng.bit_generator.state
+        width = float(rng.uniform(4.0, 7.0)) if cfg.random_width else draw(rng, cfg.width)
+        b = _Builder(rng, width, cfg, shapes)
         try:
             LAYOUTS[fam](b, rng, cfg)
-            sigma = cfg.roughness if b.roughness is None else b.roughness
-            rough = Roughness(sigma, cfg.correlation_length, int(rng.integers(2**31))) if sigma > 0 else None
+            sigma = b.shape(cfg.roughness) if b.roughness is None else b.roughness
+            seed = int((shapes or rng).integers(2**31))
+            rough = Roughness(sigma, cfg.correlation_length, seed) if sigma > 0 else None
             scenario = b.finish(f"{fam.value}", rough)
-            if b.must_fit and not _loader_fits(scenario, VehicleConfig()):
+            clearance = _FIT_CLEARANCE if b.must_fit else cfg.fit_clearance
+            yaw = 0.0 if b.must_fit else math.radians(cfg.fit_yaw_deg)
+            if clearance is not None and not _loader_fits(scenario, VehicleConfig(), clearance=clearance, yaw=yaw):
                 continue
             return scenario
         except _Retry:

@@ -87,6 +87,8 @@ def project_on_route(px: float, py: float, route: np.ndarray, cum_s: np.ndarray,
         ax, ay = route[i, 0], route[i, 1]
         ex, ey = route[i + 1, 0] - ax, route[i + 1, 1] - ay
         ll = ex * ex + ey * ey
+        if ll == 0.0:  # a repeated vertex: nothing to project on
+            continue
         t = ((px - ax) * ex + (py - ay) * ey) / ll
         t = min(1.0, max(0.0, t))
         dx, dy = px - (ax + t * ex), py - (ay + t * ey)

@@ -218,6 +218,10 @@ class World:
         self._contact = ContactModel(self.segments, vehicle.boxes, CLEARANCE_RANGE)
         self.place(start or scenario.start)
 
+    def set_lidar_noise(self, range_sigma: float, dust_prob: float, dropout_prob: float) -> None:
+        """The lidar's noise from now on: Gaussian range noise (m) and the dust and dropout probabilities."""
+        self._lidar_params[4:7] = range_sigma, dust_prob, dropout_prob
+
     def place(self, start: tuple[float, float, float]) -> None:
         """Put the loader at rest at ``start`` (joint x, y in m, heading in rad; both bodies in line)."""
         self.space = pymunk.Space()
