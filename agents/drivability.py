@@ -19,6 +19,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from mine_nav_common.atomic import write_text
 from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES  # importing mine_nav_env registers the env
 from mine_nav_env.config import VERSIONS, env_id
@@ -109,7 +110,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         record = {"env_id": version, "roadway": args.roadway, "seed": args.seed, "results": results}
-        args.json.write_text(json.dumps(record, indent=1))
+        write_text(args.json, json.dumps(record, indent=1))
     return results
 
 

@@ -31,6 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 import mine_nav_env
+from mine_nav_common.atomic import write_text
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES
@@ -432,8 +433,7 @@ def main(argv: list[str] | None = None) -> dict:
         results[ALL_FILES] = pooled({label(f): results[label(f)] for f in args.scenario_file})
     print(markdown_table(results))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"episodes": args.episodes, "seed": args.seed, "results": results}, indent=1))
+        write_text(args.json, json.dumps({"episodes": args.episodes, "seed": args.seed, "results": results}, indent=1))
     return results
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import pickle
+import re
 import zipfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -21,6 +22,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
+from mine_nav_common.atomic import write_text
 from mine_nav_common.options import enum_value, in_range, merge_options, positive
 from mine_nav_env import ENV_ID, STATE_LAYOUT, EnvConfig  # importing mine_nav_env registers the env
 
@@ -218,7 +220,7 @@ def save_policy(model: Any, vecnorm: Any, path: Path, meta: dict[str, Any]) -> P
     model.save(path / "model.zip")
     if vecnorm is not None:
         vecnorm.save(str(path / "vecnormalize.pkl"))
-    (path / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
+    write_text(path / "meta.json", json.dumps(meta, indent=1, default=str))
     return path
 
 
@@ -393,7 +395,7 @@ class SeededEvalCallback(EvalCallback):
                     "success_rate": float(np.mean(successes)) if successes else 0.0,
                 }
             )
-            self.curve_path.write_text(json.dumps(self.curve, indent=1))
+            write_text(self.curve_path, json.dumps(self.curve, indent=1))
             if self.on_evaluation is not None:
                 self.on_evaluation(self.curve)
         return keep_going
@@ -437,14 +439,68 @@ def _policy_dir(path: Path) -> Path:
     return Path(path).parent if Path(path).suffix == ".zip" else Path(path)
 
 
-def _resume_model(resume: Path, venv: Any, tensorboard_log: str) -> tuple[Any, Any]:
-    """(PPO, VecNormalize) continued from a checkpoint directory or its ``model.zip``."""
-    directory = _policy_dir(resume)
+@dataclass(frozen=True)
+class ResumePoint:
+    """Where an interrupted run goes on from: a saved model, its normalisation and its curve."""
+
+    model: Path
+    """The SB3 model file."""
+    stats: Path | None
+    """Its ``VecNormalize`` statistics (None: none were saved)."""
+    steps: int
+    """The env steps it was trained for."""
+    curve: list[dict[str, float]]
+    """The run's evaluation curve up to those steps (later points were measured on a policy lost)."""
+
+
+_CHECKPOINT = re.compile(r"ppo_(\d+)_steps\.zip")
+
+
+def resume_point(resume: str | Path) -> ResumePoint:
+    """The newest saved state of a run, from the run's directory (its ``checkpoints/`` and
+    ``final/``, whichever is newer), a checkpoint ``RUN/checkpoints/ppo_N_steps.zip`` (with its
+    ``ppo_vecnormalize_N_steps.pkl``), or a policy directory (``model.zip``, ``vecnormalize.pkl``
+    and ``meta.json``, as ``final/`` or ``interrupted/``); raises ``PolicyFileError`` naming what
+    it looked for."""
+    path = Path(resume)
+    if path.is_dir() and not (path / "model.zip").is_file():  # a run directory
+        points = [
+            resume_point(p) for p in (path / "checkpoints").glob("ppo_*_steps.zip") if _CHECKPOINT.fullmatch(p.name)
+        ]
+        points += [resume_point(path / d) for d in ("final", "interrupted") if (path / d / "model.zip").is_file()]
+        if not points:
+            raise PolicyFileError(
+                f"{path}: no checkpoint to resume (looked for {path / 'checkpoints' / 'ppo_N_steps.zip'}, "
+                f"{path / 'final' / 'model.zip'} and {path / 'interrupted' / 'model.zip'})"
+            )
+        return max(points, key=lambda p: p.steps)
+    if (match := _CHECKPOINT.fullmatch(path.name)) is not None:  # CheckpointCallback's files
+        if not path.is_file():
+            raise PolicyFileError(f"{path}: no such checkpoint")
+        steps = int(match.group(1))
+        stats = path.with_name(f"ppo_vecnormalize_{steps}_steps.pkl")
+        return ResumePoint(path, stats if stats.is_file() else None, steps, _curve_to(path.parent.parent, steps))
+    directory = _policy_dir(path)
     if not (directory / "model.zip").is_file():
         raise PolicyFileError(f"{resume}: no checkpoint to resume (expected {directory / 'model.zip'})")
+    meta = directory / "meta.json"
+    steps = int(json.loads(meta.read_text()).get("steps", 0)) if meta.is_file() else 0
+    curve_dir = directory if (directory / "eval_curve.json").is_file() else directory.parent
     stats = directory / "vecnormalize.pkl"
-    venv = VecNormalize.load(str(stats), venv) if stats.is_file() else VecNormalize(venv)
-    return PPO.load(directory / "model.zip", env=venv, device="cpu", tensorboard_log=tensorboard_log), venv
+    return ResumePoint(directory / "model.zip", stats if stats.is_file() else None, steps, _curve_to(curve_dir, steps))
+
+
+def _curve_to(run: Path, steps: int) -> list[dict[str, float]]:
+    """The points of ``run/eval_curve.json`` measured at ``steps`` or before (none without the file)."""
+    curve_file = run / "eval_curve.json"
+    curve = json.loads(curve_file.read_text()) if curve_file.is_file() else []
+    return [p for p in curve if p["steps"] <= steps]
+
+
+def _resume_model(point: ResumePoint, venv: Any, tensorboard_log: str) -> tuple[Any, Any]:
+    """(PPO, VecNormalize) continued from a resume point."""
+    venv = VecNormalize.load(str(point.stats), venv) if point.stats is not None else VecNormalize(venv)
+    return PPO.load(point.model, env=venv, device="cpu", tensorboard_log=tensorboard_log), venv
 
 
 def _start_at_zero(model: Any, residual: ResidualConfig) -> CriticWarmup:
@@ -511,7 +567,13 @@ def train(
     residual: ResidualConfig | None = None,
     on_evaluation: Callable[[list[dict[str, float]], Callable[[Path], Path]], None] | None = None,
 ) -> Path:
-    """Train (or resume) a PPO policy; returns the directory of the final policy.
+    """Train (or resume) a PPO policy for ``total_timesteps`` env steps in all; returns the
+    directory of the final policy.
+
+    ``resume``: go on from the newest saved state of a run (``resume_point``: its directory, a
+    checkpoint or a policy directory), its model, normalisation statistics and evaluation curve, to
+    ``total_timesteps``; the evaluations and checkpoints fall at the same steps as in a run never
+    stopped. A run already trained that far returns its ``final/``.
 
     ``on_evaluation(curve, save)``, if given, runs after every evaluation with the learning curve
     so far and ``save(directory)``, which writes the current policy there (as ``final/``, with the
@@ -538,6 +600,10 @@ def train(
         )
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    point = resume_point(resume) if resume is not None else None
+    done = point.steps if point is not None else 0
+    if point is not None and done >= total_timesteps and (out_dir / "final" / "model.zip").is_file():
+        return out_dir / "final"  # trained to the end before: nothing left to do
     torch.set_num_threads(1)
     eval_seed = seed + 10_000  # every evaluation replays the episodes of this seed
     tensorboard_log = str(out_dir / "tb")
@@ -550,12 +616,15 @@ def train(
         mirror_margin=cfg.mirror_margin,
     )
     training_wrappers = replace(wrappers, mirror_start_up=cfg.mirror_start_up)
-    venv = make_training_vec_env(kind, scenario, observation, n_envs, seed, workers, training_wrappers, **train_kwargs)
+    # a resumed run's envs go on with other roadways than the run's first ones (seeded past them)
+    venv = make_training_vec_env(
+        kind, scenario, observation, n_envs, seed + done, workers, training_wrappers, **train_kwargs
+    )
     # one env, wrapped as the training envs are (but starting as a driver does), for VecNormalize's statistics to sync
     eval_kind = VecEnvKind.NATIVE if kind is VecEnvKind.NATIVE else VecEnvKind.IN_PROCESS
     eval_env = make_training_vec_env(eval_kind, scenario, observation, 1, eval_seed, 1, wrappers, **cfg.env_kwargs)
-    if resume is not None:
-        model, venv = _resume_model(resume, venv, tensorboard_log)
+    if point is not None:
+        model, venv = _resume_model(point, venv, tensorboard_log)
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma)
         model = make_model(venv, cfg, seed, tensorboard_log=tensorboard_log)
@@ -575,9 +644,7 @@ def train(
         "workers": workers if kind is VecEnvKind.NATIVE else None,
         "pid_gains": asdict(EDGES_ONLY) if residual is not None else None,
     }
-    initial: list[dict[str, float]] = []
-    if resume is not None and (curve_file := _policy_dir(resume) / "eval_curve.json").is_file():
-        initial = json.loads(curve_file.read_text())
+    initial: list[dict[str, float]] = list(point.curve) if point is not None else []
     if regulariser is not None or warmup is not None:  # the curve's first point: before any PPO update
         sync_envs_normalization(venv, eval_env)
         eval_env.seed(eval_seed)
@@ -599,18 +666,21 @@ def train(
 
     def save(directory: Path) -> Path:
         path = save_policy(model, venv, directory, meta | {"steps": int(model.num_timesteps)})
-        (path / "eval_curve.json").write_text(json.dumps(evaluator.curve, indent=1))
+        write_text(path / "eval_curve.json", json.dumps(evaluator.curve, indent=1))
         return path
 
     checkpoints = CheckpointCallback(
         max(checkpoint_freq // n_envs, 1), str(out_dir / "checkpoints"), name_prefix="ppo", save_vecnormalize=True
     )
+    if point is not None:  # the evaluations and checkpoints fall at the same steps as if never stopped
+        evaluator.n_calls = checkpoints.n_calls = done // n_envs
+        evaluator.best_mean_reward = max((p["mean_return"] for p in point.curve), default=-np.inf)
     try:
         model.learn(
-            total_timesteps=total_timesteps,
+            total_timesteps=max(total_timesteps - done, 0),
             callback=CallbackList([ActorSchedule(warmup, regulariser), evaluator, checkpoints]),
             progress_bar=progress_bar,
-            reset_num_timesteps=resume is None,
+            reset_num_timesteps=point is None,
             tb_log_name=f"ppo_{observation}_{seed}",
         )
     except KeyboardInterrupt:
@@ -624,5 +694,5 @@ def train(
     best = out_dir / "best" / "best_model.zip"
     if best.is_file():  # give the best model the same layout as the final one
         (out_dir / "best" / "model.zip").write_bytes(best.read_bytes())
-        (out_dir / "best" / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
+        write_text(out_dir / "best" / "meta.json", json.dumps(meta, indent=1, default=str))
     return final

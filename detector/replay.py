@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from mine_nav_common.atomic import write_text
 from mine_nav_common.options import add_config_arguments, config_from_arguments, enum_value
 
 from . import _kernel as K
@@ -420,7 +421,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         extra = {"openings_config": dataclasses.asdict(openings)} if openings else {}
-        args.json.write_text(json.dumps(summary | extra | {"problems": log.problems[:100]}, indent=1))
+        write_text(args.json, json.dumps(summary | extra | {"problems": log.problems[:100]}, indent=1))
     if args.plot:
         plot(result, args.plot)
     if args.video:

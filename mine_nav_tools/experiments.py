@@ -100,8 +100,8 @@ def _run(config: dict[str, Any]) -> None:
             send(Path(tmp), curve[-1]["steps"], curve[-1])
 
     kwargs = train_kwargs(args, config["observation"], config["seed"], work, config["policy"])
-    kwargs.update(resume=resume, total_timesteps=args.timesteps - done, on_evaluation=report, progress_bar=False)
-    if kwargs["total_timesteps"] > 0:
+    kwargs.update(resume=resume, total_timesteps=args.timesteps, on_evaluation=report, progress_bar=False)
+    if done < args.timesteps:
         final = train(**kwargs)
         with tempfile.TemporaryDirectory() as tmp:  # the end of training, when it is no evaluation point
             shutil.copytree(final, tmp, dirs_exist_ok=True)

@@ -51,6 +51,7 @@ from shapely.geometry import Polygon
 
 from detector import EdgeResult, Opening, OpeningsConfig, OpeningTracker, OpeningTrackingConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
+from mine_nav_common.atomic import write_text
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_env import RoadwayConfig, Scenario, generate
 from mine_nav_env.config import VERSIONS
@@ -450,7 +451,7 @@ def main(argv: list[str] | None = None) -> dict:
             plot_example(f"{name}: a false opening", ex, args.plots / f"false_{name.split(',')[0]}_{k}.png")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=1, default=float))
+        write_text(args.json, json.dumps(out, indent=1, default=float))
     return out
 
 

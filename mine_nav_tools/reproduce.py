@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from detector import DetectorConfig, detect
+from mine_nav_common.atomic import write_text
 from mine_nav_env import RoadwayConfig, generate
 from mine_nav_env.sim.geometry import pose_on_route
 from mine_nav_env.sim.lidar import LidarConfig, scan
@@ -345,7 +346,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.json:
         results["paper"] = paper
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1, default=float))
+        write_text(args.json, json.dumps(results, indent=1, default=float))
         print(f"figures written to {args.json}")
     return results
 

@@ -6,7 +6,7 @@
     python train.py --observation scan --timesteps 200000 --seed 1
     python train.py --policy dagger      # PPO fine-tunes a DAgger clone of the PID instead
     python train.py --policy scratch     # plain PPO from a random start
-    python train.py --resume runs/edges-s0/checkpoints/ppo_50000_steps.zip --timesteps 50000
+    python train.py --resume runs/edges-s0   # go on from its newest checkpoint, to --timesteps in all
     python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
     python train.py compare --policy scratch --seeds 0,1,2,3,4 --timesteps 3000000   # both from scratch
 
@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mine_nav_common.atomic import write_text
 from mine_nav_common.options import merge_options
 
 DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
@@ -102,6 +103,7 @@ def train_kwargs(args: argparse.Namespace, observation: str, seed: int, out: Pat
         "out_dir": out,
         "resume": args.resume,
         "eval_freq": args.eval_freq,
+        "checkpoint_freq": args.checkpoint_freq,
         "eval_episodes": args.eval_episodes,
         "progress_bar": not args.no_progress,
         "config": _ppo_config(args.ppo, observation, policy),
@@ -164,19 +166,31 @@ def _report(out: Path, results: dict, args: argparse.Namespace, extra: str = "")
     from agents.evaluate import markdown_table
 
     table = markdown_table(results)
-    (out / "results.json").write_text(json.dumps(results, indent=1))
+    write_text(out / "results.json", json.dumps(results, indent=1))
     plots = "\n".join(f"![{p.stem}](plots/{p.name})" for p in sorted((out / "plots").glob("*.png")))
     report = (
         f"# {out.name}\n\nCommand: `python {' '.join(sys.argv)}`\n\n"
         f"Evaluation: {args.eval_episodes} episodes per family, seeds 1000+.\n\n{table}\n\n{extra}\n{plots}\n"
     )
-    (out / "report.md").write_text(report)
+    write_text(out / "report.md", report)
     return table
+
+
+def run_directory(resume: Path) -> Path:
+    """The run a ``--resume`` path belongs to: the run directory itself, or the one holding the
+    checkpoint (``RUN/checkpoints/ppo_N_steps.zip``) or the policy directory (``RUN/final``)."""
+    resume = Path(resume)
+    if resume.is_dir() and not (resume / "model.zip").is_file():
+        return resume
+    directory = resume.parent if resume.suffix == ".zip" else resume
+    return directory.parent
 
 
 def main_job(args: argparse.Namespace) -> None:
     name = args.name or f"{args.observation}-s{args.seed}"
     out = Path(args.out) / name
+    if args.resume is not None and args.name is None:
+        out = run_directory(args.resume)
     t0 = time.time()
     policy = _train(args, args.observation, args.seed, out)
     minutes = (time.time() - t0) / 60
@@ -285,6 +299,9 @@ def compare(args: argparse.Namespace) -> None:
                 if (final := finished_run(kwargs)) is not None:
                     print(f"{observation}-s{seed}: reusing the finished run in {final.parent}")
                 else:
+                    if list((kwargs["out_dir"] / "checkpoints").glob("ppo_*_steps.zip")):
+                        kwargs["resume"] = kwargs["out_dir"]  # stopped part-way: on from its newest checkpoint
+                        print(f"{observation}-s{seed}: resuming the stopped run in {kwargs['out_dir']}")
                     final = train(**kwargs)
                 finals[observation].append(final)
     dirs = {o: [p.parent for p in paths] for o, paths in finals.items()}
@@ -378,12 +395,20 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument("--seeds", default="0,1,2", help="compare mode: seeds per observation")
     ap.add_argument("--out", default="runs")
     ap.add_argument("--name", help="run name (default: <observation>-s<seed>)")
-    ap.add_argument("--resume", type=Path, help="checkpoint (.zip or policy directory) to continue from")
+    ap.add_argument(
+        "--resume",
+        type=Path,
+        help="go on with an interrupted run to --timesteps in all: its directory (its newest checkpoint), a "
+        "checkpoint (RUN/checkpoints/ppo_N_steps.zip) or a policy directory; the run's directory is then the output",
+    )
     ap.add_argument(
         "--eval-freq",
         type=int,
         help=f"evaluate every this many steps (default: {SCRATCH_EVAL[0]} for --policy scratch, or a quarter of "
         "--timesteps when that is less; else 50000)",
+    )
+    ap.add_argument(
+        "--checkpoint-freq", type=int, default=50_000, help="save a checkpoint (RUN/checkpoints/) every this many steps"
     )
     ap.add_argument("--eval-scenarios", default=FAMILIES6)
     ap.add_argument(
@@ -429,8 +454,8 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         args.eval_freq = min(SCRATCH_EVAL[0], max(args.timesteps // 4, 1)) if scratch else 50_000
     if args.eval_episodes is None:
         args.eval_episodes = SCRATCH_EVAL[1] if scratch else 10
-    if args.timesteps < 1 or args.n_envs < 1 or not 1 <= args.workers <= args.n_envs:
-        ap.error("--timesteps and --n-envs must be >= 1, --workers in [1, --n-envs]")
+    if args.timesteps < 1 or args.n_envs < 1 or args.checkpoint_freq < 1 or not 1 <= args.workers <= args.n_envs:
+        ap.error("--timesteps, --n-envs and --checkpoint-freq must be >= 1, --workers in [1, --n-envs]")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}
     for prefix, cls in configs.items():
         defaults = from_file.get(prefix)

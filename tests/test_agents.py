@@ -116,22 +116,17 @@ def test_saved_policy_loads_and_acts(trained: Path) -> None:
 
 @pytest.mark.slow
 def test_resume_continues_the_step_count(trained: Path) -> None:
+    """From a checkpoint (its statistics beside it, as SB3 names them) to the total asked for."""
     ckpt = sorted((trained / "run" / "checkpoints").glob("ppo_*_steps.zip"))[-1]
-    # SB3 names the statistics beside the checkpoint; put them where the loader looks
-    resume_dir = trained / "resume_from"
-    resume_dir.mkdir(exist_ok=True)
-    (resume_dir / "model.zip").write_bytes(ckpt.read_bytes())
-    stats = ckpt.with_name(ckpt.name.replace("ppo_", "ppo_vecnormalize_").replace(".zip", ".pkl"))
-    (resume_dir / "vecnormalize.pkl").write_bytes(stats.read_bytes())
     steps_before = int(ckpt.stem.split("_")[1])
     final = train(
         observation="edges",
         scenario=str(trained / "drift.yaml"),
-        total_timesteps=1024,
+        total_timesteps=steps_before + 1024,
         n_envs=2,
         seed=1,
         out_dir=trained / "resumed",
-        resume=resume_dir,
+        resume=ckpt,
         eval_freq=10_000,
         config=PPOConfig(n_steps=256, batch_size=64),
         progress_bar=False,
