@@ -3,6 +3,7 @@
 Agents use only the environment's public API (observations, actions, ``info``, ``config``).
 """
 
-from .pid import EDGES_ONLY, BlindTurn, FollowMode, OracleFollower, PIDFollower, PIDGains
+from .oracle import OracleFollower
+from .pid import EDGES_ONLY, BlindTurn, FollowMode, PIDFollower, PIDGains
 
 __all__ = ["EDGES_ONLY", "BlindTurn", "FollowMode", "OracleFollower", "PIDFollower", "PIDGains"]

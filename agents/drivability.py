@@ -24,7 +24,7 @@ from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES  # importing mine_nav_env registers the env
 from mine_nav_env.config import VERSIONS, env_id
 
-from .pid import OracleFollower
+from .oracle import OracleFollower
 
 KINDS = ("collision_at_start", "collision", "off_route", "stalled", "time_limit")
 

@@ -19,7 +19,7 @@ from mine_nav_common.options import enum_value
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 from mine_nav_env.vector import MineNavVectorEnv
 
-from .pid import OracleFollower
+from .oracle import OracleFollower
 from .residual import PIDResidual, ResidualConfig
 from .symmetry import CommandMirror, MirrorStraight, MirrorTurn
 

@@ -37,7 +37,8 @@ from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES
 from mine_nav_env.config import VERSIONS
 
-from .pid import OracleFollower, PIDFollower, PIDGains
+from .oracle import OracleFollower
+from .pid import EDGES_ONLY, PIDFollower, PIDGains
 
 OUTCOMES = ("success", "collision", "off_route", "stall", "timeout")
 """How an episode ends, one of these: the goal; wall contact; the joint more than
@@ -55,6 +56,9 @@ METRICS = (
     "articulation_effort",
     "articulation_rate",
 )
+
+CONTROLLERS = ("pid", "pid-left", "pid-right", "pid-classic", "oracle", "ppo:PATH")
+"""The controller specs ``make_controller`` takes."""
 
 ALL_FILES = "all files"
 """The row that pools every scenario file's episodes (``pooled``)."""
@@ -92,9 +96,13 @@ def make_controller(
     spec: str, env: gym.Env | None, pid_gains: PIDGains | None = None, policy_env_id: str | None = None
 ) -> Controller:
     """``pid``, ``pid-left``, ``pid-right`` (with ``pid_gains``, else the defaults for the env's
-    observation, ``PIDFollower.for_config``; they read what the env gives), ``oracle`` (which
-    need the env) or ``ppo:PATH`` (a policy trained on ``policy_env_id``; None: on the version of
-    ``env``, else the newest)."""
+    observation, ``PIDFollower.for_config``; they read what the env gives), ``pid-classic`` (the
+    classic follower on the edges alone, ``EDGES_ONLY``), ``oracle`` (which need the env) or
+    ``ppo:PATH`` (a policy trained on ``policy_env_id``; None: on the version of ``env``, else the
+    newest)."""
+    if spec == "pid-classic":
+        pid = PIDFollower.for_env(env, EDGES_ONLY)
+        return Controller(spec, env.unwrapped.config.observation.value, pid.reset, lambda obs, info: pid.act(obs))
     if spec in ("pid", "pid-centre", "pid-left", "pid-right"):
         mode = spec.split("-")[1] if "-" in spec else "centre"
         pid = PIDFollower.for_env(env, pid_gains, mode=mode)
@@ -111,7 +119,7 @@ def make_controller(
         driver = policy.driver()
         name = controller_name(spec, policy.observation)
         return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs), policy.env_options)
-    raise ValueError(f"unknown controller {spec!r}; valid: pid, pid-left, pid-right, oracle, ppo:PATH")
+    raise ValueError(f"unknown controller {spec!r}; valid: {', '.join(CONTROLLERS)}")
 
 
 def outcome(info: dict[str, Any]) -> str:
@@ -246,7 +254,7 @@ def evaluate(
             # junctions), the oracle the edges
             env = None
             if not spec.startswith("ppo:"):
-                observation = "both" if spec.startswith("pid") else "edges"
+                observation = "both" if spec.startswith("pid") and spec != "pid-classic" else "edges"
                 env = gym.make(env_id, scenario=scenario, **{"observation": observation, **env_kwargs})
             ctrl = make_controller(spec, env, pid_gains, env_id)
             if env is None:
@@ -360,7 +368,8 @@ def main(argv: list[str] | None = None) -> dict:
         "--controller",
         action="append",
         required=True,
-        help="pid | pid-left | pid-right | oracle | ppo:PATH (repeatable)",
+        help=f"{' | '.join(CONTROLLERS)} (repeatable): the PID follower with every part (pid; on a side wall: "
+        "pid-left, pid-right), the classic edges-only follower, the ground-truth oracle, a saved policy",
     )
     ap.add_argument("--scenarios", help=f"comma-separated families from {list(FAMILIES)}")
     ap.add_argument(

@@ -11,7 +11,6 @@ README.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import itertools
 import json
 from concurrent.futures import ProcessPoolExecutor
@@ -23,7 +22,8 @@ from tqdm import tqdm
 
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
-from .pid import OracleFollower, PIDFollower, PIDGains
+from .oracle import OracleFollower
+from .pid import PIDFollower, PIDGains
 
 FAMILIES = ("straight", "turn", "intersection")
 GRID = {
@@ -61,7 +61,7 @@ def score(gains: PIDGains, episodes: int, oracle: bool = False) -> dict:
 
 def _job(args: tuple[dict, int, bool]) -> tuple[dict, dict]:
     params, episodes, oracle = args
-    return params, score(PIDGains(**params), episodes, oracle)
+    return params, score(PIDGains().replace(**params), episodes, oracle)
 
 
 def main(argv: list[str] | None = None) -> list[tuple[dict, dict]]:
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> list[tuple[dict, dict]]:
     for params, res in results[:10]:
         cells = " ".join(f"{res[f]['success']:10.2f} / {res[f]['lateral_rms']:5.2f} m" for f in FAMILIES)
         print(f"{res['score']:6.3f} " + " ".join(f"{params[k]:14g}" for k in keys) + " " + cells)
-    best = dataclasses.replace(PIDGains(), **results[0][0])
+    best = PIDGains().replace(**results[0][0])
     print(f"best: {best}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

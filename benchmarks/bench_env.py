@@ -25,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 from _timing import pin_one_core
 
-from agents.pid import OracleFollower
+from agents.oracle import OracleFollower
 from detector import find_openings
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 from mine_nav_env.observation import edge_tracker

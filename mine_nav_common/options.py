@@ -106,27 +106,35 @@ def add_config_arguments(parser: Any, cls: type, prefix: str) -> None:
     """One ``--PREFIX-FIELD`` option per field of dataclass ``cls``, its help the field's docstring.
 
     Numbers, strings, booleans (``--x`` / ``--no-x``), enums (their values as choices), tuples of
-    numbers (several values) and mappings (as JSON) are supported; the default is the field's own,
-    so :func:`config_from_arguments` passes only what was given on the command line.
+    numbers (several values) and mappings (as JSON) are supported, and a field that is itself a
+    dataclass (a concern of a composite config) gives ``--PREFIX-FIELD-SUBFIELD`` options; the
+    default is the field's own, so :func:`config_from_arguments` passes only what was given on the
+    command line.
     """
+    _add_arguments(parser, cls, prefix, prefix)
+
+
+def _add_arguments(parser: Any, cls: type, flags: str, dest: str) -> None:
     import argparse
     import types
     import typing
 
     hints = typing.get_type_hints(cls)
     docs = field_docs(cls)
-    group = parser.add_argument_group(f"{cls.__name__} (--{prefix}-*)", (cls.__doc__ or "").split("\n")[0])
+    group = parser.add_argument_group(f"{cls.__name__} (--{flags}-*)", (cls.__doc__ or "").split("\n")[0])
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
         kind = hints[f.name]
+        if dataclasses.is_dataclass(kind):
+            _add_arguments(parser, kind, f"{flags}-{f.name.replace('_', '-')}", f"{dest}__{f.name}")
+            continue
         origin, args = typing.get_origin(kind), typing.get_args(kind)
         if origin in (typing.Union, types.UnionType) and type(None) in args:
             kind = next(a for a in args if a is not type(None))
             origin, args = typing.get_origin(kind), typing.get_args(kind)
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
-        flag = f"--{prefix}-{f.name.replace('_', '-')}"
+        flag = f"--{flags}-{f.name.replace('_', '-')}"
         help_text = f"{docs.get(f.name, '')} (default: {default!r})".strip()
-        dest = f"{prefix}__{f.name}"
-        opts: dict[str, Any] = {"dest": dest, "default": argparse.SUPPRESS, "help": help_text}
+        opts: dict[str, Any] = {"dest": f"{dest}__{f.name}", "default": argparse.SUPPRESS, "help": help_text}
         if kind is bool:
             group.add_argument(flag, action=argparse.BooleanOptionalAction, **opts)
         elif isinstance(kind, type) and issubclass(kind, Enum):
@@ -155,8 +163,34 @@ def config_from_arguments(args: Any, cls: type[T], prefix: str, defaults: Mappin
     """``cls`` from the options :func:`add_config_arguments` added, over ``defaults`` (e.g. from a
     config file) and the dataclass's own defaults where neither was given.
 
-    Tuples given on the command line become tuples; the dataclass validates the values.
+    Tuples given on the command line become tuples; a concern's options update its fields (over
+    ``defaults``' value of it); the dataclass validates the values.
     """
-    given = {name.split("__", 1)[1]: value for name, value in vars(args).items() if name.startswith(f"{prefix}__")}
-    given = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
-    return build(cls, {**(defaults or {}), **given}, cls.__name__)
+    concerns = _dataclass_fields(cls)
+    given: dict[str, Any] = {}
+    for name, value in vars(args).items():
+        if not name.startswith(f"{prefix}__"):
+            continue
+        value = tuple(value) if isinstance(value, list) else value
+        key = name.split("__", 1)[1]
+        concern, _, field = key.partition("__")
+        if field and concern in concerns:
+            given.setdefault(concern, {})[field] = value
+        else:
+            given[key] = value
+    merged = dict(defaults or {})
+    for key, value in given.items():
+        if key in concerns:
+            current = merged.get(key)
+            base = dataclasses.asdict(current) if dataclasses.is_dataclass(current) else dict(current or {})
+            value = {**base, **value}
+        merged[key] = value
+    return build(cls, merged, cls.__name__)
+
+
+def _dataclass_fields(cls: type) -> set[str]:
+    """The fields of dataclass ``cls`` whose type is a dataclass (the concerns of a composite config)."""
+    import typing
+
+    hints = typing.get_type_hints(cls)
+    return {f.name for f in dataclasses.fields(cls) if dataclasses.is_dataclass(hints[f.name])}  # type: ignore[arg-type]

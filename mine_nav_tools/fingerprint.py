@@ -56,7 +56,7 @@ def _drive(env: gym.Env, act: Callable[[Any, dict], np.ndarray], seed: int, step
 def streams(steps: int) -> Iterator[tuple[str, str]]:
     """(name, digest) of every stream."""
     import mine_nav_env
-    from agents.pid import EDGES_ONLY, OracleFollower, PIDFollower
+    from agents import EDGES_ONLY, OracleFollower, PIDFollower
     from mine_nav_env import FAMILIES, EnvConfig, generate
     from mine_nav_env.config import VERSIONS, env_id
 

@@ -47,7 +47,7 @@ def test_pid_completes_straight_and_turn_with_bounded_lateral_error(
 
 def test_pid_gains_validate() -> None:
     with pytest.raises(ValueError, match="kp"):
-        PIDGains(kp=-1.0)
+        PIDGains().replace(kp=-1.0)
     with pytest.raises(ValueError, match="valid options"):
         PIDFollower(mode="zigzag")
 
@@ -62,7 +62,7 @@ def test_pid_holds_the_other_wall_when_one_edge_is_missing() -> None:
     obs[E.left_distance] = 3.5 / 20  # left wall 1 m farther: the centre is to the left, steer left
     pid.reset()
     assert pid.act(obs)[0] > 0
-    assert pid.act(obs)[1] < 2 * pid.gains.cruise_speed / 4.0 - 1.0, "slows down with an edge missing"
+    assert pid.act(obs)[1] < 2 * pid.gains.speed.cruise / 4.0 - 1.0, "slows down with an edge missing"
 
 
 STRAIGHT = {
@@ -256,12 +256,12 @@ def test_evaluate_rejects_unknown_family(capsys) -> None:
 
 def test_evaluate_takes_the_pid_gains_and_rejects_bad_ones(capsys) -> None:
     with pytest.raises(SystemExit, match="2"):
-        evaluate_main(["--controller", "pid", "--scenarios", "straight", "--pid-square-cone-deg", "120"])
+        evaluate_main(["--controller", "pid", "--scenarios", "straight", "--pid-plan-square-cone-deg", "120"])
     assert "square_cone_deg must lie in [0.0, 90.0]" in capsys.readouterr().err
     with pytest.raises(SystemExit, match="2"):
-        evaluate_main(["--controller", "pid", "--scenarios", "straight", "--pid-kp", "fast"])
-    assert "--pid-kp" in capsys.readouterr().err
-    slow = ["--controller", "pid", "--scenarios", "straight", "--episodes", "1", "--pid-cruise-speed", "1.5"]
+        evaluate_main(["--controller", "pid", "--scenarios", "straight", "--pid-loop-kp", "fast"])
+    assert "--pid-loop-kp" in capsys.readouterr().err
+    slow = ["--controller", "pid", "--scenarios", "straight", "--episodes", "1", "--pid-speed-cruise", "1.5"]
     assert evaluate_main(slow)["straight"]["pid"]["mean_speed"] < 1.55  # the default cruises at 2.5 m/s
 
 
@@ -435,9 +435,9 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
     meta_file = final / "meta.json"
     meta = json.loads(meta_file.read_text())
     assert meta["pid_gains"] == dataclasses.asdict(EDGES_ONLY)  # on the edges alone: the plan
-    meta["pid_gains"]["kp"] = 0.9
+    meta["pid_gains"]["loop"]["kp"] = 0.9
     meta_file.write_text(json.dumps(meta))
-    assert load_policy(final).driver().agent.pid.gains == dataclasses.replace(EDGES_ONLY, kp=0.9)
+    assert load_policy(final).driver().agent.pid.gains == EDGES_ONLY.replace(kp=0.9)
 
 
 def test_pid_memory_flags_the_junction_plan() -> None:

@@ -1,7 +1,7 @@
 """The commanded branch in the ``edges`` observation (since MineNav-v2) and the PID that plans along it."""
 
+import dataclasses
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -117,23 +117,23 @@ def test_arbitrary_scans_give_branch_features_inside_the_space(ranges: np.ndarra
 
 def test_pid_gains_validate() -> None:
     with pytest.raises(ValueError, match=r"exit_cone_deg must lie in \[1.0, 90.0\]"):
-        PIDGains(exit_cone_deg=0.0)
+        PIDGains().replace(exit_cone_deg=0.0)
     with pytest.raises(ValueError, match=r"branch_weight must lie in \[0.0, 1.0\]"):
-        PIDGains(branch_weight=1.5)
+        PIDGains().replace(branch_weight=1.5)
     with pytest.raises(ValueError, match="turn_shift"):
-        PIDGains(turn_shift=-1.0)
+        PIDGains().replace(turn_shift=-1.0)
     with pytest.raises(ValueError, match=r"square_cone_deg must lie in \[0.0, 90.0\]"):
-        PIDGains(square_cone_deg=120.0)
+        PIDGains().replace(square_cone_deg=120.0)
     with pytest.raises(ValueError, match="turn_radius"):
-        PIDGains(turn_radius=-2.0)
+        PIDGains().replace(turn_radius=-2.0)
     with pytest.raises(ValueError, match="handover_past"):
-        PIDGains(handover_past=-1.0)
+        PIDGains().replace(handover_past=-1.0)
     with pytest.raises(ValueError, match="wall_mouth_ratio"):
-        PIDGains(wall_mouth_ratio=-1.0)
+        PIDGains().replace(wall_mouth_ratio=-1.0)
     with pytest.raises(
         ValueError, match=r"odometry: 'midpoint' is not valid; valid options: \['step_mean', 'step_end'\]"
     ):
-        PIDGains(odometry="midpoint")
+        PIDGains().replace(odometry="midpoint")
 
 
 @pytest.mark.parametrize(("turn_deg", "radius"), [(-90.0, 5.0), (60.0, 8.0), (150.0, 8.0)])
@@ -187,7 +187,7 @@ def test_the_square_branch_rule_turns_into_slashed_crosscuts(name: str) -> None:
     path = Path(__file__).parents[1] / "scenarios" / f"{name}.yaml"
     env = gym.make(mine_nav_env.ENV_ID, scenario=str(path), observation="both")
     square = make_controller("pid", env)
-    timed = make_controller("pid", env, PIDGains(square_cone_deg=0.0, turn_radius=0.0))
+    timed = make_controller("pid", env, PIDGains().replace(square_cone_deg=0.0, turn_radius=0.0))
     assert all(run_episode(env, square, seed)["success"] for seed in range(3))
     assert not any(run_episode(env, timed, seed)["success"] for seed in range(3))
 
@@ -200,7 +200,7 @@ def test_a_plan_hands_over_in_a_narrow_branch_whose_walls_begin_just_ahead() -> 
     env = gym.make(V3, scenario="irregular_intersection", observation="both")
     seeds = (3056, 3080)
     default = make_controller("pid", env, EDGES_ONLY)  # the plan's rule, alone
-    waiting = make_controller("pid", env, replace(EDGES_ONLY, handover_past=0.0))
+    waiting = make_controller("pid", env, EDGES_ONLY.replace(handover_past=0.0))
     assert all(run_episode(env, default, seed)["success"] for seed in seeds)
     assert not any(run_episode(env, waiting, seed)["success"] for seed in seeds)
 
@@ -213,7 +213,7 @@ def test_a_turn_into_a_slashed_crosscut_keeps_its_square_plan_past_the_chamfer()
     env = gym.make(V3, scenario="slashed_crosscut", observation="both")
     seeds = (3025, 3026, 3029)
     default = make_controller("pid", env, EDGES_ONLY)  # the plan's rule, alone
-    taking_walls = make_controller("pid", env, replace(EDGES_ONLY, wall_mouth_ratio=0.0))
+    taking_walls = make_controller("pid", env, EDGES_ONLY.replace(wall_mouth_ratio=0.0))
     assert all(run_episode(env, default, seed)["success"] for seed in seeds)
     assert not any(run_episode(env, taking_walls, seed)["success"] for seed in seeds)
 
@@ -224,8 +224,8 @@ def test_a_blind_turn_follows_the_wall_into_a_branch_whose_walls_come_into_view_
     at its timed corner into the nose. Following the left wall's contour on the raw scan, the
     loader bends with the cut-back corner into the branch."""
     env = gym.make(mine_nav_env.ENV_ID, scenario=str(SCENARIOS / "y_left_60_narrow.yaml"), observation="both")
-    contour = make_controller("pid", env, PIDGains(shield_margin=0.0))  # the blind turn alone
-    planned = make_controller("pid", env, PIDGains(blind_turn="plan", shield_margin=0.0))
+    contour = make_controller("pid", env, PIDGains().replace(shield_margin=0.0))  # the blind turn alone
+    planned = make_controller("pid", env, PIDGains().replace(blind_turn="plan", shield_margin=0.0))
     assert all(run_episode(env, contour, seed)["success"] for seed in range(3))
     assert not any(run_episode(env, planned, seed)["success"] for seed in range(3))
 
@@ -236,8 +236,8 @@ def test_the_shield_keeps_a_follower_off_the_wall_it_steers_for() -> None:
     for a few."""
     env = gym.make(V3, scenario="straight", observation="both")
     seeds = range(3000, 3010)
-    hugging = make_controller("pid-left", env, PIDGains(clearance=0.8, shield_margin=0.0))
-    shielded = make_controller("pid-left", env, PIDGains(clearance=0.8))
+    hugging = make_controller("pid-left", env, PIDGains().replace(clearance=0.8, shield_margin=0.0))
+    shielded = make_controller("pid-left", env, PIDGains().replace(clearance=0.8))
     assert not any(run_episode(env, hugging, seed)["success"] for seed in seeds)
     assert sum(run_episode(env, shielded, seed)["success"] for seed in seeds) >= 3
 
@@ -256,21 +256,21 @@ def test_the_contour_turn_needs_the_raw_scan() -> None:
     obs, _ = both.reset(seed=0)
     with pytest.raises(ValueError, match="act\\(\\) takes the observation='both' mapping"):
         pid.act(obs["edges"])
-    with pytest.raises(ValueError, match="give beam_angles"):
+    with pytest.raises(ValueError, match="give reads_scan=True"):
         PIDFollower(PIDGains())
-    with pytest.raises(ValueError, match=r"PIDGains\.blind_turn"):
-        PIDGains(blind_turn="sideways")
-    with pytest.raises(ValueError, match="contour_clearance"):
-        PIDGains(contour_clearance=0.0)
-    with pytest.raises(ValueError, match="shield_margin"):
-        PIDGains(shield_margin=-0.1)
-    assert not EDGES_ONLY.reads_scan and PIDGains(blind_turn="plan").reads_scan  # the shield reads it too
+    with pytest.raises(ValueError, match=r"BlindTurnGains\.mode"):
+        PIDGains().replace(blind_turn="sideways")
+    with pytest.raises(ValueError, match=r"BlindTurnGains\.clearance"):
+        PIDGains().replace(contour_clearance=0.0)
+    with pytest.raises(ValueError, match=r"ShieldGains\.margin"):
+        PIDGains().replace(shield_margin=-0.1)
+    assert not EDGES_ONLY.reads_scan and PIDGains().replace(blind_turn="plan").reads_scan  # the shield reads it too
 
 
 def _plan_end_errors(odometry: str) -> np.ndarray:
     """Where the dead-reckoned front axle ends each junction turn, less where it is (plan frame), m."""
     env = gym.make(V3, scenario="intersection")
-    pid = PIDFollower.for_env(env, replace(EDGES_ONLY, odometry=odometry))  # on the plan it dead-reckons
+    pid = PIDFollower.for_env(env, EDGES_ONLY.replace(odometry=odometry))  # on the plan it dead-reckons
     l1 = env.unwrapped.config.vehicle.front_axle_to_joint
 
     def axle(info: dict) -> tuple[np.ndarray, float]:
@@ -287,11 +287,11 @@ def _plan_end_errors(odometry: str) -> np.ndarray:
             obs, _, term, trunc, info = env.step(pid.act(obs))
             if pid.plan is not None and not planned:
                 start, last = before, None  # the plan frame: the front axle where the plan was laid
-            elif pid.plan is not None and start is not None and abs(pid.pose[2]) > 1.2:
+            elif pid.plan is not None and start is not None and abs(pid.junction.pose[2]) > 1.2:
                 (o, th0), (now, _) = start, axle(info)
                 c, s = math.cos(th0), math.sin(th0)
                 rel = now - o
-                last = pid.pose[:2] - np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
+                last = pid.junction.pose[:2] - np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
             elif pid.plan is None and start is not None:
                 if last is not None:  # a turn, not a plan that ended before turning
                     errors.append(last)
@@ -333,7 +333,7 @@ def test_the_pid_crosses_stopes_without_chasing_a_lone_chamber_wall() -> None:
     veers into the chamber's far wall; holding its heading there, it crosses, on v1 (blind to
     the exit) and on v2 (aiming at it)."""
     seeds = range(3000, 3020)
-    assert _successes("MineNav-v1", "stope", seeds, replace(EDGES_ONLY, lone_wall_jump=0.0), "edges") <= 14
+    assert _successes("MineNav-v1", "stope", seeds, EDGES_ONLY.replace(lone_wall_jump=0.0), "edges") <= 14
     assert _successes("MineNav-v1", "stope", seeds) >= 18
     assert _successes("MineNav-v2", "stope", seeds) >= 18
 
@@ -358,7 +358,7 @@ def test_a_lone_wall_far_beyond_the_drift_is_not_followed() -> None:
     both[[B.left_valid, B.right_valid]] = 1.0
     both[[B.left_distance, B.right_distance]] = 2.5 / 20.0
     both[B.command] = (0.0, 1.0, 0.0)
-    for gains, steers_left in ((EDGES_ONLY, False), (replace(EDGES_ONLY, lone_wall_jump=0.0), True)):
+    for gains, steers_left in ((EDGES_ONLY, False), (EDGES_ONLY.replace(lone_wall_jump=0.0), True)):
         pid = PIDFollower(gains)
         pid.act(both)  # a 5 m drift: half-width 2.5 m
         action = pid.act(_chamber_observation(6.7))
@@ -369,13 +369,16 @@ def test_a_lone_wall_far_beyond_the_drift_is_not_followed() -> None:
 
 
 def test_gains_saved_before_a_field_existed_keep_its_value_of_then() -> None:
+    """Models saved their gains flat, and some before a gain existed: those keep their value of then."""
     added = (
         *("lone_wall_jump", "handover_free", "handover_past", "odometry", "square_cone_deg", "turn_radius"),
         *("wall_mouth_ratio", "blind_turn", "shield_margin"),
     )
-    saved = {k: v for k, v in PIDGains().__dict__.items() if k not in added}
-    old = PIDGains.from_saved(saved)
-    assert [getattr(old, k) for k in added] == [0.0, 2.0, 0.0, "step_end", 0.0, 0.0, 0.0, "plan", 0.0]
-    assert PIDGains.from_saved(PIDGains(handover_free=3.0).__dict__) == PIDGains(handover_free=3.0)
-    with pytest.raises(ValueError, match=r"unknown option\(s\) \['not_a_gain'\]; valid options: \['kp'"):
+    saved = {k: v for k, v in PIDGains().flat().items() if k not in added}
+    old = PIDGains.from_saved(saved).flat()
+    assert [old[k] for k in added] == [0.0, 2.0, 0.0, "step_end", 0.0, 0.0, 0.0, "plan", 0.0]
+    assert PIDGains.from_saved(PIDGains().replace(handover_free=3.0).flat()) == PIDGains().replace(handover_free=3.0)
+    nested = dataclasses.asdict(PIDGains().replace(kp=0.3))
+    assert PIDGains.from_saved(nested) == PIDGains().replace(kp=0.3)
+    with pytest.raises(ValueError, match=r"unknown gain 'not_a_gain'; valid: the concerns \['loop'"):
         PIDGains.from_saved({"not_a_gain": 1.0})

@@ -469,7 +469,7 @@ def test_angle_steering_holds_the_commanded_articulation_within_the_rate_limit()
     assert angle_env.step(np.float32([0.5, -0.5]))[4]["reward_terms"]["effort"] < 1e-3  # held: no effort
     with pytest.raises(ValueError, match=r"steering.*valid options: \['rate', 'angle'\]"):
         MineNavEnv(steering="wheel")
-    from agents.pid import OracleFollower, PIDFollower
+    from agents import OracleFollower, PIDFollower
 
     with pytest.raises(ValueError, match="needs steering='rate'"):
         PIDFollower.for_env(angle_env)

@@ -16,7 +16,7 @@ from hypothesis.extra.numpy import arrays
 import mine_nav_env
 from agents.envs import TrainingWrappers
 from agents.imitation import DaggerConfig
-from agents.pid import OracleFollower
+from agents.oracle import OracleFollower
 from agents.ppo import LoadedPolicy, PPOConfig, train
 from agents.residual import ResidualConfig
 from agents.symmetry import CommandMirror, MirrorLatch, MirrorStraight, mirror_edges, mirror_scan

@@ -110,6 +110,16 @@ class VehicleConfig:
         l1, l2 = self.front_axle_to_joint, self.rear_axle_to_joint
         return (l1 * math.cos(articulation) + l2) / abs(math.sin(articulation))
 
+    def articulation_for_curvature(self, curvature: float) -> float:
+        """The articulation angle whose steady front-axle circle has this curvature (1/m, left +), rad.
+
+        Solves curvature * (L1 cos g + L2) = sin g, i.e. sin(g - phi) = curvature * L2 / r with
+        tan phi = curvature * L1 and r = hypot(1, curvature * L1).
+        """
+        l1, l2 = self.front_axle_to_joint, self.rear_axle_to_joint
+        r = math.hypot(1.0, curvature * l1)
+        return math.atan2(curvature * l1, 1.0) + math.asin(max(-1.0, min(1.0, curvature * l2 / r)))
+
     def heading_rate(self, speed: float, articulation: float, articulation_rate: float) -> float:
         """Front-body heading rate from the no-slip kinematics, rad/s (speed at the front axle)."""
         l1, l2 = self.front_axle_to_joint, self.rear_axle_to_joint
