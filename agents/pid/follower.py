@@ -95,6 +95,8 @@ class PIDFollower:
         self.beams = Beams(self.lidar) if reads_scan else None
         self.contour = ContourSteering(g.blind, self.beams, self.loop, slow) if reads_scan else None
         self.shield = CollisionShield(g.shield, self.beams, self.vehicle, self.lidar.mount_x) if reads_scan else None
+        self._contour_on = g.blind.mode is BlindTurn.CONTOUR
+        self._shield_on = g.shield.margin > 0.0
         self.reset()
 
     @classmethod
@@ -158,24 +160,24 @@ class PIDFollower:
         """Action for one observation: ``edges`` (``mine_nav_env.EDGE_LAYOUT``, or ``EDGE_BRANCH_LAYOUT``
         from v2), or the ``both`` mapping, whose raw scan the blind turn and the shield read."""
         scan = None
-        if isinstance(obs, Mapping):
+        if type(obs) is dict or isinstance(obs, Mapping):
             obs, scan = obs["edges"], obs["scan"]
-        if self.gains.reads_scan and scan is None:
+        reads_scan = self._contour_on or self._shield_on
+        if reads_scan and scan is None:
             raise ValueError(
                 "PIDGains.blind.mode='contour' and shield.margin > 0 read the raw scan: act() takes the "
                 "observation='both' mapping, from an env at the lidar's full resolution (no scan_beams)"
             )
         o = np.asarray(obs, dtype=np.float64)
         action = self._act(o)
-        if scan is None or not self.gains.reads_scan:
+        if scan is None or not reads_scan:
             return action
-        ranges = np.asarray(scan, dtype=np.float64)[: len(self.beams)] * self.range_scale
         j = self.junction
-        blind = j.path is not None and not j.exit and j.sightings == 0 and not j.chamfer
-        if self.gains.blind.mode is BlindTurn.CONTOUR and blind:
+        if self._contour_on and j.path is not None and not j.exit and j.sightings == 0 and not j.chamfer:
+            ranges = np.asarray(scan, dtype=np.float64)[: len(self.beams)] * self.range_scale
             action = self.contour.steer(ranges, j.side, o[E.articulation] * self.max_articulation, action)
-        if self.gains.shield.margin > 0.0:
-            action = self.shield.check(o, ranges, action)
+        if self._shield_on:
+            action = self.shield.check(o, np.asarray(scan), action)
         return action
 
     def _act(self, o: np.ndarray) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from mine_nav_env import EDGE_BRANCH_LAYOUT as E
@@ -63,55 +64,138 @@ class CollisionShield:
     """The steering nearest the chosen one whose rollout keeps both bodies ``margin`` m from every
     return (``ShieldGains``); the chosen one itself when none does.
 
-    The rollout drives the articulated kinematics for ``horizon`` s in 0.2 s steps at a steady
-    articulation rate (held at the joint's limit), from the front axle's pose now; the returns are
-    where the scan saw them, so only walls in view are kept clear.
+    The rollout drives the articulated kinematics for ``horizon`` s in ``ROLLOUT_STEP`` steps at a
+    steady articulation rate (held at the joint's limit), from the front axle's pose now, compiled
+    (``_shield``); the returns are where the scan saw them, so only walls in view are kept clear.
     """
 
     def __init__(self, gains: ShieldGains, beams: Beams, vehicle: VehicleConfig, sensor_ahead: float) -> None:
         self.gains, self.beams, self.vehicle = gains, beams, vehicle
-        self.l1 = vehicle.front_axle_to_joint
-        self.offset = sensor_ahead - self.l1  # the sensor ahead of the front axle, m
+        l1 = vehicle.front_axle_to_joint
+        v, g = vehicle, gains
+        # the kernel's constants, in one array (one argument to pass, not a dozen)
+        self._params = np.array([
+            beams.range_max, sensor_ahead - l1, round(g.horizon / ROLLOUT_STEP), ROLLOUT_STEP,
+            v.max_articulation_rate, v.max_articulation, l1, v.rear_axle_to_joint, v.front_overhang,
+            v.rear_overhang, 0.5 * v.width + g.margin, g.margin,
+        ])  # fmt: skip
 
-    def check(self, o: np.ndarray, ranges: np.ndarray, action: np.ndarray) -> np.ndarray:
-        """``action`` for an ``edges`` observation ``o`` and its scan (m), or the nearest clear one."""
-        b, v, g = self.beams, self.vehicle, self.gains
-        hit = ranges < 0.999 * b.range_max
-        if not hit.any():
-            return action
-        px, py = self.offset + ranges[hit] * b.cos[hit], ranges[hit] * b.sin[hit]
+    def check(self, o: np.ndarray, scan: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """``action`` for an ``edges`` observation ``o`` (float64) and its ``scan`` observation (ranges
+        over the lidar's range, any float type), or the nearest clear one."""
+        v, chosen = self.vehicle, float(action[0])
         commanded = 0.5 * (float(action[1]) + 1.0) * v.max_speed
         speed = max(max(o[E.speed], 0.0) * v.max_speed, 0.5 * commanded)
-        ahead, behind = v.front_overhang, v.rear_overhang
-        half, margin = 0.5 * v.width + g.margin, g.margin
-        dt = 0.2
-        steps = round(g.horizon / dt)
         start = o[E.articulation] * v.max_articulation
-        l1 = self.l1
-        max_rate, limit = v.max_articulation_rate, v.max_articulation
+        u = _shield(scan, self.beams.cos, self.beams.sin, self._params, chosen, SHIELD_RATES, start, speed)
+        return action if u == chosen else np.array([u, action[1]], dtype=np.float32)
 
-        def clear(u: float) -> bool:
-            x = y = th = 0.0
-            gamma = start
-            for _ in range(steps):
-                rate = u * max_rate
-                if abs(gamma + rate * dt) >= limit:
-                    rate = 0.0
-                th_dot = v.heading_rate(speed, gamma, rate)
-                x, y = x + speed * dt * math.cos(th), y + speed * dt * math.sin(th)
-                th, gamma = th + th_dot * dt, gamma + rate * dt
-                dx, dy = px - (x - l1 * math.cos(th)), py - (y - l1 * math.sin(th))  # from the joint
-                for heading, lo, hi in ((th, 0.0, ahead + margin), (th - gamma, -behind - margin, 0.0)):
-                    c, s = math.cos(heading), math.sin(heading)
-                    along, across = c * dx + s * dy, -s * dx + c * dy
-                    if np.any((along > lo) & (along < hi) & (np.abs(across) < half)):
-                        return False
-            return True
 
-        chosen = float(action[0])
-        if clear(chosen):
-            return action
-        for u in sorted(SHIELD_RATES, key=lambda u: abs(u - chosen)):
-            if clear(u):
-                return np.array([u, action[1]], dtype=np.float32)
-        return action
+ROLLOUT_STEP = 0.2
+"""The shield's rollout step, s."""
+
+
+@numba.njit(cache=True)
+def _shield(scan, cos, sin, params, chosen, rates, start, speed):
+    """The articulation-rate action to take: ``chosen`` if its rollout keeps clear of the returns of
+    ``scan`` (ranges / range_max; there may be more values after the beams') or there are none,
+    else the nearest of ``rates`` whose rollout does (ties: the lower), else ``chosen`` itself. The
+    returns go into the front axle's frame, the sensor ``offset`` m ahead (``params``:
+    ``CollisionShield._params``)."""
+    range_max, offset, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin = params
+    steps = int(steps)
+    px, py = np.empty(cos.shape[0]), np.empty(cos.shape[0])
+    n = 0
+    for i in range(cos.shape[0]):
+        r = np.float64(scan[i]) * range_max
+        if r < 0.999 * range_max:
+            px[n], py[n] = offset + r * cos[i], r * sin[i]
+            n += 1
+    if n == 0:
+        return chosen
+    px, py = px[:n], py[:n]
+    grid = _grid(px, py)
+    args = (grid, px, py, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin)
+    if _rollout_clear(chosen, *args):
+        return chosen
+    for i in np.argsort(np.abs(rates - chosen), kind="mergesort"):
+        if _rollout_clear(rates[i], *args):
+            return rates[i]
+    return chosen
+
+
+GRID_CELL = 1.0
+"""The side of the square cells the shield sorts the returns into, m."""
+
+
+@numba.njit(cache=True)
+def _grid(px, py):
+    """The points sorted into square cells (``GRID_CELL``), so that a body's rollout looks only at
+    the points near it: (x0, y0, nx, ny, start, order), the points of cell c = i * ny + j being
+    ``order[start[c]:start[c + 1]]``."""
+    x0, y0 = px.min(), py.min()
+    nx = int((px.max() - x0) / GRID_CELL) + 1
+    ny = int((py.max() - y0) / GRID_CELL) + 1
+    cells = np.empty(px.shape[0], dtype=np.int64)
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for k in range(px.shape[0]):
+        c = int((px[k] - x0) / GRID_CELL) * ny + int((py[k] - y0) / GRID_CELL)
+        cells[k] = c
+        counts[c + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    order = np.empty(px.shape[0], dtype=np.int64)
+    for k in range(px.shape[0]):
+        order[fill[cells[k]]] = k
+        fill[cells[k]] += 1
+    return x0, y0, nx, ny, start, order
+
+
+@numba.njit(cache=True)
+def _box_hits(grid, px, py, jx, jy, c, s, lo, hi, half):
+    """Does a return lie in the rectangle along (lo, hi) and across (-half, half) of the frame at
+    (jx, jy) with heading (c, s) = (cos, sin)? Only the cells its bounding box covers are searched
+    (``_grid``); the test is the same for every point searched."""
+    xs = (jx + c * lo - s * half, jx + c * lo + s * half, jx + c * hi - s * half, jx + c * hi + s * half)
+    ys = (jy + s * lo + c * half, jy + s * lo - c * half, jy + s * hi + c * half, jy + s * hi - c * half)
+    x0, y0, nx, ny, start, order = grid
+    eps = 0.01  # the box is widened a little: a point on its edge is searched too
+    i0 = max(math.floor((min(xs) - eps - x0) / GRID_CELL), 0)
+    i1 = min(math.floor((max(xs) + eps - x0) / GRID_CELL), nx - 1)
+    j0 = max(math.floor((min(ys) - eps - y0) / GRID_CELL), 0)
+    j1 = min(math.floor((max(ys) + eps - y0) / GRID_CELL), ny - 1)
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            cell = i * ny + j
+            for m in range(start[cell], start[cell + 1]):
+                k = order[m]
+                dx, dy = px[k] - jx, py[k] - jy
+                along = c * dx + s * dy
+                if lo < along < hi and abs(-s * dx + c * dy) < half:
+                    return True
+    return False
+
+
+@numba.njit(cache=True)
+def _rollout_clear(u, grid, px, py, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin):
+    """Do both bodies keep clear of the returns (px, py: m, the front axle's frame; ``grid``: them in
+    cells) while the loader drives ``steps`` steps of ``dt`` s at ``speed`` m/s and the articulation
+    rate ``u`` times ``max_rate`` (held at the joint's ``limit``) from the articulation ``start``
+    (rad)? The front axle's pose follows the articulated kinematics (``VehicleConfig.heading_rate``,
+    written out: compiled)."""
+    x = y = th = 0.0
+    gamma = start
+    for _ in range(steps):
+        rate = u * max_rate
+        if abs(gamma + rate * dt) >= limit:
+            rate = 0.0
+        th_dot = (speed * math.sin(gamma) + l2 * rate) / (l1 * math.cos(gamma) + l2)
+        x, y = x + speed * dt * math.cos(th), y + speed * dt * math.sin(th)
+        th, gamma = th + th_dot * dt, gamma + rate * dt
+        jx, jy = x - l1 * math.cos(th), y - l1 * math.sin(th)  # the joint
+        if _box_hits(grid, px, py, jx, jy, math.cos(th), math.sin(th), 0.0, ahead + margin, half):
+            return False  # the front body, ahead of the joint
+        rear = th - gamma
+        if _box_hits(grid, px, py, jx, jy, math.cos(rear), math.sin(rear), -behind - margin, 0.0, half):
+            return False
+    return True
