@@ -282,6 +282,7 @@ V3_ROADWAYS: dict[str, Any] = {
     "curve_radius": (8.0, 15.0),
     "curve_angle": (30.0, 120.0),
     "turn_widening": 2.0,
+    "widening_share": 1.0,
     "bell": 1.0,
     "corner_radius": 0.0,
     "slash": 0.0,

@@ -458,6 +458,12 @@ class MineNavEnv(gym.Env):
         """The current scenario (None before the first reset)."""
         return self._world.scenario if self._world else None
 
+    @property
+    def last_scan(self) -> np.ndarray | None:
+        """The lidar ranges of the last reset or step, m, at the lidar's full resolution, whatever
+        the observation (None before the first reset): for viewers and tools, not for agents."""
+        return self._last_scan
+
     # ------------------------------------------------------------------ rendering
 
     def render(self) -> np.ndarray | None:

@@ -104,33 +104,35 @@ def drive(
     """Drive the episode ``reset(seed=seed)`` of ``scenario`` (a family or a ``Scenario``) with the
     controller ``spec`` in env ``version`` (with ``config``), keeping every ``every``-th frame."""
 
-    def make_env(config: EnvConfig) -> MineNavEnv:
-        both = dataclasses.replace(config, observation=ObservationMode.BOTH)
-        return MineNavEnv(scenario=scenario, config=both, version=version)
+    def make_env(config: EnvConfig, observation: str) -> MineNavEnv:
+        return MineNavEnv(
+            scenario=scenario, config=dataclasses.replace(config, observation=observation), version=version
+        )
 
-    env = make_env(config)
+    env = make_env(config, ObservationMode.BOTH)
     ctrl = make_controller(spec, env)
-    if getattr(ctrl, "env_options", None):  # a policy drives with the interface it was trained on
+    options = getattr(ctrl, "env_options", None) or {}
+    if options or ctrl.observation != ObservationMode.BOTH.value:  # a policy drives the interface it was trained on
         env.close()
-        config = config.with_options(ctrl.env_options)
-        env = make_env(config)
+        config = config.with_options(options)
+        env = make_env(config, ctrl.observation)
+        ctrl = make_controller(spec, env)  # bound to the env it drives
     tracker = edge_tracker(config)
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)
     ctrl.reset()
     path, frames, step = [info["pose"][:2]], [], 0
     while True:
-        ranges = obs["scan"].astype(np.float64) * config.lidar.range_max
+        ranges = env.last_scan
         result = tracker.detect(ranges, rng=rng)  # every scan, so that the heading gate tracks as in the env
         if step % every == 0:
             frames.append(_frame(info, ranges, result, config, path))
-        seen = obs if ctrl.observation == "both" else obs[ctrl.observation]
-        obs, _, terminated, truncated, info = env.step(ctrl.act(seen, info))
+        obs, _, terminated, truncated, info = env.step(ctrl.act(obs, info))
         path.append(info["pose"][:2])
         step += 1
         if terminated or truncated:
             break
-    frames.append(_frame(info, obs["scan"].astype(np.float64) * config.lidar.range_max, None, config, path))
+    frames.append(_frame(info, env.last_scan, None, config, path))
     outcome = (
         "reached the goal"
         if info["success"]

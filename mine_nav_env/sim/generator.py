@@ -102,9 +102,14 @@ class RoadwayConfig:
     """The radius of the turn family's and the S-bends' curves, m; drawn per curve (v0-v3: 8-15)."""
     curve_angle: Span = (20.0, 135.0)
     """The turn family's curve angle, deg, to either side; drawn per curve (v0-v3: 30-120)."""
-    turn_widening: Span = (0.0, 2.0)
-    """Where the route turns at a junction, the roadway is mined out this much wider on both
-    sides along the turn, m; drawn per junction (v0-v3: 2, so that a 10 m loader can make any turn)."""
+    turn_widening: Span = (0.5, 2.0)
+    """Where the route turns at a junction mined out along the turn (``widening_share``), the
+    roadway is this much wider on both sides along the turn, m; drawn per junction (v0-v3: 2, so
+    that a 10 m loader can make any turn)."""
+    widening_share: float = 0.3
+    """The share of junction turns mined out wider along the turn, 0-1 (v0-v3: 1); the others turn
+    within the branch's own width and the junction's corners: a policy trained on widened turns
+    alone cut every corner and met the walls of junctions that are not."""
     exit_widening: float = 6.0
     """... and that widening goes on this far into the branch beyond the turn, m. The loader's
     front body (4.6 m ahead of the joint) leaves the turn with some heading error: in a 4 m branch
@@ -149,6 +154,7 @@ class RoadwayConfig:
             object.__setattr__(self, name, span(self, name, lo, hi))
         in_range(self, "side_branch_straight", 0.0, 1.0)
         in_range(self, "bell", 0.0, 1.0)
+        in_range(self, "widening_share", 0.0, 1.0)
         in_range(self, "square_jitter_deg", 0.0, 45.0)
         in_range(self, "fit_yaw_deg", 0.0, 30.0)
         positive(self, "correlation_length", "branch_length")
@@ -349,7 +355,8 @@ class _Builder:
             if cfg.exit_widening > 0:
                 ahead = np.array([math.cos(self.heading), math.sin(self.heading)])
                 swept = np.vstack([swept, swept[-1] + cfg.exit_widening * ahead])
-            self.areas.append(LineString(swept).buffer(0.5 * w + self.shape(cfg.turn_widening)))
+            widened = cfg.widening_share >= 1.0 or self.shape((0.0, 1.0)) < cfg.widening_share
+            self.areas.append(LineString(swept).buffer(0.5 * w + (self.shape(cfg.turn_widening) if widened else 0.0)))
             if through:  # the drift goes on beyond the junction, from where the route leaves it
                 tip = centre + self.branch_length * d
                 self.areas.append(LineString(np.stack([centre - tangent * d, tip])).buffer(w / 2.0, cap_style="flat"))
