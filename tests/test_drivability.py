@@ -10,6 +10,7 @@ from agents.drivability import drive
 from mine_nav_env import load_scenario
 
 SCENARIOS = sorted((Path(__file__).parents[1] / "scenarios").glob("*.yaml"))
+TEST_SET = sorted((Path(__file__).parents[1] / "scenarios" / "test").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("seed", [7024, 7049])
@@ -41,8 +42,13 @@ def test_there_are_eight_or_more_hand_made_scenarios() -> None:
     assert {"y_left_40", "y_right_50", "crosscut_slashed_right", "narrow_rough", "s_bend", "wide_turn"} <= names
 
 
+def test_the_test_set_holds_ten_or_more_files_unlike_the_validation_files() -> None:
+    assert len(TEST_SET) >= 10
+    assert not {load_scenario(p).name for p in TEST_SET} & {load_scenario(p).name for p in SCENARIOS}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+@pytest.mark.parametrize("path", SCENARIOS + TEST_SET, ids=[f"{p.parent.name}/{p.stem}" for p in SCENARIOS + TEST_SET])
 def test_the_oracle_drives_each_hand_made_scenario_to_its_goal(path: Path) -> None:
     """Every episode ends at the goal: none starts in contact either (v1's start noise keeps the
     footprint clear, in the narrow drifts too)."""
