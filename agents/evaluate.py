@@ -63,6 +63,48 @@ CONTROLLERS = ("pid", "pid-left", "pid-right", "pid-classic", "oracle", "ppo:PAT
 ALL_FILES = "all files"
 """The row that pools every scenario file's episodes (``pooled``)."""
 
+HELD_OUT_FAMILIES = tuple(f for f in FAMILIES if f != "mixed")
+"""The families of tier 1 (``mixed`` is made of their pieces)."""
+HELD_OUT_SEED = 4000
+"""Tier 1's first seed: training and tuning draw roadways from seeds below it and from 10000 on."""
+
+
+@dataclass(frozen=True)
+class Tier:
+    """A set of scenarios judged together: its name, the scenarios, episodes each and the first seed."""
+
+    name: str
+    scenarios: tuple[str, ...]
+    episodes: int
+    seed: int
+
+    @property
+    def files(self) -> bool:
+        return all(s not in FAMILIES for s in self.scenarios)
+
+
+def tier(name: str, episodes: int | None = None, scenario_dir: Path = Path("scenarios")) -> Tier:
+    """A tier by name: ``families`` (tier 1: ``HELD_OUT_FAMILIES``, 100 episodes, seeds 4000+),
+    ``validation`` (``scenario_dir/*.yaml``, 10 episodes, seeds 0+) or ``test``
+    (``scenario_dir/test/*.yaml``, likewise); ``episodes`` overrides the default."""
+    if name == "families":
+        return Tier(name, HELD_OUT_FAMILIES, episodes or 100, HELD_OUT_SEED)
+    folders = {"validation": scenario_dir, "test": scenario_dir / "test"}
+    if name not in folders:
+        raise ValueError(f"unknown tier {name!r}; valid: {['families', *folders]}")
+    files = tuple(str(p) for p in sorted(folders[name].glob("*.yaml")))
+    if not files:
+        raise ValueError(f"tier {name!r}: no scenario files in {folders[name]} (run from the project's folder)")
+    return Tier(name, files, episodes or 10, 0)
+
+
+def evaluate_tier(t: Tier, controllers: Sequence[str], **kwargs: Any) -> dict[str, dict[str, dict[str, float]]]:
+    """``evaluate`` on a tier; a file tier's results end with the ``ALL_FILES`` row."""
+    results = evaluate(controllers, list(t.scenarios), t.episodes, t.seed, **kwargs)
+    if t.files and len(t.scenarios) > 1:
+        results[ALL_FILES] = pooled(results)
+    return results
+
 
 @dataclass
 class Controller:
@@ -379,8 +421,16 @@ def main(argv: list[str] | None = None) -> dict:
         default=[],
         help="YAML/JSON scenario files (several at once, e.g. scenarios/*.yaml; repeatable)",
     )
-    ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--tier",
+        action="append",
+        default=[],
+        choices=["families", "validation", "test"],
+        help="judge on a tier by name (repeatable), each with its own seeds: families (the held-out seeds "
+        f"{HELD_OUT_SEED}+ of every family), validation (scenarios/*.yaml), test (scenarios/test/*.yaml)",
+    )
+    ap.add_argument("--episodes", type=int, help="episodes per scenario (default: 10; a tier's own: families 100)")
+    ap.add_argument("--seed", type=int, default=0, help="the first episode's seed (tiers have their own)")
     ap.add_argument("--workers", type=int, default=default_workers(), help="processes the episodes are spread over")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--plots", type=Path)
@@ -403,16 +453,22 @@ def main(argv: list[str] | None = None) -> dict:
     except (TypeError, ValueError) as exc:
         ap.error(str(exc))
     scenarios = [s for s in (args.scenarios or "").split(",") if s] + list(args.scenario_file)
-    if not scenarios:
-        ap.error("give --scenarios and/or --scenario-file")
+    if not scenarios and not args.tier:
+        ap.error("give --scenarios, --scenario-file and/or --tier")
+    if scenarios and args.tier:
+        ap.error("give --tier alone, or --scenarios / --scenario-file")
     bad = [s for s in (args.scenarios or "").split(",") if s and s not in FAMILIES]
     if bad:
         ap.error(f"unknown scenario families {bad}; valid: {list(FAMILIES)}")
-    if args.episodes < 1:
+    if args.episodes is not None and args.episodes < 1:
         ap.error("--episodes must be >= 1")
+    try:
+        tiers = [tier(name, args.episodes) for name in args.tier]
+    except ValueError as exc:
+        ap.error(str(exc))
     if args.workers < 1:
         ap.error("--workers must be >= 1")
-    for f in args.scenario_file:
+    for f in [*args.scenario_file, *(s for t in tiers if t.files for s in t.scenarios)]:
         mine_nav_env.load_scenario(f)  # one clear error before any work
     version = mine_nav_env.config.env_id(args.env_version)
     try:
@@ -427,22 +483,26 @@ def main(argv: list[str] | None = None) -> dict:
                 load_policy(spec[4:], version)
             except PolicyFileError as exc:
                 ap.error(f"{exc} (--env-version drives an older version)")
-    results = evaluate(
-        args.controller,
-        scenarios,
-        args.episodes,
-        args.seed,
-        args.plots,
-        env_kwargs=args.env_kwargs,
-        pid_gains=gains,
-        env_id=version,
-        workers=args.workers,
-    )
+    options = {"env_kwargs": args.env_kwargs, "pid_gains": gains, "env_id": version, "workers": args.workers}
+    if tiers:
+        by_tier = {}
+        for t in tiers:
+            plots = args.plots / t.name if args.plots else None
+            by_tier[t.name] = {
+                "episodes": t.episodes, "seed": t.seed, "results": evaluate_tier(t, args.controller, plots=plots, **options)
+            }  # fmt: skip
+            print(f"\n{t.name}: {t.episodes} episodes per scenario, seeds {t.seed}+\n")
+            print(markdown_table(by_tier[t.name]["results"]))
+        if args.json:
+            write_text(args.json, json.dumps({"tiers": by_tier}, indent=1))
+        return by_tier
+    episodes = args.episodes or 10
+    results = evaluate(args.controller, scenarios, episodes, args.seed, args.plots, **options)
     if len(args.scenario_file) > 1:
         results[ALL_FILES] = pooled({label(f): results[label(f)] for f in args.scenario_file})
     print(markdown_table(results))
     if args.json:
-        write_text(args.json, json.dumps({"episodes": args.episodes, "seed": args.seed, "results": results}, indent=1))
+        write_text(args.json, json.dumps({"episodes": episodes, "seed": args.seed, "results": results}, indent=1))
     return results
 
 

@@ -311,6 +311,11 @@ but for ``openings``, whose dataclass is the detector's): a field's value, or a 
 mapping of field values."""
 
 
+def roadway_config(version: int | None = None, **fields: Any) -> RoadwayConfig:
+    """The generator's settings of an env version (None: the newest), with ``fields`` over them."""
+    return EnvConfig.from_options({"roadway": fields}, version).roadway
+
+
 def check_version(version: int | None) -> int:
     """``version``, or the newest for None; raises on an unknown one, with the valid ones."""
     if version is None:

@@ -82,12 +82,13 @@ def _start_along_route(
 class MineNavEnv(gym.Env):
     """Drive an articulated loader (LHD) along a mine roadway from a 2-D lidar, with no map.
 
-    **Scenarios.** ``scenario=`` a family name (``straight``, ``turn``, ``intersection``,
-    ``multi_intersection``, ``irregular_intersection``, ``stope``, ``mixed``; default ``mixed``;
-    and ``y_junction``, ``slashed_crosscut``, ``narrow_rough``, ``s_bend``, ``close_junctions``,
-    which ``mixed`` does not draw from), a YAML/JSON scenario file or DXF mine plan (``load_scenario``), a ``Scenario``, or a list
-    mixing these (one is drawn per reset from ``np_random``). Families are generated anew each
-    reset from ``np_random``.
+    **Scenarios.** ``scenario=`` a family name (the paper's ``straight``, ``turn``, ``intersection``,
+    ``multi_intersection``, ``irregular_intersection``, ``stope``; the real-mine layouts
+    ``y_junction``, ``slashed_crosscut``, ``narrow_rough``, ``s_bend``, ``close_junctions``; and
+    ``mixed``, the default: pieces of all of them in a row since v4, of the paper's alone before), a
+    YAML/JSON scenario file or DXF mine plan (``load_scenario``), a ``Scenario``, or a list mixing
+    these (one is drawn per reset from ``np_random``). Families are generated anew each reset from
+    ``np_random``, with the shapes ``roadway`` (``RoadwayConfig``) sets.
 
     **Action space**: ``Box(-1, 1, (2,), float32)``
 

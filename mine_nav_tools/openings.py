@@ -53,13 +53,16 @@ from detector import EdgeResult, Opening, OpeningsConfig, OpeningTracker, Openin
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.atomic import write_text
 from mine_nav_common.options import add_config_arguments, config_from_arguments
-from mine_nav_env import RoadwayConfig, Scenario, generate
-from mine_nav_env.config import VERSIONS
+from mine_nav_env import Scenario, generate
+from mine_nav_env.config import VERSIONS, roadway_config
 from mine_nav_env.sim.geometry import pose_on_route, segments_intersect
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.vehicle import VehicleConfig
 
 JUNCTION_FAMILIES = ("intersection", "multi_intersection", "irregular_intersection")
+ROADWAYS_VERSION = 3
+"""The judge lays the roadways of this env version: the finder's settings were chosen on them
+(``MineNav-v4``'s more varied junctions are not judged yet)."""
 PLAIN = {"straight": {}, "turn": {}, "straight, rough 0.2 m": {"roughness": 0.2}}
 JUDGED_WITHIN = 15.0  # m from the sensor
 NEAR = 10.0  # m: the detection rate is also given for the mouths this close
@@ -249,7 +252,7 @@ def judge_junctions(
     bearing_far, centre_err = [], []
     example = None
     for _ in range(poses):
-        scenario = generate(family, rng)
+        scenario = generate(family, rng, roadway_config(ROADWAYS_VERSION))
         junction = scenario.junctions[int(rng.integers(len(scenario.junctions)))]
         s = junction.s + float(rng.uniform(-18.0, 3.0))
         offsets = _offsets(rng)
@@ -338,7 +341,7 @@ def judge_plain(
     family = name.split(",")[0]
     false_scans, example = 0, None
     for _ in range(poses):
-        scenario = generate(family, rng, RoadwayConfig(**roadway))
+        scenario = generate(family, rng, roadway_config(ROADWAYS_VERSION, **roadway))
         length = float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
         s, offsets = rng.uniform(0, length), _offsets(rng)
         pose, result, _, openings = _openings_at(

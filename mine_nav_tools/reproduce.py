@@ -24,7 +24,8 @@ import numpy as np
 
 from detector import DetectorConfig, detect
 from mine_nav_common.atomic import write_text
-from mine_nav_env import RoadwayConfig, generate
+from mine_nav_env import generate
+from mine_nav_env.config import roadway_config
 from mine_nav_env.sim.geometry import pose_on_route
 from mine_nav_env.sim.lidar import LidarConfig, scan
 from mine_nav_env.sim.world import wall_truth
@@ -63,12 +64,18 @@ def _representative_s(family: str, scenario) -> float:
     return 0.5 * float(np.hypot(*np.diff(scenario.route, axis=0).T).sum())
 
 
+PAPER_SCENES_VERSION = 3
+"""The env version whose roadways stand for the paper's scenes (v4 lays more varied ones)."""
+
+
 class SceneScanner:
     """Scans of one scenario from chosen poses, with the true walls at +-90 deg."""
 
     def __init__(self, family: str, seed: int, roughness: float = SCENE_ROUGHNESS) -> None:
         self.family = family
-        self.scenario = generate(family, np.random.default_rng(seed), RoadwayConfig(roughness=roughness))
+        # the paper's six scenes are the generator's families as MineNav-v1 to -v3 lay them
+        roadway = roadway_config(PAPER_SCENES_VERSION, roughness=roughness)
+        self.scenario = generate(family, np.random.default_rng(seed), roadway)
         self.segments = self.scenario.wall_segments()
         self.nominal = self.scenario.wall_segments(rough=False)
         self.lidar = LidarConfig()
