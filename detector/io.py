@@ -2,7 +2,10 @@
 
 ``read_log(path)`` infers the format and returns every scan with its timestamp and, when the
 log has one, the sensor pose in the world frame. A corrupt or truncated line is reported with
-the file and line number: ``strict=True`` raises there, otherwise it is skipped and counted.
+the file and line number: ``strict=True`` raises there, otherwise it is skipped and counted by
+reason (``LogData.skipped_by_reason``). Beams that are not a range (NaN, infinite or negative, as
+ROS writes a beam with no return) read as no return (``range_max``) and are counted too; a scan
+keeps its other beams.
 
 CSV layout (one scan per row)::
 
@@ -15,7 +18,9 @@ from __future__ import annotations
 import gzip
 import io
 import math
+import re
 import zipfile
+from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -57,10 +62,62 @@ class LogData:
     skipped: int = 0
     problems: list[str] = field(default_factory=list)
     """One message per skipped line (file:line: what)."""
+    invalid_beams: int = 0
+    """Beams that were not a range (NaN, infinite or negative), read as no return."""
+
+    @property
+    def skipped_by_reason(self) -> dict[str, int]:
+        """How many records were skipped for each reason (the messages without file, line and numbers)."""
+        return dict(Counter(reason(p) for p in self.problems).most_common())
+
+    def keep(self, scan: Scan) -> None:
+        """Add a scan, its beams that are not a range read as no return; raises ``LogFormatError``
+        for a scan whose range limit or beam angles are not numbers."""
+        if not (math.isfinite(scan.range_max) and scan.range_max > 0.0):
+            raise LogFormatError(f"range_max is not a positive number: {scan.range_max}")
+        if not np.isfinite(scan.angles).all():
+            raise LogFormatError("the beam angles are not numbers")
+        bad = ~np.isfinite(scan.ranges) | (scan.ranges < 0.0)
+        if bad.any():
+            self.invalid_beams += int(bad.sum())
+            scan = Scan(
+                np.where(bad, scan.range_max, scan.ranges), scan.angles, scan.timestamp, scan.pose, scan.range_max
+            )
+        self.scans.append(scan)
+
+
+def reason(problem: str) -> str:
+    """A skipped record's reason: its message without the place (file:line: or message k:) and numbers."""
+    text = problem.split(": ", 1)[1] if re.match(r"^.+?:(\d+|\s*message \d+): ", problem) else problem
+    text = re.sub(r"^(message \d+: )", "", text)
+    return re.sub(r"'[^']*'|-?\d+(\.\d+)?(e[-+]?\d+)?", "N", text).strip()
 
 
 def _open_text(path: Path) -> tuple[str, list[str]]:
-    """(inner name, lines) of a plain, gzipped or single-file zipped text log."""
+    """(inner name, lines) of a plain, gzipped or single-file zipped text log; a damaged archive
+    reads as far as it can (gzip), or raises ``LogFormatError`` (zip)."""
+    try:
+        return _open_text_raw(path)
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        if path.suffix.lower() == ".gz":
+            return path.stem, _partial_gzip(path)
+        raise LogFormatError(f"{path}: cannot be read ({exc})") from None
+
+
+def _partial_gzip(path: Path) -> list[str]:
+    """The lines a truncated or damaged gzip file yields before the damage (the last one dropped)."""
+    out = bytearray()
+    with gzip.open(path, "rb") as fh:
+        try:
+            while chunk := fh.read(1 << 16):
+                out += chunk
+        except (OSError, EOFError):
+            pass
+    lines = out.decode("utf-8", errors="replace").splitlines()
+    return lines[:-1]
+
+
+def _open_text_raw(path: Path) -> tuple[str, list[str]]:
     if path.suffix.lower() == ".zip":
         with zipfile.ZipFile(path) as z:
             names = [n for n in z.namelist() if not n.startswith("__MACOSX") and not n.endswith("/")]
@@ -138,7 +195,8 @@ def _flaser(tok: list[str], where: str) -> Scan:
     step = math.pi / (n - 1) if n % 2 else math.pi / n
     stamp = _floats(tok[2 + n + 6 : 2 + n + 7], where) if len(tok) > 2 + n + 6 else [math.nan]
     r = np.array(ranges)
-    range_max = 81.9 if np.nanmax(r) > 50 else 50.0 if np.nanmax(r) > 8.1 else 8.1
+    longest = float(np.max(r[np.isfinite(r)], initial=0.0))
+    range_max = 81.9 if longest > 50 else 50.0 if longest > 8.1 else 8.1
     return Scan(r, -math.pi / 2 + step * np.arange(n), stamp[0], (rest[0], rest[1], rest[2]), range_max)
 
 
@@ -161,9 +219,9 @@ def _read_text(path: Path, fmt: LogFormat, strict: bool) -> LogData:
                 scan = _robotlaser1(tok, where)
                 if fmt is LogFormat.G2O and vertex_pose is not None:  # the graph's (optimised) pose
                     scan = Scan(scan.ranges, scan.angles, scan.timestamp, vertex_pose, scan.range_max)
-                data.scans.append(scan)
+                data.keep(scan)
             elif tok[0] == "FLASER":
-                data.scans.append(_flaser(tok, where))
+                data.keep(_flaser(tok, where))
         except (LogFormatError, ValueError, IndexError) as exc:
             msg = str(exc) if str(exc).startswith(str(path)) else f"{where}: {exc}"
             if strict:
@@ -187,7 +245,10 @@ def _read_csv(path: Path, strict: bool) -> LogData:
             for part in s[1:].split(","):
                 if "=" in part:
                     key, value = part.split("=", 1)
-                    meta[key.strip()] = float(value)
+                    try:
+                        meta[key.strip()] = float(value)
+                    except ValueError:
+                        raise LogFormatError(f"{where}: {key.strip()} is not a number: {value.strip()!r}") from None
             continue
         if header is None:
             header = [h.strip() for h in s.split(",")]
@@ -205,7 +266,7 @@ def _read_csv(path: Path, strict: bool) -> LogData:
             r = np.array(vals[4:] if has_pose else vals[1:])
             angles = meta["angle_min"] + meta["angle_increment"] * np.arange(len(r))
             pose = (vals[1], vals[2], vals[3]) if has_pose else None
-            data.scans.append(Scan(r, angles, vals[0], pose, meta["range_max"]))
+            data.keep(Scan(r, angles, vals[0], pose, meta["range_max"]))
         except LogFormatError as exc:
             if strict:
                 raise
@@ -220,27 +281,34 @@ def _read_rosbag(path: Path, strict: bool, topic: str | None) -> LogData:
     except ImportError:  # pragma: no cover - rosbags is a dependency of the dev extras
         raise LogFormatError("reading ROS bags needs the 'rosbags' package (pip install rosbags)") from None
     data = LogData(path, LogFormat.ROSBAG)
-    paths = [path]
-    with AnyReader(paths) as reader:
-        conns = [
-            c
-            for c in reader.connections
-            if c.msgtype == "sensor_msgs/msg/LaserScan" and (topic is None or c.topic == topic)
-        ]
-        if not conns:
-            raise LogFormatError(f"{path}: no sensor_msgs/LaserScan messages" + (f" on {topic}" if topic else ""))
-        for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
-            try:
-                msg = reader.deserialize(raw, conn.msgtype)
-                r = np.asarray(msg.ranges, dtype=np.float64)
-                angles = msg.angle_min + msg.angle_increment * np.arange(len(r))
-                t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-                data.scans.append(Scan(r, angles, t or stamp * 1e-9, None, float(msg.range_max)))
-            except Exception as exc:  # a malformed message: report it with its index
-                if strict:
-                    raise LogFormatError(f"{path}: message {k}: {exc}") from None
-                data.skipped += 1
-                data.problems.append(f"{path}: message {k}: {exc}")
+    try:
+        with AnyReader([path]) as reader:
+            conns = [
+                c
+                for c in reader.connections
+                if c.msgtype == "sensor_msgs/msg/LaserScan" and (topic is None or c.topic == topic)
+            ]
+            if not conns:
+                raise LogFormatError(f"{path}: no sensor_msgs/LaserScan messages" + (f" on {topic}" if topic else ""))
+            for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
+                try:
+                    msg = reader.deserialize(raw, conn.msgtype)
+                    r = np.asarray(msg.ranges, dtype=np.float64)
+                    angles = msg.angle_min + msg.angle_increment * np.arange(len(r))
+                    t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                    data.keep(Scan(r, angles, t or stamp * 1e-9, None, float(msg.range_max)))
+                except Exception as exc:  # a malformed message: report it with its index
+                    if strict:
+                        raise LogFormatError(f"{path}: message {k}: {exc}") from None
+                    data.skipped += 1
+                    data.problems.append(f"{path}: message {k}: {exc}")
+    except LogFormatError:
+        raise
+    except Exception as exc:  # rosbags' reader errors (a damaged or truncated bag) have no common base
+        if strict or not data.scans:
+            raise LogFormatError(f"{path}: not a readable ROS bag ({type(exc).__name__}: {exc})") from None
+        data.skipped += 1
+        data.problems.append(f"{path}: message {len(data.scans) + data.skipped}: the bag ends damaged ({exc})")
     return data
 
 
@@ -268,7 +336,8 @@ def write_csv(
     scans = list(scans)
     with_pose = all(s.pose is not None for s in scans)
     buf = io.StringIO()
-    buf.write(f"# angle_min={angle_min!r}, angle_increment={angle_increment!r}, range_max={range_max!r}\n")
+    head = f"angle_min={float(angle_min)!r}, angle_increment={float(angle_increment)!r}, range_max={float(range_max)!r}"
+    buf.write(f"# {head}\n")
     n = len(scans[0].ranges) if scans else 0
     cols = ["timestamp"] + (["x", "y", "theta"] if with_pose else []) + [f"r{i}" for i in range(n)]
     buf.write(",".join(cols) + "\n")

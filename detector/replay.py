@@ -212,6 +212,8 @@ def summarise(result: ReplayResult, expect_open: bool = False) -> dict:
         "format": result.log.format.value,
         "scans": n,
         "skipped_lines": result.log.skipped,
+        "skipped_by_reason": result.log.skipped_by_reason,
+        "invalid_beams": result.log.invalid_beams,
         "both_edges": int(both.sum()),
         "one_edge": int((found & ~both).sum()),
         "no_edges": int(none.sum()),
@@ -381,10 +383,17 @@ def main(argv: list[str] | None = None) -> dict:
         log = read_log(args.log, args.format, strict=args.strict, topic=args.topic)
     except LogFormatError as exc:
         ap.exit(2, f"error: {exc}\n")
+    if log.skipped or log.invalid_beams:
+        reasons = "; ".join(f"{n} {why}" for why, n in log.skipped_by_reason.items())
+        print(
+            f"{log.path}: {log.skipped} records skipped ({reasons or 'none'}); {log.invalid_beams} beams not a range, read as no return"
+        )
+    if not log.scans:
+        ap.exit(2, f"error: {log.path}: no scan could be read ({log.skipped} records skipped)\n")
     result = run(log, config, args.seed, gate=args.gate, keep_labels=args.video is not None, openings=openings)
     summary = summarise(result, args.expect_open) | {"gate": args.gate}
     print(
-        f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} corrupt lines skipped, {args.gate} gate"
+        f"{summary['log']} ({summary['format']}): {summary['scans']} scans, {summary['skipped_lines']} records skipped, {args.gate} gate"
     )
     n = max(summary["scans"], 1)
     print(

@@ -83,8 +83,8 @@ def resolve(
     try:
         return load_scenario(spec, vehicle, **kwargs), None
     except ScenarioError as error:
-        try:
-            return load_scenario(spec, vehicle, footprint=False, **kwargs), error
+        try:  # read the walls and the route alone, to draw what fails
+            return load_scenario(spec, vehicle, lenient=True, **kwargs), error
         except ScenarioError:
             return None, error
 

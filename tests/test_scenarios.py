@@ -61,12 +61,17 @@ BAD = [
     ({**GOOD, "walls": [[[0, "a"], [60, 2.5]]]}, "'walls[0][0]' coordinates must be numbers"),
     ({**GOOD, "walls": [[[0, float("nan")], [60, 2.5]]]}, "'walls[0][0]' coordinates must be finite"),
     ({**GOOD, "route": [[2, 0], [float("inf"), 0]]}, "'route[1]' coordinates must be finite"),
-    ({**GOOD, "start": {"x": 2, "y": 2.4, "heading_deg": 0}}, "'start' lies inside"),
+    ({**GOOD, "start": {"x": 2, "y": 2.4, "heading_deg": 0}}, "'start' lies 0.100 m from a wall (at least 1.0 m)"),
     (
         {**GOOD, "start": {"x": 30, "y": 1.5, "heading_deg": 0}, "walls": [[[0, 5], [60, 5]], [[0, -5], [60, -5]]]},
-        "off the route",
+        "'start' is off the route: 1.50 m from it (at most 1.0 m)",
     ),
-    ({**GOOD, "route": [[2, 0], [30, 4], [58, 0]]}, "'route' crosses a wall"),
+    ({**GOOD, "route": [[2, 0], [30, 4], [58, 0]]}, "route segment 0 crosses wall segment 0 (counted from 0)"),
+    (
+        {**GOOD, "start": {"x": 5, "y": 0, "heading_deg": 180}},
+        "'start.heading_deg' is 180 deg, 180 deg off the route's heading there (0.0 deg)",
+    ),
+    ({**GOOD, "walls": [[[0, 2.5], [0, 2.5]]]}, "'walls' have no length"),
     ({**GOOD, "colour": "red"}, "unknown key(s) ['colour']"),
     ({**GOOD, "start": {"x": 2, "y": 0, "yaw": 0}}, "'start' has unknown key"),
     ({**GOOD, "roughness": {"sigma": 0.5}}, "'roughness'"),
@@ -276,6 +281,34 @@ def test_any_document_gives_a_scenario_or_a_scenario_error_naming_the_file(
         load_scenario(path)
     except ScenarioError as exc:
         assert str(path) in str(exc)
+
+
+def test_a_route_vertex_written_twice_is_dropped_and_the_loader_drives_it(tmp_path: Path) -> None:
+    """As CAD exports write polylines: [8, 0], [30, 0], [30, 0], [52, 0]. The env reset on it once
+    divided by zero projecting on the route."""
+    import gymnasium as gym
+
+    from agents import PIDFollower
+
+    twice = {**GOOD, "route": [[2, 0], [30, 0], [30, 0], [30, 0], [58, 0]], "start": {"x": 2, "y": 0, "heading_deg": 0}}
+    sc = load_scenario(_write(tmp_path, twice))
+    np.testing.assert_array_equal(sc.route, [[2, 0], [30, 0], [58, 0]])
+    env = gym.make("MineNav-v4", scenario=sc, observation="both")
+    pid = PIDFollower.for_env(env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(50):
+        obs, _, term, _, info = env.step(pid.act(obs))
+        assert np.isfinite(obs["edges"]).all() and not term
+    assert info["progress"] > 5.0
+
+
+def test_a_loader_that_cannot_fit_anywhere_along_its_heading_is_told_so(tmp_path: Path) -> None:
+    """Across a 5 m drift the 10.5 m loader meets both walls; moving it along its heading would take
+    it off the route, so the advice is not a move."""
+    across = {**GOOD, "start": {"x": 20, "y": 0, "heading_deg": 90}}
+    with pytest.raises(ScenarioError, match=r"'start' puts the loader .* cannot fit there") as err:
+        load_scenario(_write(tmp_path, {**across, "start": {**across["start"], "heading_deg": 80}}))
+    assert "move it" not in str(err.value)
 
 
 def test_the_whole_loader_must_fit_at_the_start_and_at_the_goal(tmp_path: Path) -> None:

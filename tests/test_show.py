@@ -40,6 +40,16 @@ def test_a_start_in_the_wall_is_drawn_in_red_and_exits_1(tmp_path: Path, capsys)
     assert _red_pixels(out) > 500
 
 
+def test_a_route_across_a_wall_is_drawn_with_that_wall_in_red_and_exits_1(tmp_path: Path, capsys) -> None:
+    crossing = tmp_path / "crossing.yaml"
+    walls = [[[0, 2.5], [60, 2.5]], [[0, -2.5], [60, -2.5]], [[30, -2.5], [30, 1.0]]]
+    crossing.write_text(yaml.safe_dump({"walls": walls, "route": [[2, 0], [58, 0]]}))
+    out = tmp_path / "crossing.png"
+    assert main([str(crossing), "--out", str(out)], log=lambda _: None) == 1
+    assert "route segment 0 crosses wall segment 2 (counted from 0)" in capsys.readouterr().err
+    assert _red_pixels(out) > 100
+
+
 def test_an_unreadable_file_exits_2_with_the_error(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as stop:
         main([str(tmp_path / "none.yaml")])

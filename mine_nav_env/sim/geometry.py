@@ -39,7 +39,7 @@ def segments_intersect(s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
     q, s = s2[None, :, 0:2], s2[None, :, 2:4] - s2[None, :, 0:2]
     rxs = r[..., 0] * s[..., 1] - r[..., 1] * s[..., 0]
     qp = q - p
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         t = (qp[..., 0] * s[..., 1] - qp[..., 1] * s[..., 0]) / rxs
         u = (qp[..., 0] * r[..., 1] - qp[..., 1] * r[..., 0]) / rxs
     return (np.abs(rxs) > 1e-12) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)

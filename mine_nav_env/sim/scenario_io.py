@@ -34,11 +34,12 @@ _FOOTPRINT_CLEARANCE = 0.1  # m: the loader's rectangles at the start and at the
 
 
 def _footprint_problem(
-    segs: np.ndarray, pose: tuple[float, float, float], vehicle: VehicleConfig
+    segs: np.ndarray, pose: tuple[float, float, float], vehicle: VehicleConfig, route_segs: np.ndarray
 ) -> tuple[str, tuple[float, float, float, float]] | None:
     """None when both bodies' rectangles, the joint at ``pose`` and both bodies along its heading,
-    keep ``_FOOTPRINT_CLEARANCE`` from every wall; else (which wall they meet and how far to move,
-    that wall)."""
+    keep ``_FOOTPRINT_CLEARANCE`` from every wall; else (which wall they meet and how far to move
+    along the heading, keeping the joint within ``_START_ON_ROUTE`` of the route, or that no such
+    move clears it; that wall)."""
     boxes = vehicle.boxes
     x, y, th = pose
     reach = 30.0 + 2.0 * vehicle.length  # the farthest move tried, and the loader's extent
@@ -54,6 +55,10 @@ def _footprint_problem(
     def clear(shift: float) -> bool:
         return model.distance(x + shift * c, y + shift * s, th, th) >= _FOOTPRINT_CLEARANCE - 1e-9
 
+    def on_route(shift: float) -> bool:
+        point = np.array([[x + shift * c, y + shift * s]])
+        return bool(point_segment_distance(point, route_segs)[0] <= _START_ON_ROUTE)
+
     if clear(0.0):
         return None
     # the wall nearest the rectangles, in the bodies' frame
@@ -67,11 +72,12 @@ def _footprint_problem(
     body = f"the loader ({vehicle.front_overhang:g} m ahead of the joint, {vehicle.rear_overhang:g} m behind it, {vehicle.width:g} m wide)"
     for k in range(1, 121):
         for sign, way in ((1.0, "forward"), (-1.0, "back")):
-            if clear(sign * 0.25 * k):
+            if on_route(sign * 0.25 * k) and clear(sign * 0.25 * k):
                 move = f"move it {0.25 * k:g} m {way} along its heading"
                 return f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}: {move}", seg
     return (
-        f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}, and no move of up to 30 m along its heading clears it",
+        f"puts {body} within {_FOOTPRINT_CLEARANCE} m of {wall}, and the loader cannot fit there: no move "
+        "along its heading that keeps it on the route clears it (turn it along the route)",
         seg,
     )
 
@@ -115,13 +121,21 @@ def _points(value: Any, where: str, fail: Callable[[str, str], ScenarioError]) -
 
 
 def scenario_from_dict(
-    data: Any, source: str = "<scenario>", vehicle: VehicleConfig | None = None, footprint: bool = True
+    data: Any,
+    source: str = "<scenario>",
+    vehicle: VehicleConfig | None = None,
+    footprint: bool = True,
+    lenient: bool = False,
 ) -> Scenario:
     """Validate plain data in the file schema and build a ``Scenario``; raise ``ScenarioError``.
 
-    The ``vehicle``'s two rectangles (default: ``VehicleConfig()``) must keep clear of the walls
-    with the joint at the start and at the route's end (the goal), both bodies along the route
-    (``footprint=False`` skips that check, to look at a file that fails it).
+    The route may not cross a wall; the start must lie on the route (within 1 m), at least 1 m
+    from every wall, and head along the route (within 90 deg); and the ``vehicle``'s two
+    rectangles (default: ``VehicleConfig()``) must keep clear of the walls with the joint at the
+    start and at the route's end (the goal), both bodies along the route (``footprint=False``
+    skips that check). A route vertex written twice in a row (as CAD exports write polylines) is
+    dropped: the route is the same. ``lenient=True`` checks only that the data can be read, to
+    look at a file that fails the rest.
     """
 
     def fail(where: str, what: str, **geometry: Any) -> ScenarioError:
@@ -141,15 +155,21 @@ def scenario_from_dict(
         raise fail("walls", "must be a non-empty list of polylines")
     walls = tuple(_points(w, f"walls[{i}]", fail) for i, w in enumerate(data["walls"]))
     route = _points(data["route"], "route", fail)
-    if np.all(np.hypot(*np.diff(route, axis=0).T) < 1e-9):
+    keep = np.concatenate([[True], np.hypot(*np.diff(route, axis=0).T) > 1e-9])  # repeated vertices dropped
+    route = route[keep]
+    if len(route) < 2:
         raise fail("route", "has zero length")
     segs = polylines_to_segments(list(walls))
+    if len(segs) == 0:
+        raise fail("walls", "have no length: every polyline's points coincide")
     route_segs = polylines_to_segments([route])
-    crossing = segments_intersect(route_segs, segs)
+    crossing = segments_intersect(route_segs, segs) if not lenient else np.zeros((0, 0), dtype=bool)
     if crossing.any():
         i, j = np.argwhere(crossing)[0]
         wall = tuple(float(v) for v in segs[j])
-        raise fail("route", f"crosses a wall (route segment {i} crosses wall segment {j}, {wall})", wall=wall)
+        raise fail(
+            "route", f"crosses a wall: route segment {i} crosses wall segment {j} (counted from 0), {wall}", wall=wall
+        )
 
     start_raw = data.get("start")
     if start_raw is None:
@@ -169,16 +189,28 @@ def scenario_from_dict(
             vals.append(float(v))
         start = (vals[0], vals[1], math.radians(vals[2]))
     p = np.array([start[:2]])
-    if point_segment_distance(p, segs)[0] < _START_CLEARANCE:
-        raise fail("start", f"lies inside or within {_START_CLEARANCE} m of a wall")
-    if point_segment_distance(p, route_segs)[0] > _START_ON_ROUTE:
-        raise fail("start", f"is off the route (more than {_START_ON_ROUTE} m from it)")
+    wall_gap = point_segment_distance(p, segs)[0] if len(segs) else math.inf
+    if not lenient and wall_gap < _START_CLEARANCE:
+        raise fail("start", f"lies {wall_gap:.3f} m from a wall (at least {_START_CLEARANCE} m)")
+    off = point_segment_distance(p, route_segs)[0]
+    if not lenient and off > _START_ON_ROUTE:
+        raise fail("start", f"is off the route: {off:.2f} m from it (at most {_START_ON_ROUTE} m)")
+    nearest = int(np.argmin([point_segment_distance(p, route_segs[k : k + 1])[0] for k in range(len(route_segs))]))
+    dx, dy = route_segs[nearest, 2] - route_segs[nearest, 0], route_segs[nearest, 3] - route_segs[nearest, 1]
+    along = math.degrees(math.atan2(dy, dx))
+    turned = (math.degrees(start[2]) - along + 180.0) % 360.0 - 180.0
+    if not lenient and abs(turned) > 90.0:
+        raise fail(
+            "start.heading_deg",
+            f"is {math.degrees(start[2]):g} deg, {abs(turned):.0f} deg off the route's heading there ({along:.1f} deg): "
+            "the loader would start facing back along the route",
+        )
     vehicle = vehicle or VehicleConfig()
     end_heading = math.atan2(route[-1, 1] - route[-2, 1], route[-1, 0] - route[-2, 0])
     goal = (float(route[-1, 0]), float(route[-1, 1]), end_heading)
-    if footprint and (problem := _footprint_problem(segs, start, vehicle)):
+    if footprint and not lenient and (problem := _footprint_problem(segs, start, vehicle, route_segs)):
         raise fail("start", problem[0], wall=problem[1], pose=start)
-    if footprint and (problem := _footprint_problem(segs, goal, vehicle)):
+    if footprint and not lenient and (problem := _footprint_problem(segs, goal, vehicle, route_segs)):
         raise fail("route", f"ends where the loader cannot stop: the goal {problem[0]}", wall=problem[1], pose=goal)
 
     roughness = None
@@ -232,7 +264,7 @@ _Loader.add_implicit_resolver(
 
 
 def load_scenario(
-    path: str | Path, vehicle: VehicleConfig | None = None, footprint: bool = True, **plan: Any
+    path: str | Path, vehicle: VehicleConfig | None = None, footprint: bool = True, lenient: bool = False, **plan: Any
 ) -> Scenario:
     """Load and validate a scenario file for ``vehicle`` (default ``VehicleConfig()``; see
     ``scenario_from_dict``); raise ``ScenarioError``.
@@ -256,7 +288,7 @@ def load_scenario(
             data = read_plan(path, config)
         except PlanError as exc:
             raise ScenarioError(str(exc)) from None
-        return scenario_from_dict(data, str(path), vehicle, footprint)
+        return scenario_from_dict(data, str(path), vehicle, footprint, lenient)
     if plan:
         raise ScenarioError(f"{path}: {sorted(plan)} apply to DXF plans; in a YAML or JSON file, give them in 'plan'")
     raw = path.read_bytes()
@@ -271,7 +303,7 @@ def load_scenario(
         data = json.loads(text) if kind == "JSON" else yaml.load(text, Loader=_Loader)
     except (json.JSONDecodeError, yaml.YAMLError, RecursionError) as exc:
         raise ScenarioError(f"{path}: not valid {kind}: {exc}") from None
-    return scenario_from_dict(data, str(path), vehicle, footprint)
+    return scenario_from_dict(data, str(path), vehicle, footprint, lenient)
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> Path:
