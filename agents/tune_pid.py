@@ -1,94 +1,145 @@
-"""Grid search that chose the PID follower's default gains.
+"""Random search over the PID follower's gains on generated families, at training seeds.
 
-    python -m agents.tune_pid [--episodes 6] [--workers 2] [--json runs/tune_pid.json]
+    python -m agents.tune_pid [--candidates 48] [--episodes 20] [--families a,b] [--workers N]
+        [--space FILE.yaml] [--json runs/tune_pid.json] [--env-version N]
 
-Each candidate drives seeded episodes of the straight, turn and intersection families; the
-score is the mean success rate minus 0.1 x the mean lateral error RMS (m). The best candidates
-are printed as a table. The defaults in ``PIDGains`` are the winner of the run recorded in the
-README.
+Each candidate drives ``--episodes`` roadways of every family (seeds 10000+, apart from the
+held-out seeds 4000+ and the validation and test files, which no tuning sees); its score is the
+mean success rate over the families minus 0.02 x the mean lateral error RMS (m). Candidate 0 is
+the gains of today; the others draw every gain of ``SPACE`` (or the ``--space`` file's, the same
+form: ``{plan: {turn_delay: [7, 11]}}``) uniformly. The best candidates are printed as a table and
+written, with every candidate's per-family figures, to ``--json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
-from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
+from mine_nav_common.atomic import write_text
+from mine_nav_common.parallel import default_workers, run_tasks
+from mine_nav_env.config import VERSIONS, env_id
 
-from .oracle import OracleFollower
-from .pid import PIDFollower, PIDGains
+from .evaluate import HELD_OUT_FAMILIES, make_controller, run_episode
+from .pid import GROUPS, PIDGains
 
-FAMILIES = ("straight", "turn", "intersection")
-GRID = {
-    "kp": [0.25, 0.35, 0.5],
-    "look_ahead": [5.0, 6.0, 7.0],
-    "turn_delay": [8.0, 9.0],
-    "pursuit_distance": [5.0],
+TUNING_SEED = 10_000
+"""The first seed of the tuning episodes."""
+SPACE: dict[str, dict[str, tuple[float, float]]] = {
+    "loop": {"kp": (0.25, 0.5), "look_ahead": (4.0, 7.0)},
+    "speed": {"slow": (1.2, 2.0)},
+    "plan": {
+        "mouth_ahead": (0.5, 2.0),
+        "turn_delay": (6.0, 11.0),
+        "pursuit_distance": (4.0, 7.0),
+        "branch_freeze": (2.0, 6.0),
+        "turn_shift": (0.3, 1.0),
+        "line_lead": (1.5, 5.0),
+        "square_cone_deg": (0.0, 20.0),
+        "turn_radius": (4.0, 12.0),
+    },
+    "blind": {"clearance": (2.0, 4.0), "probe": (2.0, 4.0)},
+    "shield": {"margin": (0.2, 0.5)},
 }
+"""The gains searched, by concern, each a (lo, hi) range drawn uniformly."""
 
 
-def score(gains: PIDGains, episodes: int, oracle: bool = False) -> dict:
-    """Success rate and lateral RMS per family for one set of gains."""
-    out = {}
-    for fam in FAMILIES:
-        env = gym.make(ENV_ID, scenario=fam, observation="both")  # the PID reads the raw scan at junctions
-        ctrl = (OracleFollower if oracle else PIDFollower).for_env(env, gains)
-        wins, lat = 0, []
-        for ep in range(episodes):
-            obs, info = env.reset(seed=10_000 + ep)
-            ctrl.reset()
-            while True:
-                act = ctrl.act_info(obs, info) if oracle else ctrl.act(obs)
-                obs, _, term, trunc, info = env.step(act)
-                lat.append(info["lateral_error"])
-                if term or trunc:
-                    break
-            wins += bool(info["success"])
-        out[fam] = {"success": wins / episodes, "lateral_rms": float(np.sqrt(np.mean(np.square(lat))))}
+def score(gains: PIDGains, families: list[str], episodes: int, version: str) -> dict[str, Any]:
+    """Success rate and lateral RMS per family for one set of gains, and the score."""
+    out: dict[str, Any] = {}
+    for family in families:
+        env = gym.make(version, scenario=family, observation="both")  # the PID reads the raw scan
+        pid = make_controller("pid", env, gains)
+        eps = [run_episode(env, pid, TUNING_SEED + i) for i in range(episodes)]
+        out[family] = {
+            "success": float(np.mean([e["success"] for e in eps])),
+            "lateral_rms": float(np.sqrt(np.mean([e["lateral_rms"] ** 2 for e in eps]))),
+        }
         env.close()
-    out["score"] = float(
-        np.mean([out[f]["success"] for f in FAMILIES]) - 0.1 * np.mean([out[f]["lateral_rms"] for f in FAMILIES])
-    )
+    success = np.mean([out[f]["success"] for f in families])
+    out["score"] = float(success - 0.02 * np.mean([out[f]["lateral_rms"] for f in families]))
+    out["success"] = float(success)
     return out
 
 
-def _job(args: tuple[dict, int, bool]) -> tuple[dict, dict]:
-    params, episodes, oracle = args
-    return params, score(PIDGains().replace(**params), episodes, oracle)
+def candidates(n: int, space: dict[str, dict[str, tuple[float, float]]], seed: int) -> list[PIDGains]:
+    """Today's gains, then ``n - 1`` drawn uniformly from ``space``."""
+    rng = np.random.default_rng(seed)
+    out = [PIDGains()]
+    for _ in range(n - 1):
+        changes = {g: {k: float(rng.uniform(*r)) for k, r in fields.items()} for g, fields in space.items()}
+        out.append(PIDGains().replace(**changes))
+    return out
 
 
-def main(argv: list[str] | None = None) -> list[tuple[dict, dict]]:
+def load_space(path: Path) -> dict[str, dict[str, tuple[float, float]]]:
+    """A search space file: concerns of ``PIDGains`` mapping gains to [lo, hi]; checked whole."""
+    import yaml
+
+    data = yaml.safe_load(path.read_text())
+    if not isinstance(data, dict) or not set(data) <= set(GROUPS):
+        raise ValueError(f"{path}: must map concerns {list(GROUPS)} to gains and [lo, hi] ranges")
+    space = {}
+    for concern, fields in data.items():
+        space[concern] = {}
+        for name, rng in (fields or {}).items():
+            if not (isinstance(rng, list) and len(rng) == 2 and rng[0] <= rng[1]):
+                raise ValueError(f"{path}: {concern}.{name} must be a [lo, hi] range, got {rng!r}")
+            space[concern][name] = (float(rng[0]), float(rng[1]))
+        PIDGains().replace(**{concern: {k: lo for k, (lo, _) in space[concern].items()}})  # names and bounds
+    return space
+
+
+def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     ap = argparse.ArgumentParser(prog="python -m agents.tune_pid", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--episodes", type=int, default=6)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--oracle", action="store_true", help="tune the ground-truth oracle's speed and loop gains instead")
+    ap.add_argument("--candidates", type=int, default=48, help="gain sets tried, today's first")
+    ap.add_argument("--episodes", type=int, default=20, help="episodes per family and candidate")
+    ap.add_argument("--families", default=",".join(HELD_OUT_FAMILIES), help="comma-separated (default: all)")
+    ap.add_argument("--space", type=Path, help="a search space YAML (default: agents.tune_pid.SPACE)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the candidates' draws")
+    ap.add_argument("--workers", type=int, default=default_workers())
+    ap.add_argument("--env-version", type=int, choices=sorted(VERSIONS), help="default: the newest")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    keys = list(GRID)
-    combos = [dict(zip(keys, values, strict=True)) for values in itertools.product(*GRID.values())]
-    results = []
-    with ProcessPoolExecutor(args.workers) as pool:
-        jobs = pool.map(_job, [(c, args.episodes, args.oracle) for c in combos])
-        for item in tqdm(jobs, total=len(combos), desc="PID gains"):
-            results.append(item)
-    results.sort(key=lambda r: -r[1]["score"])
-    print(f"{'score':>6s} " + " ".join(f"{k:>14s}" for k in keys) + " " + " ".join(f"{f:>22s}" for f in FAMILIES))
-    for params, res in results[:10]:
-        cells = " ".join(f"{res[f]['success']:10.2f} / {res[f]['lateral_rms']:5.2f} m" for f in FAMILIES)
-        print(f"{res['score']:6.3f} " + " ".join(f"{params[k]:14g}" for k in keys) + " " + cells)
-    best = PIDGains().replace(**results[0][0])
-    print(f"best: {best}")
+    families = [f for f in args.families.split(",") if f]
+    bad = [f for f in families if f not in HELD_OUT_FAMILIES]
+    if bad:
+        ap.error(f"unknown families {bad}; valid: {list(HELD_OUT_FAMILIES)}")
+    if args.candidates < 1 or args.episodes < 1 or args.workers < 1:
+        ap.error("--candidates, --episodes and --workers must be >= 1")
+    try:
+        space = load_space(args.space) if args.space else SPACE
+    except (OSError, ValueError) as exc:
+        ap.error(str(exc))
+    version = env_id(args.env_version)
+    sets = candidates(args.candidates, space, args.seed)
+    results = run_tasks(
+        lambda gains: score(gains, families, args.episodes, version), sets, args.workers, lambda g: f"candidate {g}"
+    )
+    rows = sorted(
+        ({"candidate": k, "gains": g.flat(), "result": r} for k, (g, r) in enumerate(zip(sets, results, strict=True))),
+        key=lambda row: -row["result"]["score"],
+    )
+    print(
+        f"{version}: {args.candidates} candidates x {len(families)} families x {args.episodes} episodes (seeds {TUNING_SEED}+)"
+    )
+    print(f"{'rank':>4s} {'cand':>4s} {'score':>6s} {'success':>7s} " + " ".join(f"{f[:10]:>10s}" for f in families))
+    for rank, row in enumerate(rows[:10]):
+        r = row["result"]
+        cells = " ".join(f"{r[f]['success']:10.2f}" for f in families)
+        print(f"{rank:4d} {row['candidate']:4d} {r['score']:6.3f} {r['success']:7.3f} {cells}")
+    best = rows[0]
+    print("best gains:", {k: round(v, 3) if isinstance(v, float) else v for k, v in best["gains"].items()})
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps([{"params": p, "result": r} for p, r in results], indent=1))
-    return results
+        write_text(
+            args.json, json.dumps({"env_id": version, "episodes": args.episodes, "rows": rows}, indent=1, default=str)
+        )
+    return rows
 
 
 if __name__ == "__main__":

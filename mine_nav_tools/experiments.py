@@ -19,6 +19,7 @@ import shutil
 import socket
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -67,14 +68,14 @@ def _namespace(args: argparse.Namespace) -> dict[str, Any]:
     return {k: v for k, v in vars(args).items() if k not in ("mode", "ray", "address", "cpus_per_trial", "func")}
 
 
-def _run(config: dict[str, Any]) -> None:
+def _run(config: dict[str, Any], make_kwargs: Callable[..., dict[str, Any]]) -> None:
     """One trial: train ``config['observation']`` with ``config['seed']`` (and the sweep's
-    overrides), reporting after each evaluation; resumes from Tune's checkpoint after a failure."""
+    overrides), reporting after each evaluation; resumes from Tune's checkpoint after a failure.
+    ``make_kwargs(args, observation, seed, out, policy)``: ``agents.ppo.train``'s arguments for a
+    run (the command line's ``training.train_kwargs``, handed in, so this module imports no command)."""
     from ray import tune
 
     from agents.ppo import train
-
-    from .training import train_kwargs
 
     args = argparse.Namespace(**config["args"])
     for concern, fields in config.get("overrides", {}).items():  # a sweep's sampled values
@@ -99,7 +100,7 @@ def _run(config: dict[str, Any]) -> None:
             save(Path(tmp))
             send(Path(tmp), curve[-1]["steps"], curve[-1])
 
-    kwargs = train_kwargs(args, config["observation"], config["seed"], work, config["policy"])
+    kwargs = make_kwargs(args, config["observation"], config["seed"], work, config["policy"])
     kwargs.update(resume=resume, total_timesteps=args.timesteps, on_evaluation=report, progress_bar=False)
     if done < args.timesteps:
         final = train(**kwargs)
@@ -115,6 +116,7 @@ def run_trials(
     args: argparse.Namespace,
     space: dict[str, Any],
     out: Path,
+    make_kwargs: Callable[..., dict[str, Any]],
     *,
     name: str,
     tune_config: Any = None,
@@ -126,7 +128,7 @@ def run_trials(
     as ``out/<dir>/`` (``final/`` and ``eval_curve.json``); returns Tune's results."""
     tune = require_ray()
     connect(args.address, None)
-    trainable = tune.with_resources(trial, {"cpu": args.cpus_per_trial})
+    trainable = tune.with_resources(tune.with_parameters(trial, make_kwargs=make_kwargs), {"cpu": args.cpus_per_trial})
     if args.resume_sweep is not None:
         if not tune.Tuner.can_restore(str(args.resume_sweep)):
             raise ExperimentError(f"--resume-sweep {args.resume_sweep}: no Ray experiment to resume there")
@@ -173,24 +175,30 @@ def _dir(config: dict[str, Any]) -> str:
     return config["trial"]["dir"] + (f"-{values}" if values else "")
 
 
-def trial(config: dict[str, Any]) -> None:
+def trial(config: dict[str, Any], make_kwargs: Callable[..., dict[str, Any]]) -> None:
     """A Tune trial (Tune names the trials after it): a grid point's ``trial`` spec, the shared
     ``args`` and a sweep's ``overrides``."""
-    _run({**config["trial"], "args": config["args"], "overrides": config.get("overrides", {})})
+    _run({**config["trial"], "args": config["args"], "overrides": config.get("overrides", {})}, make_kwargs)
 
 
-def compare(args: argparse.Namespace, out: Path, seeds: list[int]) -> dict[str, list[Path]]:
-    """The edges-vs-scan comparison's trials through Ray; the same run directories as sequentially."""
+def compare(
+    args: argparse.Namespace,
+    out: Path,
+    seeds: list[int],
+    make_kwargs: Callable[..., dict[str, Any]],
+    observations: tuple[str, ...] = ("edges", "scan"),
+) -> dict[str, list[Path]]:
+    """The comparison's trials (each observation and seed) through Ray; the same run directories as sequentially."""
     tune = require_ray()
     trials = [
         {"observation": o, "seed": s, "policy": args.compare_policy, "dir": f"{o}-s{s}"}
-        for o in ("edges", "scan")
+        for o in observations
         for s in seeds
     ]
     t0 = time.time()
-    run_trials(args, {"trial": tune.grid_search(trials)}, out, name="compare")
+    run_trials(args, {"trial": tune.grid_search(trials)}, out, make_kwargs, name="compare")
     print(f"{len(trials)} trials through Ray in {(time.time() - t0) / 60:.1f} min")
-    return {o: [out / f"{o}-s{s}" / "final" for s in seeds] for o in ("edges", "scan")}
+    return {o: [out / f"{o}-s{s}" / "final" for s in seeds] for o in observations}
 
 
 SEARCH_KINDS = ("uniform", "loguniform", "randint", "choice")
@@ -273,7 +281,7 @@ def tune_space(space: dict[str, dict[str, tuple[str, list[Any]]]]) -> dict[str, 
     return {c: {f: make[kind](values) for f, (kind, values) in fields.items()} for c, fields in space.items()}
 
 
-def sweep(args: argparse.Namespace, out: Path) -> dict[str, Any]:
+def sweep(args: argparse.Namespace, out: Path, make_kwargs: Callable[..., dict[str, Any]]) -> dict[str, Any]:
     """A hyperparameter search over ``args.space``: Optuna samples, ASHA stops the trials whose
     evaluation success rate falls behind; writes ``results.md``, ``trials.png`` and ``best.yaml``
     (the best trial's configs, for ``train.py --config``)."""
@@ -296,7 +304,7 @@ def sweep(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     )
     t0 = time.time()
     results = run_trials(
-        args, {"trial": spec, "overrides": tune_space(space)}, out, name="sweep", tune_config=tune_config
+        args, {"trial": spec, "overrides": tune_space(space)}, out, make_kwargs, name="sweep", tune_config=tune_config
     )
     minutes = (time.time() - t0) / 60
     rows = sorted(

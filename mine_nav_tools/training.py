@@ -33,6 +33,7 @@ from typing import Any
 
 from mine_nav_common.atomic import write_text
 from mine_nav_common.options import merge_options
+from mine_nav_common.parallel import default_workers
 
 DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
 SCRATCH_N_ENVS = 16
@@ -65,7 +66,6 @@ and five times the default effort weight in training (the README's "PPO from scr
 SCRATCH_SCAN_ENV = {"scan_state": True}
 """... and for ``scan`` runs also these: the scan followed by the loader's speed, articulation and
 route command, which the ``edges`` observation carries."""
-FAMILIES6 = "straight,turn,intersection,multi_intersection,irregular_intersection,stope"
 
 
 def _ppo_config(ppo: Any, observation: str, policy: str) -> Any:
@@ -145,35 +145,47 @@ def finished_run(kwargs: dict[str, Any]) -> Path | None:
     return run / "final"
 
 
-def _evaluate(out: Path, controllers: list[str], args: argparse.Namespace, plots: bool = True) -> dict:
-    """The controllers on the evaluation families, ``args.eval_episodes`` each from seed 1000;
-    one trajectory plot per family under ``out/plots`` if ``plots``."""
-    from agents.evaluate import evaluate
+def _evaluate(out: Path, controllers: list[str], args: argparse.Namespace, plots: bool = True) -> dict[str, dict]:
+    """The controllers on the report's tiers (``--report-tiers``: tier 1's families at seeds 4000+,
+    the validation files at seeds 0+, ``--report-episodes`` each); a trajectory plot per scenario
+    under ``out/plots/TIER`` if ``plots``. Returns tier -> ``agents.evaluate`` results."""
+    from agents.evaluate import Tier, evaluate_tier, tier
 
-    return evaluate(
-        controllers,
-        args.eval_scenarios.split(","),
-        args.eval_episodes,
-        1_000,
-        out / "plots" if plots else None,
-        progress=not args.no_progress,
-    )
+    out_tiers = {}
+    for name in args.report_tiers:
+        t = tier(name, args.report_episodes)
+        if name == "families" and args.report_families:
+            t = Tier(name, tuple(args.report_families.split(",")), t.episodes, t.seed)
+        plot_dir = out / "plots" / name if plots else None
+        out_tiers[name] = evaluate_tier(
+            t, controllers, plots=plot_dir, progress=not args.no_progress, workers=args.eval_workers
+        )
+    return out_tiers
 
 
-def _report(out: Path, results: dict, args: argparse.Namespace, extra: str = "") -> str:
-    """Write ``report.md`` (the command, the results table, ``extra``, the plots) and
-    ``results.json``; returns the table."""
+TIER_TITLES = {
+    "families": "Tier 1: held-out seeds of every family (4000+)",
+    "validation": "Tier 2: the validation files, scenarios/*.yaml (seeds 0+)",
+    "test": "Tier 3: the test files, scenarios/test/*.yaml (seeds 0+)",
+}
+
+
+def _report(out: Path, tiers: dict[str, dict], args: argparse.Namespace, extra: str = "") -> str:
+    """Write ``report.md`` (the command, a table per tier, ``extra``, the plots) and
+    ``results.json``; returns the tables."""
     from agents.evaluate import markdown_table
 
-    table = markdown_table(results)
-    write_text(out / "results.json", json.dumps(results, indent=1))
-    plots = "\n".join(f"![{p.stem}](plots/{p.name})" for p in sorted((out / "plots").glob("*.png")))
-    report = (
-        f"# {out.name}\n\nCommand: `python {' '.join(sys.argv)}`\n\n"
-        f"Evaluation: {args.eval_episodes} episodes per family, seeds 1000+.\n\n{table}\n\n{extra}\n{plots}\n"
+    write_text(out / "results.json", json.dumps(tiers, indent=1))
+    tables = "\n\n".join(
+        f"{TIER_TITLES.get(t, t)}, {args.report_episodes} episodes each:\n\n{markdown_table(r)}"
+        for t, r in tiers.items()
     )
+    plots = "\n".join(
+        f"![{p.parent.name} {p.stem}](plots/{p.parent.name}/{p.name})" for p in sorted((out / "plots").glob("*/*.png"))
+    )
+    report = f"# {out.name}\n\nCommand: `python {' '.join(sys.argv)}`\n\n{tables}\n\n{extra}\n{plots}\n"
     write_text(out / "report.md", report)
-    return table
+    return tables
 
 
 def run_directory(resume: Path) -> Path:
@@ -289,7 +301,7 @@ def compare(args: argparse.Namespace) -> None:
     if args.ray:
         from .experiments import compare as compare_on_ray
 
-        finals = compare_on_ray(args, out, seeds)
+        finals = compare_on_ray(args, out, seeds, train_kwargs)
     else:
         from agents.ppo import train
 
@@ -310,16 +322,22 @@ def compare(args: argparse.Namespace) -> None:
     (out / "curves.md").write_text(curves + "\n")
     controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in finals]
     results = _evaluate(out, controllers, args)  # the baselines and seed 0's policies, with plots
-    rates = {o: [_success_by_family(results, f"ppo-{o}")] for o in finals}
+    rates = {o: [_success(results, f"ppo-{o}")] for o in finals}
     for o, paths in finals.items():
         for path in paths[1:]:
-            rates[o].append(_success_by_family(_evaluate(out, [f"ppo:{path}"], args, plots=False), f"ppo-{o}"))
-    baselines = {c: _success_by_family(results, c) for c in ("pid", "oracle")}
-    seeds = final_table(baselines, {o: {f: [r[f] for r in rs] for f in rs[0]} for o, rs in rates.items()})
-    (out / "final.md").write_text(seeds + "\n")
+            rates[o].append(_success(_evaluate(out, [f"ppo:{path}"], args, plots=False), f"ppo-{o}"))
+    tables = []
+    for name in results:
+        baselines = {c: _success(results, c)[name] for c in ("pid", "oracle")}
+        groups = {o: {sc: [r[name][sc] for r in rs] for sc in rs[0][name]} for o, rs in rates.items()}
+        tables.append(
+            f"{TIER_TITLES.get(name, name)}, {args.report_episodes} episodes each:\n\n{final_table(baselines, groups)}"
+        )
+    seeds = "\n\n".join(tables)
+    write_text(out / "final.md", seeds + "\n")
     extra = (
-        f"![learning curves](learning_curves.png)\n\nSuccess on the evaluation episodes, over seeds:\n\n{curves}\n\n"
-        f"Final policies, every seed ({args.eval_episodes} episodes per family and seed):\n\n{seeds}\n\n"
+        f"![learning curves](learning_curves.png)\n\nSuccess on the in-training evaluation episodes, over seeds:\n\n"
+        f"{curves}\n\nFinal policies, every seed: IQM over the seeds with 95 % bootstrap intervals\n\n{seeds}\n\n"
         f"Seed 0's final policies in detail:\n"
     )
     table = _report(out, results, args, extra)
@@ -327,14 +345,15 @@ def compare(args: argparse.Namespace) -> None:
     print(f"\nreport: {out / 'report.md'}")
 
 
-def _success_by_family(results: dict, controller: str) -> dict[str, float]:
-    return {family: r[controller]["success_rate"] for family, r in results.items()}
+def _success(tiers: dict[str, dict], controller: str) -> dict[str, dict[str, float]]:
+    """tier -> scenario -> the controller's success rate."""
+    return {t: {sc: r[controller]["success_rate"] for sc, r in results.items()} for t, results in tiers.items()}
 
 
 def final_table(baselines: dict[str, dict[str, float]], groups: dict[str, dict[str, list[float]]]) -> str:
-    """Markdown, a column per family: each baseline's success rate (``baselines``: controller ->
-    family -> rate), each group's IQM over its seeds with the 95 % bootstrap interval (``groups``:
-    name -> family -> a rate per seed), and the first group minus the second with its interval,
+    """Markdown, a row per scenario: each baseline's success rate (``baselines``: controller ->
+    scenario -> rate), each group's IQM over its seeds with the 95 % bootstrap interval (``groups``:
+    name -> scenario -> a rate per seed), and the first group minus the second with its interval,
     marked where it excludes 0."""
     from .statistics import iqm_difference, iqm_estimate
 
@@ -342,19 +361,19 @@ def final_table(baselines: dict[str, dict[str, float]], groups: dict[str, dict[s
         raise ValueError(f"final_table compares two groups of policies, got {len(groups)}: {list(groups)}")
     (name_a, a), (name_b, b) = groups.items()
     if set(a) != set(b) or any(set(v) != set(a) for v in baselines.values()):
-        raise ValueError("final_table needs the same families for every row")
-    families = list(a)
-    rows = ["| | " + " | ".join(families) + " |", "|---" * (len(families) + 1) + "|"]
-    for name, rates in baselines.items():
-        rows.append(f"| {name} | " + " | ".join(f"{rates[f]:.2f}" for f in families) + " |")
-    for name, rates in groups.items():
-        cells = [_ci(iqm_estimate(rates[f], j)) for j, f in enumerate(families)]
-        rows.append(f"| {name}: IQM (n = {len(rates[families[0]])}) | " + " | ".join(cells) + " |")
-    cells = []
-    for j, f in enumerate(families):
-        d = iqm_difference(a[f], b[f], seed=j)
-        cells.append(_ci(d) + (" (significant)" if d.significant else ""))
-    rows.append(f"| {name_a} - {name_b} | " + " | ".join(cells) + " |")
+        raise ValueError("final_table needs the same scenarios for every row")
+    n = len(next(iter(a.values())))
+    head = ["scenario", *baselines, f"{name_a}: IQM (n = {n})", f"{name_b}: IQM", f"{name_a} - {name_b}"]
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for j, sc in enumerate(a):
+        d = iqm_difference(a[sc], b[sc], seed=j)
+        cells = [f"{baselines[c][sc]:.2f}" for c in baselines]
+        cells += [
+            _ci(iqm_estimate(a[sc], j)),
+            _ci(iqm_estimate(b[sc], j)),
+            _ci(d) + (" (significant)" if d.significant else ""),
+        ]
+        rows.append(f"| {sc} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
@@ -410,7 +429,16 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument(
         "--checkpoint-freq", type=int, default=50_000, help="save a checkpoint (RUN/checkpoints/) every this many steps"
     )
-    ap.add_argument("--eval-scenarios", default=FAMILIES6)
+    ap.add_argument(
+        "--report-tiers",
+        type=lambda text: [t for t in text.split(",") if t],
+        default=["families", "validation"],
+        help="the tiers of the final report, comma-separated: families (held-out seeds 4000+ of every family), "
+        "validation (scenarios/*.yaml), test (scenarios/test/*.yaml); the PID and the oracle beside the policy",
+    )
+    ap.add_argument("--report-episodes", type=int, default=10, help="episodes per family and per file in the report")
+    ap.add_argument("--report-families", help="tier 1's families, comma-separated (default: every family)")
+    ap.add_argument("--eval-workers", type=int, default=default_workers(), help="processes of the report's episodes")
     ap.add_argument(
         "--eval-episodes",
         type=int,
@@ -454,6 +482,11 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         args.eval_freq = min(SCRATCH_EVAL[0], max(args.timesteps // 4, 1)) if scratch else 50_000
     if args.eval_episodes is None:
         args.eval_episodes = SCRATCH_EVAL[1] if scratch else 10
+    bad_tiers = [t for t in args.report_tiers if t not in ("families", "validation", "test")]
+    if bad_tiers:
+        ap.error(f"--report-tiers: unknown tier(s) {bad_tiers}; valid: ['families', 'validation', 'test']")
+    if args.report_episodes < 1 or args.eval_workers < 1:
+        ap.error("--report-episodes and --eval-workers must be >= 1")
     if args.timesteps < 1 or args.n_envs < 1 or args.checkpoint_freq < 1 or not 1 <= args.workers <= args.n_envs:
         ap.error("--timesteps, --n-envs and --checkpoint-freq must be >= 1, --workers in [1, --n-envs]")
     from_file = _config_file(args.config, list(configs), ap) if args.config else {}
@@ -517,7 +550,7 @@ def _config_file(path: Path, concerns: list[str], ap: argparse.ArgumentParser) -
 def sweep(args: argparse.Namespace) -> None:
     from .experiments import sweep as sweep_on_ray
 
-    sweep_on_ray(args, Path(args.out) / (args.name or "sweep"))
+    sweep_on_ray(args, Path(args.out) / (args.name or "sweep"), train_kwargs)
 
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> None:

@@ -35,7 +35,7 @@ def local_ray():
 def test_a_trial_through_ray_gives_the_sequential_curve(local_ray, tmp_path: Path) -> None:
     args = parse([*TINY, "--ray"])
     spec = {"observation": "edges", "seed": 0, "policy": "dagger", "dir": "edges-s0"}
-    run_trials(args, {"trial": spec}, tmp_path / "ray", name="same")
+    run_trials(args, {"trial": spec}, tmp_path / "ray", train_kwargs, name="same")
     sequential = train(**train_kwargs(args, "edges", 0, tmp_path / "seq", "dagger") | {"progress_bar": False})
     through_ray = json.loads((tmp_path / "ray" / "edges-s0" / "eval_curve.json").read_text())
     assert through_ray == json.loads((sequential.parent / "eval_curve.json").read_text())
@@ -50,7 +50,9 @@ def test_a_killed_trial_resumes_from_its_checkpoint_and_ends_at_the_same_step_co
     args = parse([*TINY, "--ray", "--timesteps", "2560"])
     spec = {"observation": "edges", "seed": 0, "policy": "dagger", "dir": "edges-s0"}
     outcome: dict = {}
-    runner = threading.Thread(target=lambda: outcome.update(r=run_trials(args, {"trial": spec}, tmp_path, name="kill")))
+    runner = threading.Thread(
+        target=lambda: outcome.update(r=run_trials(args, {"trial": spec}, tmp_path, train_kwargs, name="kill"))
+    )
     runner.start()
     deadline = time.time() + 300
     trial_dirs: list[Path] = []
@@ -96,7 +98,7 @@ def test_a_sweep_writes_its_table_plot_and_a_best_config_that_train_accepts(loca
     )
     from mine_nav_tools.experiments import sweep
 
-    made = sweep(args, tmp_path / "sweep")
+    made = sweep(args, tmp_path / "sweep", train_kwargs)
     table = made["results"].read_text()
     assert table.count("\n| ") == 3 and "ppo.learning_rate" in table  # the header and two trials
     assert (tmp_path / "sweep" / "trials.png").stat().st_size > 5000
@@ -157,7 +159,7 @@ def test_an_interrupted_comparison_resumes_with_resume_sweep(tmp_path: Path) -> 
     import sys
 
     root = Path(__file__).parents[1]
-    command = [sys.executable, "train.py", *TINY, "--ray", "--timesteps", "768", "--eval-scenarios", "straight",
+    command = [sys.executable, "train.py", *TINY, "--ray", "--timesteps", "768", "--report-tiers", "families", "--report-families", "straight",
                "--out", str(tmp_path)]  # fmt: skip
     driver = subprocess.Popen(command, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     experiment = tmp_path / "compare" / "ray" / "compare"

@@ -16,7 +16,8 @@ ROOT = Path(__file__).parents[1]
 TRAIN = [
     sys.executable, str(ROOT / "train.py"), "--policy", "scratch", "--observation", "scan", "--timesteps", "3072",
     "--n-envs", "2", "--eval-freq", "1024", "--eval-episodes", "1", "--checkpoint-freq", "1024",
-    "--eval-scenarios", "straight", "--scenarios", "straight", "--no-progress", "--ppo-n-steps", "256",
+    "--report-tiers", "families", "--report-families", "straight", "--report-episodes", "1", "--scenarios", "straight",
+    "--no-progress", "--ppo-n-steps", "256",
     "--ppo-batch-size", "256",
 ]  # fmt: skip
 

@@ -70,15 +70,15 @@ def test_the_final_table_gives_the_baselines_each_groups_iqm_and_the_difference(
         "scan": {"turn": [0.1, 0.2, 0.0, 0.1], "stope": [0.4, 0.6, 0.5, 0.5]},
     }
     rows = final_table(baselines, groups).splitlines()
-    assert rows[0] == "| | turn | stope |" and rows[2] == "| pid | 0.98 | 1.00 |"
-    assert rows[4].startswith("| edges: IQM (n = 4) | 0.90 [") and "| 0.50 [0.50, 0.50] |" in rows[4]
-    assert rows[5].startswith("| scan: IQM (n = 4) | 0.10 [")
-    turn, stope = rows[6].removeprefix("| edges - scan | ").removesuffix(" |").split(" | ")
-    assert turn.startswith("0.80 [") and turn.endswith("(significant)")
-    assert stope.startswith("0.00 [") and "significant" not in stope
+    assert rows[0] == "| scenario | pid | oracle | edges: IQM (n = 4) | scan: IQM | edges - scan |"
+    turn = rows[2].split(" | ")
+    assert turn[:3] == ["| turn", "0.98", "1.00"] and turn[3].startswith("0.90 [") and turn[4].startswith("0.10 [")
+    assert turn[5].startswith("0.80 [") and turn[5].endswith("(significant) |")
+    stope = rows[3].split(" | ")
+    assert stope[3] == "0.50 [0.50, 0.50]" and stope[5].startswith("0.00 [") and "significant" not in stope[5]
     with pytest.raises(ValueError, match="two groups of policies, got 1"):
         final_table(baselines, {"edges": groups["edges"]})
-    with pytest.raises(ValueError, match="same families"):
+    with pytest.raises(ValueError, match="same scenarios"):
         final_table({"pid": {"turn": 1.0}}, groups)
 
 
@@ -91,7 +91,8 @@ def test_a_comparison_reuses_its_finished_runs_and_refuses_runs_of_other_setting
     tiny = [
         "compare", "--policy", "scratch", "--seeds", "0", "--timesteps", "256", "--eval-freq", "256",
         "--n-envs", "1", "--ppo-n-steps", "128", "--ppo-batch-size", "64", "--scenarios", "straight",
-        "--eval-scenarios", "straight", "--eval-episodes", "1", "--no-progress", "--out", str(tmp_path),
+        "--report-tiers", "families", "--report-families", "straight", "--report-episodes", "1", "--eval-episodes", "1",
+        "--no-progress", "--out", str(tmp_path),
     ]  # fmt: skip
     compare(parse(tiny))
     runs = tmp_path / "compare"
