@@ -5,19 +5,19 @@ python -m agents.demo --scenario intersection --seed 3 --png docs/sim.png --png-
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
 
 from .pid import PIDFollower
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m agents.demo", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
+    ap = ArgumentParser(prog=prog or "python -m agents.demo", description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="intersection")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--png", type=Path, help="save the frame at --png-step")

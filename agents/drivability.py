@@ -11,7 +11,6 @@ route, cannot finish is one the loader cannot take along the route the generator
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from pathlib import Path
@@ -20,6 +19,7 @@ from typing import Any
 import gymnasium as gym
 
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES  # importing mine_nav_env registers the env
 from mine_nav_env.config import VERSIONS, env_id
@@ -70,8 +70,8 @@ def _failures(family: str, episodes: range, seed: int, roadway: dict[str, Any], 
     return failures
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
-    ap = argparse.ArgumentParser(prog="python -m agents.drivability", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> dict[str, Any]:
+    ap = ArgumentParser(prog=prog or "python -m agents.drivability", description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=1000, help="roadways per family (default 1000)")
     ap.add_argument("--seed", type=int, default=7000)
     ap.add_argument("--families", default=",".join(FAMILIES), help="comma-separated (default: all)")

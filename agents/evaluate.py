@@ -18,7 +18,6 @@ see the same roadways.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -32,6 +31,7 @@ from tqdm import tqdm
 
 import mine_nav_env
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser, nearest
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import ENV_ID, FAMILIES
@@ -404,8 +404,8 @@ def markdown_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
     return "\n".join(lines).replace("%", " %")
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
+    ap = ArgumentParser(prog=prog or "python -m agents.evaluate", description=__doc__.split("\n\n")[0])
     ap.add_argument(
         "--controller",
         action="append",
@@ -432,8 +432,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--episodes", type=int, help="episodes per scenario (default: 10; a tier's own: families 100)")
     ap.add_argument("--seed", type=int, default=0, help="the first episode's seed (tiers have their own)")
     ap.add_argument("--workers", type=int, default=default_workers(), help="processes the episodes are spread over")
-    ap.add_argument("--json", type=Path)
-    ap.add_argument("--plots", type=Path)
+    ap.add_argument("--json", type=Path, help="write the results here (a temporary file renamed when complete)")
+    ap.add_argument("--plots", type=Path, help="write a trajectory plot per scenario into this folder")
     ap.add_argument(
         "--env-kwargs",
         type=json.loads,
@@ -459,7 +459,11 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error("give --tier alone, or --scenarios / --scenario-file")
     bad = [s for s in (args.scenarios or "").split(",") if s and s not in FAMILIES]
     if bad:
-        ap.error(f"unknown scenario families {bad}; valid: {list(FAMILIES)}")
+        ap.error(f"unknown scenario family {bad[0]!r}{nearest(bad[0], FAMILIES)}; valid: {', '.join(FAMILIES)}")
+    names = [c for c in CONTROLLERS if c != "ppo:PATH"]
+    for spec in args.controller:
+        if spec not in names and not spec.startswith("ppo:"):
+            ap.error(f"unknown controller {spec!r}{nearest(spec, names)}; valid: {', '.join(CONTROLLERS)}")
     if args.episodes is not None and args.episodes < 1:
         ap.error("--episodes must be >= 1")
     try:

@@ -13,7 +13,6 @@ written, with every candidate's per-family figures, to ``--json``.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env.config import VERSIONS, env_id
 
@@ -95,8 +95,8 @@ def load_space(path: Path) -> dict[str, dict[str, tuple[float, float]]]:
     return space
 
 
-def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
-    ap = argparse.ArgumentParser(prog="python -m agents.tune_pid", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> list[dict[str, Any]]:
+    ap = ArgumentParser(prog=prog or "python -m agents.tune_pid", description=__doc__.split("\n\n")[0])
     ap.add_argument("--candidates", type=int, default=48, help="gain sets tried, today's first")
     ap.add_argument("--episodes", type=int, default=20, help="episodes per family and candidate")
     ap.add_argument("--families", default=",".join(HELD_OUT_FAMILIES), help="comma-separated (default: all)")

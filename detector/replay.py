@@ -16,7 +16,6 @@ opening seen from the next scans lies from itself in the world frame.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -27,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.options import add_config_arguments, config_from_arguments, enum_value
 
 from . import _kernel as K
@@ -344,10 +344,12 @@ def video(result: ReplayResult, path: Path, fps: int = 20, limit: int | None = N
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m detector.replay", description=__doc__.split("\n\n")[0])
-    ap.add_argument("log", type=Path)
-    ap.add_argument("--format", choices=["carmen", "g2o", "rosbag", "csv"])
+def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
+    ap = ArgumentParser(prog=prog or "python -m detector.replay", description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "log", type=Path, help="the log file: CARMEN, g2o, a ROS 1 bag or ROS 2 bag folder, CSV (.gz, .zip)"
+    )
+    ap.add_argument("--format", choices=["carmen", "g2o", "rosbag", "csv"], help="the log's format (default: inferred)")
     ap.add_argument("--topic", help="ROS bags: the LaserScan topic (default: all)")
     ap.add_argument("--strict", action="store_true", help="stop at the first corrupt line")
     ap.add_argument(
@@ -356,11 +358,11 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument(
         "--expect-open", action="store_true", help="the log shows open halls: report the false-roadway rate"
     )
-    ap.add_argument("--json", type=Path)
-    ap.add_argument("--plot", type=Path)
-    ap.add_argument("--video", type=Path)
+    ap.add_argument("--json", type=Path, help="write the summary (and the records skipped) here")
+    ap.add_argument("--plot", type=Path, help="draw the detected edges in the world frame (the log's poses) here")
+    ap.add_argument("--video", type=Path, help="write an animation of the scans and their edges here (.gif, .mp4)")
     ap.add_argument("--video-scans", type=int, help="only the first N scans in the video")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="RANSAC's seed")
     ap.add_argument(
         "--gate",
         choices=[g.value for g in HeadingGate],

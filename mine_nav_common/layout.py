@@ -42,6 +42,9 @@ class Layout:
     def __getattr__(self, name: str) -> int | slice:  # only reached for names that are not fields
         raise AttributeError(f"{name!r} is not a field of this layout; fields: {list(self._where)}")
 
+    def __repr__(self) -> str:
+        return f"Layout of {self.size} values:\n{self.table()}"
+
     def __add__(self, other: Layout) -> Layout:
         return Layout([*self.fields, *other.fields])
 

@@ -121,7 +121,8 @@ def _add_arguments(parser: Any, cls: type, flags: str, dest: str) -> None:
 
     hints = typing.get_type_hints(cls)
     docs = field_docs(cls)
-    group = parser.add_argument_group(f"{cls.__name__} (--{flags}-*)", (cls.__doc__ or "").split("\n")[0])
+    summary = " ".join((cls.__doc__ or "").split("\n\n")[0].split())  # the first paragraph, on one line
+    group = parser.add_argument_group(f"{cls.__name__} (--{flags}-*)", summary)
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
         kind = hints[f.name]
         if dataclasses.is_dataclass(kind):
@@ -144,7 +145,8 @@ def _add_arguments(parser: Any, cls: type, flags: str, dest: str) -> None:
         elif origin is dict or kind is dict:
             group.add_argument(flag, type=_json_mapping, metavar="JSON", **opts)
         else:
-            group.add_argument(flag, type=kind, **opts)
+            metavar = {float: "X", int: "N", str: "TEXT"}.get(kind, "VALUE")
+            group.add_argument(flag, type=kind, metavar=metavar, **opts)
 
 
 def _json_mapping(text: str) -> dict[str, Any]:

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from detector import find_openings
+from mine_nav_common.cli import ArgumentParser, nearest
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 
 from .config import LATEST_VERSION, VERSIONS, EnvConfig, ObservationMode, env_id
@@ -78,7 +79,10 @@ def resolve(
         env.reset(seed=seed)
         return env.scenario, None
     if Path(spec).suffix.lower() not in SCENARIO_SUFFIXES:
-        raise ScenarioError(f"{spec}: neither a family {list(FAMILIES)} nor a {'/'.join(SCENARIO_SUFFIXES)} file")
+        raise ScenarioError(
+            f"{spec}: neither a family{nearest(spec, FAMILIES)} ({', '.join(FAMILIES)}) "
+            f"nor a {'/'.join(SCENARIO_SUFFIXES)} file"
+        )
     kwargs = dataclasses.asdict(plan) if Path(spec).suffix.lower() == ".dxf" else {}
     try:
         return load_scenario(spec, vehicle, **kwargs), None
@@ -94,7 +98,9 @@ def make_controller(spec: str, env: MineNavEnv) -> Any:
     found = {ep.name: ep for ep in entry_points(group=CONTROLLERS)}
     name = spec.split(":", 1)[0]
     if name not in found:
-        raise ValueError(f"--drive: no controller {name!r}; installed: {sorted(found)} (ppo takes ppo:PATH)")
+        raise ValueError(
+            f"--drive: no controller {name!r}{nearest(name, found)}; installed: {sorted(found)} (ppo takes ppo:PATH)"
+        )
     return found[name].load()(spec, env)
 
 
@@ -233,7 +239,8 @@ def figure(
 
     fig, ax = plt.subplots(figsize=(9, 7))
     _draw_scenario(ax, scenario, config.vehicle, config)
-    title = f"{scenario.name}: route {_route_length(scenario):.0f} m, {len(scenario.junctions)} junctions"
+    n = len(scenario.junctions)
+    title = f"{scenario.name}: route {_route_length(scenario):.0f} m, {n} junction{'' if n == 1 else 's'}"
     if run is not None:
         ax.plot(run.path[:, 0], run.path[:, 1], color="tab:red", lw=1.5, label=f"{run.controller}: {run.outcome}")
     if error is not None:
@@ -307,9 +314,9 @@ def _wrap(text: str, width: int = 110) -> str:
     return "\n".join(textwrap.wrap(text, width))
 
 
-def main(argv: list[str] | None = None, log: Callable[[str], None] = print) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m mine_nav_env.show",
+def main(argv: list[str] | None = None, log: Callable[[str], None] = print, prog: str | None = None) -> int:
+    ap = ArgumentParser(
+        prog=prog or "python -m mine_nav_env.show",
         description=__doc__.split("\n\n")[0],
         epilog="example: python -m mine_nav_env.show scenarios/y_left_40.yaml --drive pid --gif y.gif",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
@@ -341,9 +348,9 @@ def main(argv: list[str] | None = None, log: Callable[[str], None] = print) -> i
         plan = config_from_arguments(args, PlanConfig, "plan")
         scenario, error = resolve(args.scenario, config.vehicle, args.seed, plan, args.env_version)
     except (ScenarioError, ValueError) as exc:
-        ap.exit(2, f"error: {exc}\n")
+        ap.error(str(exc))
     if scenario is None:  # not even its walls and route can be read
-        ap.exit(2, f"error: {error}\n")
+        ap.error(str(error))
     name = scenario.name
     run = None
     if args.drive and error is not None:
@@ -353,7 +360,7 @@ def main(argv: list[str] | None = None, log: Callable[[str], None] = print) -> i
             source = args.scenario if args.scenario in FAMILIES else scenario
             run = drive(source, args.drive, args.seed, config, args.every, args.env_version)
         except ValueError as exc:
-            ap.exit(2, f"error: {exc}\n")
+            ap.error(str(exc))
         log(f"{args.drive}: {run.outcome}")
     out = figure(scenario, error, config, run, Path(args.out or f"show_{name}.png"))
     log(f"wrote {out}")

@@ -9,6 +9,8 @@ import argparse
 import importlib
 import sys
 
+from mine_nav_common.cli import ArgumentParser
+
 # command -> (module whose main(argv) runs it, what it does, an example)
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "train": (
@@ -18,8 +20,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     ),
     "compare": (
         "mine_nav_tools.training",
-        "edge features against raw scans over several seeds: learning curves and a table",
-        "mine-nav compare --seeds 0,1,2 --timesteps 100000",
+        "observations compared over several seeds: learning curves and every tier, with intervals",
+        "mine-nav compare --policy scratch --seeds 0,1,2,3,4 --timesteps 3000000",
     ),
     "evaluate": (
         "agents.evaluate",
@@ -44,7 +46,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "drivability": (
         "agents.drivability",
         "can the loader take the generated roadways? the ground-truth oracle drives many of them",
-        "mine-nav drivability --episodes 1000 --roadway '{\"exit_widening\": 6}'",
+        "mine-nav drivability --episodes 300 --roadway '{\"width\": 4.0}'",
     ),
     "show": (
         "mine_nav_env.show",
@@ -53,8 +55,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     ),
     "tune-pid": (
         "agents.tune_pid",
-        "the grid search that chose the PID follower's default gains",
-        "mine-nav tune-pid --episodes 40 --json tune_pid.json",
+        "random search over the PID follower's gains on generated families, at training seeds",
+        "mine-nav tune-pid --candidates 48 --episodes 20 --json tune_pid.json",
     ),
 }
 
@@ -64,7 +66,7 @@ def main(argv: list[str] | None = None) -> None:
     listing = "\n".join(
         f"  {name:12s} {what}\n  {'':12s}   e.g. {example}" for name, (_, what, example) in COMMANDS.items()
     )
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="mine-nav",
         description="Reactive navigation of articulated mining loaders: the project's tools.",
         epilog=f"commands:\n{listing}\n\n'mine-nav COMMAND --help' shows a command's own options.",
@@ -79,10 +81,8 @@ def main(argv: list[str] | None = None) -> None:
     module_name, _, _ = COMMANDS[ns.command]
     module = importlib.import_module(module_name)
     rest = argv[1:]
-    if module_name == "mine_nav_tools.training":
-        status = module.main([ns.command, *rest], prog=f"mine-nav {ns.command}")
-    else:
-        status = module.main(rest)
+    prog = f"mine-nav {ns.command}"
+    status = module.main([ns.command, *rest] if module_name == "mine_nav_tools.training" else rest, prog=prog)
     if isinstance(status, int) and status:
         sys.exit(status)
 

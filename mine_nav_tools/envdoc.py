@@ -7,11 +7,12 @@
 
 from __future__ import annotations
 
-import argparse
 import inspect
 import re
 import sys
 from pathlib import Path
+
+from mine_nav_common.cli import ArgumentParser
 
 PREFACE = """# The environment: `MineNav`
 
@@ -55,8 +56,8 @@ def render() -> str:
     return PREFACE + f"{first.strip()}\n\n" + markdown(rest)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.envdoc", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    ap = ArgumentParser(prog=prog or "python -m mine_nav_tools.envdoc", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "env.md")
     ap.add_argument("--check", action="store_true", help="exit 1 if the file differs from the docstring's")
     args = ap.parse_args(argv)

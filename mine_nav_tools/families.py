@@ -5,11 +5,11 @@ python -m mine_nav_tools.families [--env-version N] [--examples 3] [--seed 0] [-
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_env import FAMILIES, generate
 from mine_nav_env.config import LATEST_VERSION, VERSIONS, roadway_config
 
@@ -48,8 +48,8 @@ def draw(version: int, examples: int, seed: int, out: Path) -> Path:
     return out
 
 
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.families", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    ap = ArgumentParser(prog=prog or "python -m mine_nav_tools.families", description=__doc__.split("\n\n")[0])
     ap.add_argument("--env-version", type=int, choices=sorted(VERSIONS), default=LATEST_VERSION)
     ap.add_argument("--examples", type=int, default=3, help="roadways per family")
     ap.add_argument("--seed", type=int, default=0)

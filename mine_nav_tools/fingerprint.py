@@ -11,7 +11,6 @@ bitwise neutral for those streams; a digest that differs names the stream to loo
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import sys
@@ -21,6 +20,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from mine_nav_common.cli import ArgumentParser
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 INFO_KEYS = ("progress", "lateral_error", "heading_error", "collision", "success", "off_route", "stalled", "clearance")
@@ -98,8 +99,8 @@ def streams(steps: int) -> Iterator[tuple[str, str]]:
                 yield f"pid v{version} {observation} {name}", _drive(env, act, 2, 4 * steps, pid.memory)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.fingerprint", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    ap = ArgumentParser(prog=prog or "python -m mine_nav_tools.fingerprint", description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=200, help="steps of each oracle drive (the PID's: four times as many)")
     ap.add_argument("--json", type=Path, help="write the digests here")
     ap.add_argument("--against", type=Path, help="compare with digests written before; exit 1 if any differs")

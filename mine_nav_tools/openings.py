@@ -39,7 +39,6 @@ generator of their own, so every ``--history`` and tracker setting is judged on 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import asdict
@@ -52,6 +51,7 @@ from shapely.geometry import Polygon
 from detector import EdgeResult, Opening, OpeningsConfig, OpeningTracker, OpeningTrackingConfig, detect, find_openings
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.options import add_config_arguments, config_from_arguments
 from mine_nav_env import Scenario, generate
 from mine_nav_env.config import VERSIONS, roadway_config
@@ -383,8 +383,8 @@ def plot_example(name: str, example: tuple, path: Path) -> None:
     plot_openings(result, openings, path, title=name, remembered=remembered)
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.openings", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
+    ap = ArgumentParser(prog=prog or "python -m mine_nav_tools.openings", description=__doc__.split("\n\n")[0])
     ap.add_argument("--poses", type=int, default=200, help="random poses per family (default 200)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write the figures to this JSON file")

@@ -13,7 +13,6 @@ ship with this package (``data/bi2020_tables.json``, with their source) or come 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -24,6 +23,7 @@ import numpy as np
 
 from detector import DetectorConfig, detect
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_env import generate
 from mine_nav_env.config import roadway_config
 from mine_nav_env.sim.geometry import pose_on_route
@@ -266,8 +266,8 @@ def _paper(path: Path) -> dict:
         raise SystemExit(f"error: cannot read the paper's tables from {path}: {exc}") from None
 
 
-def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m mine_nav_tools.reproduce", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
+    ap = ArgumentParser(prog=prog or "python -m mine_nav_tools.reproduce", description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=50, help="noise draws per scene (default 50)")
     ap.add_argument(
         "--poses", type=int, default=200, help="random poses per family for the detection rate (default 200)"

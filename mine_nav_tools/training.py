@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from mine_nav_common.atomic import write_text
+from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.options import merge_options
 from mine_nav_common.parallel import default_workers
 
@@ -383,7 +384,7 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     from agents.residual import ResidualConfig
     from mine_nav_common.options import add_config_arguments, config_from_arguments
 
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog=prog, description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
     )
     ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare", "sweep"])

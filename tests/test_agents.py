@@ -251,7 +251,7 @@ def test_evaluate_drives_the_env_version_it_is_given(tmp_path: Path, v2_policy: 
 def test_evaluate_rejects_unknown_family(capsys) -> None:
     with pytest.raises(SystemExit, match="2"):
         evaluate_main(["--controller", "pid", "--scenarios", "moon"])
-    assert "unknown scenario families" in capsys.readouterr().err
+    assert "unknown scenario family 'moon'" in capsys.readouterr().err
 
 
 def test_evaluate_takes_the_pid_gains_and_rejects_bad_ones(capsys) -> None:

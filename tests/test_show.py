@@ -105,7 +105,9 @@ def test_a_policy_drives_the_version_it_was_trained_on(tmp_path: Path, v2_policy
 
 
 def test_controllers_come_from_the_entry_points_and_a_wrong_name_lists_them() -> None:
-    with pytest.raises(ValueError, match=r"no controller 'pdi'; installed: \[.*'oracle', 'pid'.*'ppo'\]"):
+    with pytest.raises(
+        ValueError, match=r"no controller 'pdi' \(did you mean 'pid'\?\); installed: \[.*'oracle', 'pid'.*'ppo'\]"
+    ):
         make_controller("pdi", None)
 
 
