@@ -1,13 +1,14 @@
 # rl-zoo3 hyperparameters for MineNav: `train.py --policy scratch --observation scan`'s settings
 # (mine_nav_tools.training's SCRATCH_*: plain PPO from a random start on the scan and the loader's
-# state, the right turns mirrored, the open-side mirror on straight-on stretches):
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v3 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
+# state, on every family with the lidar's noise drawn per episode, commanding the articulation rate,
+# the right turns mirrored, the open-side mirror on straight-on stretches):
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v4 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
 # Tuning with Optuna, several processes sharing one study:
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v3 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v4 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
 #       -optimize --n-trials 20 --n-jobs 1 --study-name minenav --storage sqlite:///minenav.db
 # Where it differs from train.py: rl-zoo3 steps the 16 envs in its own DummyVecEnv, and its evaluation
 # env takes the same env_kwargs (train.py evaluates from the route's start, on the env's own reward).
-MineNav-v3:
+MineNav-v4:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -30,10 +31,12 @@ MineNav-v3:
         mirrored: right
         straight: open_side
   env_kwargs:
-    scenario: [turn, intersection, multi_intersection, mixed]
+    scenario: [straight, turn, intersection, multi_intersection, irregular_intersection, stope, mixed, y_junction,
+      slashed_crosscut, narrow_rough, s_bend, close_junctions]
     observation: scan
     scan_state: true
-    steering: angle
+    steering: rate
     vehicle: {max_speed: 2.5}
     reward: {effort: 0.1}
+    lidar_noise: {range_sigma: [0.005, 0.03], dropout_prob: [0.0, 0.05], dust_prob: [0.0, 0.01]}
     task: {start_along_route: 0.5}

@@ -2,23 +2,24 @@
 
 ``python train.py`` (the main job) and ``mine-nav train`` / ``mine-nav compare`` run this module.
 
-    python train.py                      # the main job: edges policy on mixed roadways, then the report
-    python train.py --observation scan --timesteps 200000 --seed 1
+    python train.py                      # the main job: PPO from scratch on the scan, then the report
+    python train.py --timesteps 3000000 --seed 1
+    python train.py --observation edges  # on the edge features instead
     python train.py --policy dagger      # PPO fine-tunes a DAgger clone of the PID instead
-    python train.py --policy scratch     # plain PPO from a random start
-    python train.py --resume runs/edges-s0   # go on from its newest checkpoint, to --timesteps in all
-    python train.py compare --seeds 0,1,2 --timesteps 60000   # edges vs scan, learning curves
-    python train.py compare --policy scratch --seeds 0,1,2,3,4 --timesteps 3000000   # both from scratch
+    python train.py --policy residual --observation edges   # a correction to the PID's action
+    python train.py --resume runs/scan-s0   # go on from its newest checkpoint, to --timesteps in all
+    python train.py compare --seeds 0,1,2,3,4 --timesteps 3000000   # edges vs scan, every tier
 
-An ``edges`` policy is by default a correction added to the PID follower's action
-(``--policy residual``, ``agents.residual``): DAgger first fits it to the ground-truth oracle's
-corrections where the PID follows the roadway, then PPO fine-tunes it. A ``scan`` policy (the
-PID cannot read scans) is by default a DAgger clone of the PID fine-tuned by PPO
-(``--policy dagger``); ``compare`` trains both observations that way (or ``--policy scratch``)
-and reports the interquartile mean over seeds with 95 % bootstrap intervals at every evaluation
-point (``curves.md``, ``learning_curves.png``). Outputs go to ``runs/<name>/``:
-TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``, ``eval_curve.json``
-(``dagger.json`` with DAgger), and ``report.md`` with the comparison table and trajectory plots.
+By default (``--policy scratch``) PPO learns from a random start on every generated family, the
+shapes randomised as ``MineNav-v4`` lays them and the lidar's noise drawn per episode; the
+``scenarios/`` files are never trained on: they are the validation set (and ``scenarios/test/``
+the test set). ``--policy dagger`` fine-tunes a DAgger clone of the PID follower; ``--policy
+residual`` (``edges`` only) learns a correction to the PID's action, first fitted by DAgger to the
+oracle's corrections. ``compare`` trains each observation with the same settings and seeds and
+reports every tier, the interquartile mean over seeds with 95 % bootstrap intervals. Outputs go to
+``runs/<name>/``: TensorBoard logs (``tb/``), checkpoints, ``best/``, ``final/``,
+``eval_curve.json`` (``dagger.json`` with DAgger), and ``report.md`` with the tiers' tables and
+trajectory plots.
 """
 
 from __future__ import annotations
@@ -35,12 +36,16 @@ from mine_nav_common.atomic import write_text
 from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.options import merge_options
 from mine_nav_common.parallel import default_workers
+from mine_nav_env import FAMILIES
 
-DEFAULT_TIMESTEPS = 300_000  # PPO steps after DAgger
+DEFAULT_TIMESTEPS = {"scratch": 1_000_000, "dagger": 300_000, "residual": 300_000}
+"""Env steps of a run by policy (after DAgger for ``dagger`` and ``residual``): the main job's."""
 SCRATCH_N_ENVS = 16
-SCRATCH_SCENARIOS = "turn,intersection,multi_intersection,mixed"
-"""``--policy scratch`` trains on these families, one drawn per episode: junctions come up far more
-often than in ``mixed`` roadways alone."""
+SCRATCH_SCENARIOS = ",".join(FAMILIES)
+"""``--policy scratch`` trains on every family, one drawn per episode (``mixed``: pieces of all)."""
+SCRATCH_LIDAR_NOISE = {"range_sigma": [0.005, 0.03], "dropout_prob": [0.0, 0.05], "dust_prob": [0.0, 0.01]}
+"""... with the lidar's noise drawn per episode in these ranges (``LidarNoiseConfig``): the
+presets' range noise (0.008-0.03 m), some dropouts and dust."""
 SCRATCH_EVAL = (250_000, 20)
 """``--policy scratch``'s evaluation: every this many steps (at most a quarter of the run), this
 many episodes (a run's ``best/`` is the policy of the best such evaluation)."""
@@ -55,15 +60,17 @@ SCRATCH_PPO = {
     "start_along_route": 0.5,
     "mirror_turn": "right",
     "mirror_straight": "open_side",
+    "training_only_env_kwargs": {"lidar_noise": SCRATCH_LIDAR_NOISE},
 }
 """``--policy scratch``'s PPOConfig defaults (``PPOConfig``'s own are for fine-tuning an imitation):
 the settings of the from-scratch runs in the README. ``mirror_straight`` 'open_side' compares the
 scan's two halves, so ``edges`` runs keep the latch."""
-SCRATCH_ENV = {"steering": "angle", "vehicle": {"max_speed": 2.5}, "reward": {"effort": 0.1}}
+SCRATCH_ENV = {"steering": "rate", "vehicle": {"max_speed": 2.5}, "reward": {"effort": 0.1}}
 """... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which update
-them field by field): the articulation angle commanded, a top speed of 2.5 m/s, the PID's cruise
-speed (the policy drives, and is evaluated on, that machine: ``agents.ppo.INTERFACE_OPTIONS``),
-and five times the default effort weight in training (the README's "PPO from scratch")."""
+them field by field): the articulation rate commanded (as the PID does: commanding the angle, a
+policy drove the joint at its rate limit), a top speed of 2.5 m/s, the PID's cruise speed (the
+policy drives, and is evaluated on, that machine: ``agents.ppo.INTERFACE_OPTIONS``), and five times
+the default effort weight, which prices that rate (``docs/training.md``)."""
 SCRATCH_SCAN_ENV = {"scan_state": True}
 """... and for ``scan`` runs also these: the scan followed by the loader's speed, articulation and
 route command, which the ``edges`` observation carries."""
@@ -393,13 +400,13 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         type=Path,
         help="YAML of config fields per concern ({ppo: {...}, dagger: {...}}), e.g. a sweep's best.yaml",
     )
-    ap.add_argument("--observation", default="edges", choices=["edges", "scan"])
+    ap.add_argument("--observation", default="scan", choices=["edges", "scan"])
     ap.add_argument(
         "--scenarios",
         help=f"training scenario family, file, or comma-separated list (default: mixed; {SCRATCH_SCENARIOS} for "
         "--policy scratch)",
     )
-    ap.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS)
+    ap.add_argument("--timesteps", type=int, help=f"env steps of each run (default, by --policy: {DEFAULT_TIMESTEPS})")
     ap.add_argument(
         "--n-envs", type=int, help=f"training envs (default: {SCRATCH_N_ENVS} for --policy scratch, else 4)"
     )
@@ -448,10 +455,11 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     )
     ap.add_argument(
         "--policy",
-        choices=["residual", "dagger", "scratch"],
-        help="residual (default for edges): PPO fine-tunes a correction to the PID's action, first fitted by "
-        "DAgger to the oracle's; dagger (default for scan): PPO fine-tunes a DAgger clone of the PID follower; "
-        "scratch: plain PPO. compare mode: dagger (default) or scratch",
+        choices=["scratch", "dagger", "residual"],
+        default="scratch",
+        help="scratch: plain PPO from a random start; dagger: PPO fine-tunes a DAgger clone of the PID "
+        "follower; residual (edges only): PPO fine-tunes a correction to the PID's action, first fitted by "
+        "DAgger to the oracle's (compare: scratch or dagger)",
     )
     ap.add_argument("--no-progress", action="store_true")
     ray = ap.add_argument_group('Ray Tune (compare, sweep; needs pip install ".[ray]")')
@@ -470,11 +478,11 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         add_config_arguments(ap, cls, prefix)
     args = ap.parse_args(argv)
     if args.mode == "compare" and args.policy == "residual":
-        ap.error("compare trains both observations: --policy dagger (default) or scratch; the residual reads edges")
-    args.compare_policy = args.policy or "dagger"
-    if args.policy is None:
-        args.policy = "residual" if args.observation == "edges" else "dagger"
-    scratch = (args.compare_policy if args.mode == "compare" else args.policy) == "scratch"
+        ap.error("compare trains both observations: --policy scratch (default) or dagger; the residual reads edges")
+    args.compare_policy = args.policy
+    scratch = args.policy == "scratch"
+    if args.timesteps is None:
+        args.timesteps = DEFAULT_TIMESTEPS[args.policy]
     if args.n_envs is None:
         args.n_envs = SCRATCH_N_ENVS if scratch else 4
     if args.scenarios is None:

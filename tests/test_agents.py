@@ -511,15 +511,20 @@ def test_shipped_models_drive_a_straight_drift_to_the_goal(name: str) -> None:
     assert info["success"]
 
 
-def test_train_cli_picks_the_policy_by_observation() -> None:
+def test_the_main_job_trains_from_scratch_on_every_family_with_lidar_noise() -> None:
     import importlib.util
+
+    from mine_nav_env import FAMILIES
 
     spec = importlib.util.spec_from_file_location("train_cli", Path(__file__).parents[1] / "train.py")
     cli = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(cli)
-    assert cli.parse([]).policy == "residual"
-    assert cli.parse(["--observation", "scan"]).policy == "dagger"
-    assert cli.parse(["--policy", "scratch"]).policy == "scratch"
+    args = cli.parse([])
+    assert (args.policy, args.observation, args.timesteps) == ("scratch", "scan", 1_000_000)
+    assert args.scenarios.split(",") == list(FAMILIES)
+    assert args.ppo.training_only_env_kwargs["lidar_noise"]["range_sigma"] == [0.005, 0.03]
+    assert args.report_tiers == ["families", "validation"] and args.report_episodes == 10
+    assert cli.parse(["--policy", "dagger"]).timesteps == 300_000
     with pytest.raises(SystemExit, match="2"):
         cli.parse(["--observation", "scan", "--policy", "residual"])
 
@@ -545,16 +550,17 @@ def test_a_scratch_scan_run_sees_the_scan_state_and_its_mirror(tmp_path: Path) -
     given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"reward": {"stall": 20.0}}']).ppo
     assert given.env_kwargs["reward"] == {"effort": 0.1, "stall": 20.0}
     assert given.env_kwargs["vehicle"] == SCRATCH_ENV["vehicle"]
-    assert parse([]).ppo.lr_schedule.value == "constant"  # the residual's fine-tuning, as the shipped model
+    residual = parse(["--policy", "residual", "--observation", "edges"])
+    assert residual.ppo.lr_schedule.value == "constant"  # the residual's fine-tuning
     given = parse(["--policy", "scratch", "--ppo-env-kwargs", '{"scan_state": false}'])
     assert train_kwargs(given, "scan", 0, tmp_path, "scratch")["config"].env_kwargs["scan_state"] is False
-    dagger = train_kwargs(parse(["--observation", "scan"]), "scan", 0, tmp_path, "dagger")["config"]
-    assert "scan_state" not in dagger.env_kwargs and dagger.mirror_turn.value == "none"  # as the shipped scan model
+    dagger = train_kwargs(parse(["--policy", "dagger"]), "scan", 0, tmp_path, "dagger")["config"]
+    assert "scan_state" not in dagger.env_kwargs and dagger.mirror_turn.value == "none"
     # the evaluation: every 250k steps, or four times in a shorter run; 20 episodes; the others' defaults
-    assert (args.eval_freq, args.eval_episodes) == (75_000, 20)
-    long = parse(["--policy", "scratch", "--timesteps", "3000000"])
-    assert (long.eval_freq, long.eval_episodes) == (250_000, 20)
-    assert (parse([]).eval_freq, parse([]).eval_episodes) == (50_000, 10)
+    assert (args.eval_freq, args.eval_episodes) == (250_000, 20)
+    short = parse(["--policy", "scratch", "--timesteps", "300000"])
+    assert (short.eval_freq, short.eval_episodes) == (75_000, 20)
+    assert (residual.eval_freq, residual.eval_episodes) == (50_000, 10)
 
 
 def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
@@ -567,6 +573,8 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
     spec.loader.exec_module(cli)
     args = cli.parse(
         [
+            "--policy",
+            "dagger",
             *("--ppo-learning-rate", "3e-4", "--ppo-net-arch", "32", "32", "--no-ppo-normalize-reward"),
             *(
                 "--ppo-env-kwargs",
@@ -583,7 +591,7 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
     )
     assert args.dagger == dataclasses.replace(DaggerConfig(), iterations=2)
     assert args.residual == ResidualConfig(scale=0.3)
-    assert cli.parse([]).ppo == PPOConfig(), "nothing given: the defaults"
+    assert cli.parse(["--policy", "dagger"]).ppo == PPOConfig(), "nothing given: the defaults"
     with pytest.raises(SystemExit, match="2"):
         cli.parse(["--ppo-gamma", "1.5"])
     assert "PPOConfig.gamma must lie in [0.0, 1.0]" in capsys.readouterr().err
