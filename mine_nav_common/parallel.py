@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -33,10 +34,13 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def _single_threaded() -> None:
+def _start_worker() -> None:
     """In a forked worker: torch, if loaded, computes on this thread alone. A torch that ran a
     parallel region before the fork would otherwise wait forever on its thread pool, which the
-    fork did not copy; and the workers already use every core."""
+    fork did not copy; and the workers already use every core. SIGTERM ends the worker: a
+    handler inherited from the parent (SDL's, once pygame is initialised, only queues a quit
+    event) would leave ``Pool.terminate`` waiting for it forever."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     torch = sys.modules.get("torch")
     if torch is not None:
         torch.set_num_threads(1)
@@ -74,13 +78,19 @@ def run_tasks(
     global _TASK
     _TASK = task
     try:
-        with multiprocessing.get_context("fork").Pool(min(workers, len(items)), _single_threaded) as pool:
+        pool = multiprocessing.get_context("fork").Pool(min(workers, len(items)), _start_worker)
+        try:
             for index, ok, value in pool.imap_unordered(_run, enumerate(items)):
                 if not ok:
                     raise TaskError(f"{describe(items[index])} failed: {value}")
                 results[index] = value
                 if on_result is not None:
                     on_result(items[index], value)
+        except BaseException:
+            pool.terminate()
+            raise
+        pool.close()  # every task is done: the workers leave on their own
+        pool.join()
     finally:
         _TASK = None
     return results
