@@ -153,7 +153,7 @@ def make_controller(
         oracle = OracleFollower.for_env(env)
         return Controller(spec, "edges", oracle.reset, oracle.act_info)
     if spec.startswith("ppo:"):
-        from .ppo import load_policy
+        from .policy import load_policy
 
         if policy_env_id is None:
             policy_env_id = ENV_ID if env is None else mine_nav_env.config.env_id(env.unwrapped.version)
@@ -479,7 +479,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
         gym.make(version, **args.env_kwargs)
     except (TypeError, ValueError) as exc:
         ap.error(f"--env-kwargs: {exc}")
-    from .ppo import PolicyFileError, load_policy
+    from .policy import PolicyFileError, load_policy
 
     for spec in args.controller:
         if spec.startswith("ppo:"):

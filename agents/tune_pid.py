@@ -14,6 +14,8 @@ written, with every candidate's per-family figures, to ``--json``.
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +79,18 @@ def candidates(n: int, space: dict[str, dict[str, tuple[float, float]]], seed: i
     return out
 
 
+def changed_flags(gains: PIDGains) -> list[str]:
+    """The command-line flags (``--pid-GROUP-FIELD value``) that set ``gains`` where they differ
+    from the defaults."""
+    ours, defaults = asdict(gains), asdict(PIDGains())
+    return [
+        f"--pid-{group}-{name.replace('_', '-')} {value.value if isinstance(value, Enum) else round(value, 3)}"
+        for group, fields in ours.items()
+        for name, value in fields.items()
+        if value != defaults[group][name]
+    ]
+
+
 def load_space(path: Path) -> dict[str, dict[str, tuple[float, float]]]:
     """A search space file: concerns of ``PIDGains`` mapping gains to [lo, hi]; checked whole."""
     import yaml
@@ -133,8 +147,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> list[dict[st
         r = row["result"]
         cells = " ".join(f"{r[f]['success']:10.2f}" for f in families)
         print(f"{rank:4d} {row['candidate']:4d} {r['score']:6.3f} {r['success']:7.3f} {cells}")
-    best = rows[0]
-    print("best gains:", {k: round(v, 3) if isinstance(v, float) else v for k, v in best["gains"].items()})
+    print(
+        "the best candidate, as flags of evaluate, show and train:", " ".join(changed_flags(sets[rows[0]["candidate"]]))
+    )
     if args.json:
         write_text(
             args.json, json.dumps({"env_id": version, "episodes": args.episodes, "rows": rows}, indent=1, default=str)

@@ -69,7 +69,7 @@ SCRATCH_ENV = {"steering": "rate", "vehicle": {"max_speed": 2.5}, "reward": {"ef
 """... and its env options, under those of ``--ppo-env-kwargs`` or the config file (which update
 them field by field): the articulation rate commanded (as the PID does: commanding the angle, a
 policy drove the joint at its rate limit), a top speed of 2.5 m/s, the PID's cruise speed (the
-policy drives, and is evaluated on, that machine: ``agents.ppo.INTERFACE_OPTIONS``), and five times
+policy drives, and is evaluated on, that machine: ``agents.policy.INTERFACE_OPTIONS``), and five times
 the default effort weight, which prices that rate (``docs/training.md``)."""
 SCRATCH_SCAN_ENV = {"scan_state": True}
 """... and for ``scan`` runs also these: the scan followed by the loader's speed, articulation and

@@ -3,9 +3,12 @@
 import json
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
+import yaml
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -28,3 +31,30 @@ def v3_roadway():
     from mine_nav_env import EnvConfig
 
     return EnvConfig.from_options({}, 3).roadway
+
+
+def drift(length: float = 35.0, half_width: float = 2.5, behind: float = 8.0, name: str = "drift") -> dict:
+    """A straight drift as a scenario file's fields: the route from (0, 0) to (length, 0) m, the
+    walls ``half_width`` either side, closed ``behind`` m behind the start and 10 m beyond the goal."""
+    h, end = half_width, length + 10.0
+    walls = [[[-behind, h], [end, h], [end, -h], [-behind, -h], [-behind, h]]]
+    return {"name": name, "walls": walls, "route": [[0, 0], [length, 0]]}
+
+
+@pytest.fixture(scope="session")
+def drift_fields() -> Callable[..., dict]:
+    """``drift_fields(length=35, half_width=2.5, behind=8, name="drift")``: a straight drift's fields."""
+    return drift
+
+
+@pytest.fixture
+def drift_file(tmp_path: Path) -> Callable[..., Path]:
+    """``drift_file(**drift_fields)``: a straight drift written to ``tmp_path/<name>.yaml``."""
+
+    def write(**kwargs: Any) -> Path:
+        data = drift(**kwargs)
+        path = tmp_path / f"{data['name']}.yaml"
+        path.write_text(yaml.safe_dump(data))
+        return path
+
+    return write

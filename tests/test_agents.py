@@ -13,36 +13,25 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from agents import EDGES_ONLY, PIDFollower, PIDGains
 from agents.envs import TrainingWrappers, make_vec_env
-from agents.evaluate import METRICS
+from agents.evaluate import METRICS, make_controller, run_episode
 from agents.evaluate import main as evaluate_main
 from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
-from agents.ppo import PolicyFileError, PPOConfig, load_policy, make_model, train
+from agents.policy import PolicyFileError, load_policy
+from agents.ppo import PPOConfig, make_model, train
 from agents.residual import RESIDUAL_BRANCH_LAYOUT, RESIDUAL_LAYOUT, PIDResidual, ResidualAgent, ResidualConfig
 from mine_nav_env import EDGE_LAYOUT as E
 from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
-
-
-def _drive(family: str, seed: int) -> tuple[dict, list[float]]:
-    env = gym.make(ENV_ID, scenario=family)
-    pid = PIDFollower.for_env(env)
-    obs, info = env.reset(seed=seed)
-    pid.reset()
-    lat = []
-    while True:
-        obs, _, term, trunc, info = env.step(pid.act(obs))
-        lat.append(info["lateral_error"])
-        if term or trunc:
-            return info, lat
 
 
 @pytest.mark.parametrize(("family", "bound", "min_successes"), [("straight", 0.6, 5), ("turn", 0.8, 4)])
 def test_pid_completes_straight_and_turn_with_bounded_lateral_error(
     family: str, bound: float, min_successes: int
 ) -> None:
-    runs = [_drive(family, seed) for seed in range(5)]
-    done = [lat for info, lat in runs if info["success"] and not info["collision"]]
+    env = gym.make(ENV_ID, scenario=family)
+    runs = [run_episode(env, make_controller("pid", env), seed) for seed in range(5)]
+    done = [e for e in runs if e["success"]]
     assert len(done) >= min_successes, f"at least {min_successes} of 5 episodes reach the goal"
-    assert max(np.max(np.abs(lat)) for lat in done) < bound
+    assert max(e["lateral_max"] for e in done) < bound
 
 
 def test_pid_gains_validate() -> None:
@@ -65,17 +54,10 @@ def test_pid_holds_the_other_wall_when_one_edge_is_missing() -> None:
     assert pid.act(obs)[1] < 2 * pid.gains.speed.cruise / 4.0 - 1.0, "slows down with an edge missing"
 
 
-STRAIGHT = {
-    "name": "short-drift",
-    "walls": [[[-8, 2.5], [45, 2.5], [45, -2.5], [-8, -2.5], [-8, 2.5]]],
-    "route": [[0, 0], [35, 0]],
-}
-
-
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory) -> Path:
+def trained(tmp_path_factory, drift_fields) -> Path:
     out = tmp_path_factory.mktemp("ppo")
-    (out / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
+    (out / "drift.yaml").write_text(yaml.safe_dump(drift_fields()))
     cfg = PPOConfig(n_steps=256, batch_size=64, n_epochs=4, learning_rate=1e-3)
     train(
         observation="edges",
@@ -96,9 +78,12 @@ def trained(tmp_path_factory) -> Path:
 
 @pytest.mark.slow
 def test_short_ppo_run_improves_its_return(trained: Path) -> None:
+    """Every evaluation replays the same episodes, so the curve moves only with the policy: after
+    3,072 steps it reaches the goal every time, with a return well above the first evaluation's."""
     curve = json.loads((trained / "run" / "eval_curve.json").read_text())
-    assert len(curve) >= 2
-    assert curve[-1]["mean_return"] > curve[0]["mean_return"]
+    assert [p["steps"] for p in curve] == [1024, 2048, 3072]
+    assert curve[-1]["success_rate"] == 1.0
+    assert curve[-1]["mean_return"] > curve[0]["mean_return"] + 15.0
 
 
 @pytest.mark.slow
@@ -172,9 +157,8 @@ def test_bad_model_path_gives_clear_error(tmp_path: Path) -> None:
         load_policy(tmp_path / "model.zip")
 
 
-def test_evaluate_on_a_scenario_file_writes_the_json(tmp_path: Path) -> None:
-    f = tmp_path / "drift.yaml"
-    f.write_text(yaml.safe_dump(STRAIGHT))
+def test_evaluate_on_a_scenario_file_writes_the_json(tmp_path: Path, drift_file) -> None:
+    f = drift_file()
     out = tmp_path / "eval.json"
     evaluate_main(
         [
@@ -218,12 +202,11 @@ def test_articulation_rate_is_the_rate_commanded_whatever_the_steering(steering:
         assert 7 / 151 <= episode["articulation_rate"] < 0.08
 
 
-def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: Path) -> None:
+def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: Path, drift_file) -> None:
     shipped = Path(__file__).parents[1] / "models" / "scan"
     for run in ("a", "b"):
         shutil.copytree(shipped, tmp_path / run / "final")
-    f = tmp_path / "drift.yaml"
-    f.write_text(yaml.safe_dump(STRAIGHT))
+    f = drift_file()
     out = tmp_path / "eval.json"
     specs = [f"ppo:{tmp_path / run / 'final'}" for run in ("a", "b")]
     argv = ["--controller", "pid", "--scenario-file", str(f), "--episodes", "1", "--json", str(out)]
@@ -233,15 +216,13 @@ def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: P
     assert names == ["pid", f"ppo-scan ({specs[0]})", f"ppo-scan ({specs[1]})"]
 
 
-def test_evaluate_drives_the_env_version_it_is_given(tmp_path: Path, v2_policy: Path, capsys) -> None:
+def test_evaluate_drives_the_env_version_it_is_given(v2_policy: Path, drift_file, capsys) -> None:
     t_junction = ["--scenario-file", str(Path(__file__).parents[1] / "scenarios" / "t_junction_right.yaml")]
     pid = ["--controller", "pid", *t_junction, "--episodes", "1"]
     # v3's openings take the T's wall across the heading as the branch wall; v2's do not (README)
     assert evaluate_main(pid)["t_junction_right"]["pid"]["success_rate"] == 1.0
     assert evaluate_main([*pid, "--env-version", "2"])["t_junction_right"]["pid"]["success_rate"] == 0.0
-    drift = tmp_path / "drift.yaml"
-    drift.write_text(yaml.safe_dump(STRAIGHT))
-    policy = ["--controller", f"ppo:{v2_policy}", "--scenario-file", str(drift), "--episodes", "1"]
+    policy = ["--controller", f"ppo:{v2_policy}", "--scenario-file", str(drift_file()), "--episodes", "1"]
     with pytest.raises(SystemExit, match="2"):
         evaluate_main(policy)
     assert f"trained on MineNav-v2, not {ENV_ID} (--env-version" in capsys.readouterr().err
@@ -299,9 +280,8 @@ def test_residual_dagger_fits_the_oracles_steering_corrections() -> None:
 
 
 @pytest.mark.slow
-def test_dagger_actor_imitates_the_pid_on_a_straight_drift(tmp_path: Path) -> None:
-    (tmp_path / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
-    scenario = str(tmp_path / "drift.yaml")
+def test_dagger_actor_imitates_the_pid_on_a_straight_drift(drift_file) -> None:
+    scenario = str(drift_file())
     venv = VecNormalize(make_vec_env(scenario, "edges", 1, 0, subprocess=False))
     model = make_model(venv, PPOConfig(), seed=0)
     history, _ = pretrain(
@@ -401,13 +381,13 @@ def test_residual_wrapper_rejects_bad_input() -> None:
 
 
 @pytest.mark.slow
-def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
+def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path, drift_file) -> None:
     """Within the critic warm-up the residual stays zero: the saved policy drives as the PID does,
     and every evaluation, replaying the same episodes, scores the same."""
-    (tmp_path / "drift.yaml").write_text(yaml.safe_dump(STRAIGHT))
+    drift = drift_file()
     final = train(
         observation="edges",
-        scenario=str(tmp_path / "drift.yaml"),
+        scenario=str(drift),
         total_timesteps=512,
         n_envs=2,
         seed=0,
@@ -422,7 +402,7 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path) -> None:
     curve = json.loads((tmp_path / "run" / "eval_curve.json").read_text())
     assert len(curve) == 3 and len({c["mean_return"] for c in curve}) == 1
     driver = load_policy(final).driver()
-    env = gym.make(ENV_ID, scenario=str(tmp_path / "drift.yaml"))
+    env = gym.make(ENV_ID, scenario=str(drift))
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=1)
     driver.reset()

@@ -5,7 +5,6 @@ import tomllib
 from pathlib import Path
 
 import pytest
-import yaml
 
 from mine_nav_tools.cli import COMMANDS, main
 
@@ -39,10 +38,8 @@ def test_training_commands_show_their_own_options(command: str, capsys) -> None:
     assert out.startswith(f"usage: mine-nav {command}") and "--ppo-learning-rate" in out
 
 
-def test_evaluate_runs_through_the_command_line(tmp_path: Path) -> None:
-    drift = {"walls": [[[-8, 2.5], [45, 2.5], [45, -2.5], [-8, -2.5], [-8, 2.5]]], "route": [[0, 0], [35, 0]]}
-    f = tmp_path / "drift.yaml"
-    f.write_text(yaml.safe_dump(drift))
+def test_evaluate_runs_through_the_command_line(tmp_path: Path, drift_file) -> None:
+    f = drift_file()
     out = tmp_path / "e.json"
     main(["evaluate", "--controller", "oracle", "--scenario-file", str(f), "--episodes", "1", "--json", str(out)])
     assert json.loads(out.read_text())["results"]["drift"]["oracle"]["success_rate"] == 1.0

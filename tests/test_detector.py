@@ -174,14 +174,20 @@ def test_edge_detector_matches_function_and_ros_style() -> None:
 
 
 def test_metrics_definition_reproduces_paper_rows() -> None:
+    """Recomputed on the six simulated scenes: reliability is the mean of the three metrics (the
+    paper's definition, which its Table 1 rows obey), and every scene clears the paper's 96 %."""
     import json
 
-    from mine_nav_tools.reproduce import TABLES
+    from mine_nav_tools.reproduce import SCENE_SEED, SCENES, TABLES, SceneScanner, evaluate_scene
 
-    tables = json.loads(TABLES.read_text())
-    for scene in "abcdef":
-        p, h, s, rel = tables["table1_reliability_percent"][scene]
-        assert (p + h + s) / 3 == pytest.approx(rel, abs=0.01)
+    paper = json.loads(TABLES.read_text())["table1_reliability_percent"]
+    for key, family in SCENES.items():
+        p, h, s, rel = paper[key]
+        assert (p + h + s) / 3 == pytest.approx(rel, abs=0.01), f"the paper's row ({key})"
+        ours = evaluate_scene(SceneScanner(family, SCENE_SEED), frames=3, seed=0)
+        parts = ours["parallelism"], ours["heading_fit"], ours["inlier_share"]
+        assert ours["reliability"] == pytest.approx(np.mean(parts), abs=1e-9)
+        assert ours["reliability"] > 0.96, family
 
 
 def test_heading_filter_rejects_cross_walls() -> None:

@@ -18,19 +18,6 @@ from agents import OracleFollower
 from mine_nav_env import EDGE_LAYOUT as E
 from mine_nav_env import ENV_ID, FAMILIES, MineNavEnv, Scenario
 
-STRAIGHT_FILE = {
-    "name": "drift",
-    "walls": [[[-8, 2.5], [60, 2.5], [60, -2.5], [-8, -2.5], [-8, 2.5]]],
-    "route": [[0, 0], [50, 0]],
-}
-
-
-@pytest.fixture
-def drift_file(tmp_path: Path) -> Path:
-    p = tmp_path / "drift.yaml"
-    p.write_text(yaml.safe_dump(STRAIGHT_FILE))
-    return p
-
 
 @pytest.mark.parametrize("observation", ["edges", "scan", "both"])
 def test_check_env_every_observation_mode_without_warnings(observation: str) -> None:
@@ -156,8 +143,8 @@ def test_render_frame_shape_and_not_blank() -> None:
     env.close()
 
 
-def test_scenario_file_list_and_reset_option(drift_file: Path) -> None:
-    env = MineNavEnv(scenario=[str(drift_file), "turn"])
+def test_scenario_file_list_and_reset_option(drift_file) -> None:
+    env = MineNavEnv(scenario=[str(drift_file(length=50)), "turn"])
     names = set()
     for seed in range(8):
         env.reset(seed=seed)
@@ -185,8 +172,10 @@ def test_bad_options_list_valid_ones() -> None:
             MineNavEnv(physics={"substeps": substeps})
 
 
-def test_info_ground_truth_and_goal(drift_file: Path) -> None:
-    env = MineNavEnv(scenario=str(drift_file), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0})
+def test_info_ground_truth_and_goal(drift_file) -> None:
+    env = MineNavEnv(
+        scenario=str(drift_file(length=50)), task={"start_lateral_noise": 0.0, "start_heading_noise_deg": 0.0}
+    )
     obs, info = env.reset(seed=0)
     # sensor 4 m ahead of the joint on the centreline: walls 2.5 m either side, parallel
     assert info["true_left_distance"] == pytest.approx(2.5) and info["true_right_distance"] == pytest.approx(2.5)
@@ -206,11 +195,11 @@ def test_info_ground_truth_and_goal(drift_file: Path) -> None:
     assert total == pytest.approx(info["progress"], abs=1e-6)
 
 
-def test_stall_truncates_and_is_priced_once(drift_file: Path) -> None:
+def test_stall_truncates_and_is_priced_once(drift_file) -> None:
     """Standing still: truncated at ``task.stall_time``, the ``stall`` term 1 on that step only,
     weighted by ``reward.stall`` (0 by default)."""
     for weight in (0.0, 20.0):
-        env = MineNavEnv(scenario=str(drift_file), task={"stall_time": 3.0}, reward={"stall": weight})
+        env = MineNavEnv(scenario=str(drift_file(length=50)), task={"stall_time": 3.0}, reward={"stall": weight})
         env.reset(seed=0)
         stop = np.array([0.0, -1.0], dtype=np.float32)
         steps = [env.step(stop) for _ in range(30)]
@@ -223,8 +212,8 @@ def test_stall_truncates_and_is_priced_once(drift_file: Path) -> None:
         assert steps[29][1] == pytest.approx(others - weight + info["reward_terms"]["progress"], abs=1e-9)
 
 
-def test_no_tunnelling_at_top_speed(tmp_path: Path) -> None:
-    data = dict(STRAIGHT_FILE, route=[[0, 0], [80, 0]])
+def test_no_tunnelling_at_top_speed(tmp_path: Path, drift_fields) -> None:
+    data = dict(drift_fields(), route=[[0, 0], [80, 0]])
     data["walls"] = [[[-8, 2.5], [100, 2.5]], [[-8, -2.5], [100, -2.5]], [[30, -3], [30, 3]], [[-8, -2.5], [-8, 2.5]]]
     p = tmp_path / "wall.yaml"
     p.write_text(yaml.safe_dump(data))

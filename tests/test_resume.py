@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from agents.ppo import PolicyFileError, resume_point
+from agents.policy import PolicyFileError
+from agents.ppo import resume_point
 
 ROOT = Path(__file__).parents[1]
 TRAIN = [

@@ -311,10 +311,10 @@ def test_a_loader_that_cannot_fit_anywhere_along_its_heading_is_told_so(tmp_path
     assert "move it" not in str(err.value)
 
 
-def test_the_whole_loader_must_fit_at_the_start_and_at_the_goal(tmp_path: Path) -> None:
+def test_the_whole_loader_must_fit_at_the_start_and_at_the_goal(tmp_path: Path, drift_fields) -> None:
     """A start 2 m from a closed end wall: the rear body (5.9 m behind the joint) is in the wall;
     the error names the file, start, the wall and the move that clears it (4 m: 5.9 + 0.1 - 2)."""
-    closed = {"walls": [[[-2, 2.5], [60, 2.5], [60, -2.5], [-2, -2.5], [-2, 2.5]]], "route": [[0, 0], [50, 0]]}
+    closed = drift_fields(length=50, behind=2)
     p = tmp_path / "tight.yaml"
     p.write_text(yaml.safe_dump(closed))
     with pytest.raises(ScenarioError) as err:

@@ -1,5 +1,6 @@
 """The scenario viewer: ``python -m mine_nav_env.show``."""
 
+import json
 from pathlib import Path
 
 import imageio.v2 as imageio
@@ -117,3 +118,41 @@ def test_the_footprint_is_the_two_bodies_at_the_pose() -> None:
     np.testing.assert_allclose(front[:, 1].max(), 2.0 + v.front_overhang)
     np.testing.assert_allclose(rear[:, 1].min(), 2.0 - v.rear_overhang)
     np.testing.assert_allclose(np.ptp(front[:, 0]), v.width)
+
+
+RECIPES = {
+    "scratch-scan": ["--observation", "scan"],
+    "scratch-edges": ["--observation", "edges"],
+    "dagger-scan": ["--policy", "dagger", "--observation", "scan"],
+    "dagger-edges": ["--policy", "dagger", "--observation", "edges"],
+    "residual-edges": ["--policy", "residual", "--observation", "edges"],
+}
+"""``train.py``'s recipes: each builds its own observation (the scan's state, the mirror, the PID
+beside a residual), which the viewer must rebuild from the policy's ``meta.json``."""
+TINY = ["--timesteps", "256", "--n-envs", "2", "--checkpoint-freq", "256", "--eval-episodes", "1", "--no-progress"]
+TINY_DAGGER = ["--dagger-iterations", "1", "--dagger-steps-per-iteration", "200", "--dagger-epochs", "1"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("recipe", RECIPES)
+def test_every_recipes_policy_drives_through_the_viewer(recipe: str, tmp_path: Path) -> None:
+    from agents.ppo import train
+    from mine_nav_tools.training import parse, train_kwargs
+
+    args = parse([*RECIPES[recipe], *TINY, *TINY_DAGGER, "--scenarios", "straight"])
+    final = train(**train_kwargs(args, args.observation, 0, tmp_path / recipe, args.policy))
+    lines: list[str] = []
+    drive = ["straight", "--seed", "1", "--drive", f"ppo:{final}", "--out", str(tmp_path / "s.png")]
+    assert main(drive, log=lines.append) == 0
+    assert lines[0].startswith(f"ppo:{final}: ") and " after " in lines[0]
+
+
+@pytest.mark.parametrize("model", sorted(p.name for p in (SCENARIOS.parent / "models").iterdir()))
+def test_every_shipped_policy_drives_through_the_viewer(model: str, tmp_path: Path) -> None:
+    lines: list[str] = []
+    path = SCENARIOS.parent / "models" / model
+    version = json.loads((path / "meta.json").read_text())["env_id"].split("-v")[1]
+    drive = ["straight", "--seed", "1", "--drive", f"ppo:{path}", "--env-version", version]
+    drive += ["--out", str(tmp_path / "s.png")]
+    assert main(drive, log=lines.append) == 0
+    assert lines[0].startswith(f"ppo:{path}: reached the goal")

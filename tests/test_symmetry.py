@@ -17,7 +17,8 @@ import mine_nav_env
 from agents.envs import TrainingWrappers
 from agents.imitation import DaggerConfig
 from agents.oracle import OracleFollower
-from agents.ppo import LoadedPolicy, PPOConfig, train
+from agents.policy import LoadedPolicy
+from agents.ppo import PPOConfig, train
 from agents.residual import ResidualConfig
 from agents.symmetry import CommandMirror, MirrorLatch, MirrorStraight, mirror_edges, mirror_scan
 from mine_nav_env import EDGE_BRANCH_LAYOUT as L

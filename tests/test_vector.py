@@ -269,7 +269,8 @@ def test_the_native_vector_env_carries_the_training_wrappers() -> None:
 
 
 def test_a_cnn_scan_policy_trains_saves_and_drives(tmp_path) -> None:
-    from agents.ppo import PPOConfig, load_policy, train
+    from agents.policy import load_policy
+    from agents.ppo import PPOConfig, train
 
     cfg = PPOConfig(n_steps=64, batch_size=64, n_epochs=1, encoder="cnn")
     final = train(
@@ -314,7 +315,8 @@ def test_the_cnn_passes_the_scan_state_by_the_convolutions() -> None:
 
 def test_a_policy_is_evaluated_with_the_interface_it_was_trained_on(tmp_path) -> None:
     from agents.evaluate import evaluate, make_controller
-    from agents.ppo import PPOConfig, load_policy, train
+    from agents.policy import load_policy
+    from agents.ppo import PPOConfig, train
 
     options = {"steering": "angle", "reward": {"collision": 30.0}, "vehicle": {"max_speed": 1.0}}
     cfg = PPOConfig(n_steps=64, batch_size=64, n_epochs=1, env_kwargs=options)

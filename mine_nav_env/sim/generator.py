@@ -2,7 +2,9 @@
 
 ``generate(family, rng, config)`` lays a ``Scenario`` of a ``Family`` with a turtle (``_Builder``)
 that collects the roadway's area as polygons; ``RoadwayConfig`` holds the parameters. A new family
-is a ``Family`` member and an entry in ``LAYOUTS``.
+is a ``Family`` member and an entry in ``LAYOUTS``. The module is long because each family's layout
+function sits beside the pieces it shares with the others (bends, junction mouths, widenings); split
+by family, every file would import most of the rest.
 """
 
 from __future__ import annotations
