@@ -155,24 +155,12 @@ def test_a_rounded_corner_is_an_arc_tangent_to_both_legs(turn_deg: float, radius
 
 SCENARIOS = Path(__file__).parents[1] / "scenarios"
 HAND_MADE = sorted(SCENARIOS.glob("*.yaml"))
-PID_SHORT = {
-    "y_left_60_narrow": "at seed 2 the shield steers off the nose into the straight drift (off the route)",
-}
-"""Hand-made files the PID does not drive at every one of seeds 0-2 (README, hand-made scenarios), and why."""
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "path",
-    [
-        pytest.param(p, marks=pytest.mark.xfail(reason=PID_SHORT[p.stem], strict=True)) if p.stem in PID_SHORT else p
-        for p in HAND_MADE
-    ],
-    ids=[p.stem for p in HAND_MADE],
-)
+@pytest.mark.parametrize("path", HAND_MADE, ids=[p.stem for p in HAND_MADE])
 def test_the_pid_drives_each_hand_made_scenario_to_its_goal(path: Path) -> None:
-    """Seeds 0-2 of each file reach the goal; the files the PID falls short on are expected to fail
-    (strictly: one that passes is news)."""
+    """Seeds 0-2 of each validation file reach the goal."""
     env = gym.make(mine_nav_env.ENV_ID, scenario=str(path), observation="both")
     pid = make_controller("pid", env)
     assert all(run_episode(env, pid, seed)["success"] for seed in range(3))

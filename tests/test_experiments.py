@@ -12,11 +12,12 @@ import pytest
 pytest.importorskip("ray.tune", reason='the Ray path needs the ray extra: pip install ".[ray]"')
 
 from agents.ppo import train
+from mine_nav_env import ENV_ID
 from mine_nav_tools.experiments import ExperimentError, connect, load_space, run_trials
 from mine_nav_tools.training import parse, train_kwargs
 
 TINY = [
-    "compare", "--seeds", "0", "--timesteps", "512", "--eval-freq", "256", "--n-envs", "1",
+    "compare", "--policy", "dagger", "--seeds", "0", "--timesteps", "512", "--eval-freq", "256", "--n-envs", "1",
     "--dagger-iterations", "1", "--dagger-steps-per-iteration", "256", "--dagger-critic-warmup-steps", "0",
     "--ppo-n-steps", "128", "--ppo-batch-size", "64", "--eval-episodes", "1", "--no-progress",
 ]  # fmt: skip
@@ -41,7 +42,7 @@ def test_a_trial_through_ray_gives_the_sequential_curve(local_ray, tmp_path: Pat
     assert through_ray == json.loads((sequential.parent / "eval_curve.json").read_text())
     assert [p["steps"] for p in through_ray] == [0, 256, 512]
     meta = json.loads((tmp_path / "ray" / "edges-s0" / "final" / "meta.json").read_text())
-    assert meta["steps"] == 512 and meta["env_id"] == "MineNav-v3"
+    assert meta["steps"] == 512 and meta["env_id"] == ENV_ID
 
 
 @pytest.mark.slow
