@@ -2,13 +2,13 @@
 # (mine_nav_tools.training's SCRATCH_*: plain PPO from a random start on the scan and the loader's
 # state, on every family with the lidar's noise drawn per episode, commanding the articulation rate,
 # the right turns mirrored, the open-side mirror on straight-on stretches):
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v4 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v5 --gym-packages mine_nav_env -conf hyperparams/ppo.yml
 # Tuning with Optuna, several processes sharing one study:
-#   python -m rl_zoo3.train --algo ppo --env MineNav-v4 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
+#   python -m rl_zoo3.train --algo ppo --env MineNav-v5 --gym-packages mine_nav_env -conf hyperparams/ppo.yml \
 #       -optimize --n-trials 20 --n-jobs 1 --study-name minenav --storage sqlite:///minenav.db
 # Where it differs from train.py: rl-zoo3 steps the 16 envs in its own DummyVecEnv, and its evaluation
 # env takes the same env_kwargs (train.py evaluates from the route's start, on the env's own reward).
-MineNav-v4:
+MineNav-v5:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

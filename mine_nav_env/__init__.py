@@ -1,6 +1,6 @@
 """mine-nav's simulator: an articulated loader in mine roadways, its lidar, and the ``MineNav`` env.
 
-``import mine_nav_env`` registers ``MineNav-v4`` (the newest, ``ENV_ID``) and ``-v0`` to ``-v3`` with
+``import mine_nav_env`` registers ``MineNav-v5`` (the newest, ``ENV_ID``) and ``-v0`` to ``-v4`` with
 Gymnasium; ``gymnasium.make_vec(ENV_ID, num_envs=N)`` gives ``MineNavVectorEnv`` (N loaders in
 this process). The versions are described in ``MineNavEnv``'s docstring.
 """

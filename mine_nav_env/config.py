@@ -247,8 +247,8 @@ def default_time_limit(route_length: float, max_speed: float) -> float:
     return 20.0 + 3.0 * route_length / max_speed
 
 
-LATEST_VERSION = 4
-"""The newest env version: ``MineNav-v4``."""
+LATEST_VERSION = 5
+"""The newest env version: ``MineNav-v5``."""
 
 V2_OPENINGS: dict[str, Any] = {
     "end_fit_length": 0.0,
@@ -268,7 +268,7 @@ defaults have found fewer false openings since, but they lose the hand-made slas
 branch walls (README), so ``MineNav-v3`` keeps these settings but for ``axis_min_share``."""
 
 V3_OPENINGS: dict[str, Any] = {**V2_OPENINGS, "axis_min_share": 0.3}
-"""``MineNav-v3``'s (and ``-v4``'s) openings finder: v2's, with a T's wall across the heading taken
+"""``MineNav-v3``'s (and later versions') openings finder: v2's, with a T's wall across the heading taken
 as the branch wall (``axis_min_share`` 0.3, the detector's default)."""
 
 V3_ROADWAYS: dict[str, Any] = {
@@ -289,6 +289,7 @@ V3_ROADWAYS: dict[str, Any] = {
     "fit_clearance": None,
     "mixed_pieces": "paper",
     "piece_gap": 5.0,
+    "branch_length": 15.0,
 }
 """The generator as ``MineNav-v1`` to ``-v3`` lay their roadways: one width, junction turns mined out
 along the turn with a bell, no corner cut back, mixed roadways of the paper's pieces."""
@@ -304,7 +305,8 @@ VERSIONS: dict[int, dict[str, Any]] = {
     1: {"branch": False, "openings": V2_OPENINGS, "roadway": V3_ROADWAYS, "task": {"start_clearance": 0.2}},
     2: {"openings": V2_OPENINGS, "roadway": V3_ROADWAYS, "task": {"start_clearance": 0.2}},
     3: {"openings": V3_OPENINGS, "roadway": V3_ROADWAYS, "task": {"start_clearance": 0.2}},
-    4: {"openings": V3_OPENINGS},
+    4: {"openings": V3_OPENINGS, "roadway": {"branch_length": 15.0}},
+    5: {"openings": V3_OPENINGS},
 }
 """Each env version's defaults where they differ from the dataclasses' (which are the newest's,
 but for ``openings``, whose dataclass is the detector's): a field's value, or a concern's

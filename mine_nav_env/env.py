@@ -190,6 +190,11 @@ class MineNavEnv(gym.Env):
 
     **Version history**
 
+    - v5: the arms of a generated junction that the route does not take (side branches, and the
+      drift beyond a turn) run 15-40 m past its centre, drawn per arm (``roadway.branch_length``;
+      v0-v4: 15 m, a dead end that the 20 m lidar sees from the junction). A policy trained on v4
+      took a Y's branch only when the drift straight on visibly ended
+      (``docs/reports/2026-12-23-generalisation.md``). Everything else as in v4.
     - v4: the generated roadways are laid as real mines lay them, not in one shape
       (``RoadwayConfig``'s defaults; v0-v3 keep ``mine_nav_env.config.V3_ROADWAYS``): drift widths
       4-7 m; square junctions' branches 0.8-1.25 times the drift's width, at 90 +- 15 deg; junction
@@ -201,7 +206,7 @@ class MineNavEnv(gym.Env):
       from the walls (``task.start_clearance``; v3 0.2). Observations, rewards and dynamics as in
       v3. New, off by default: ``lidar_noise`` (the lidar's noise drawn per episode). A policy
       trained on v3's roadways stopped or drove straight on at junctions without the v3 turns'
-      widening (the README's generalisation report).
+      widening (``docs/reports/2026-12-23-generalisation.md``).
     - v3: the commanded branch's axis and centre line also come from a wall across the heading,
       the far wall of a T's two branches (``openings.axis_min_share`` 0.3, v2 0.6:
       ``mine_nav_env.config.V3_OPENINGS``). Observation layout, rewards, dynamics and roadways as

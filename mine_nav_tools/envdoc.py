@@ -16,7 +16,7 @@ from mine_nav_common.cli import ArgumentParser
 
 PREFACE = """# The environment: `MineNav`
 
-`import mine_nav_env` registers `MineNav-v0` to `MineNav-v4` with Gymnasium; `mine_nav_env.ENV_ID` is
+`import mine_nav_env` registers `MineNav-v0` to `MineNav-v5` with Gymnasium; `mine_nav_env.ENV_ID` is
 the newest. `gymnasium.make(ENV_ID, scenario=..., observation=..., **options)` builds one env,
 `gymnasium.make_vec(ENV_ID, num_envs=N)` the native vector env (`MineNavVectorEnv`: N loaders in one
 or more processes). What follows is the env class's docstring, its specification

@@ -11,7 +11,7 @@
     python train.py compare --seeds 0,1,2,3,4 --timesteps 3000000   # edges vs scan, every tier
 
 By default (``--policy scratch``) PPO learns from a random start on every generated family, the
-shapes randomised as ``MineNav-v4`` lays them and the lidar's noise drawn per episode; the
+shapes randomised as ``MineNav-v5`` lays them and the lidar's noise drawn per episode; the
 ``scenarios/`` files are never trained on: they are the validation set (and ``scenarios/test/``
 the test set). ``--policy dagger`` fine-tunes a DAgger clone of the PID follower; ``--policy
 residual`` (``edges`` only) learns a correction to the PID's action, first fitted by DAgger to the

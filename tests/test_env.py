@@ -380,9 +380,12 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
     v0 = gym.make("MineNav-v0", task={"time_limit": 30.0}).unwrapped.config
     assert v0.task.start_noise is mine_nav_env.StartNoise.UNIFORM and v0.task.time_limit == 30.0
     assert v0.roadway.exit_widening == 0.0 and not v0.roadway.design_width_after_junction
-    v4 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
-    assert mine_nav_env.ENV_ID == "MineNav-v4" and v4.task.start_noise is mine_nav_env.StartNoise.UNIFORM
-    assert v4.roadway.width == (4.0, 7.0) and v4.task.start_clearance == 0.35 and v4.openings.axis_min_share == 0.3
+    v5 = gym.make(mine_nav_env.ENV_ID, task={"start_noise": "uniform"}).unwrapped.config
+    assert mine_nav_env.ENV_ID == "MineNav-v5" and v5.task.start_noise is mine_nav_env.StartNoise.UNIFORM
+    assert v5.roadway.width == (4.0, 7.0) and v5.task.start_clearance == 0.35 and v5.openings.axis_min_share == 0.3
+    assert v5.roadway.branch_length == (15.0, 40.0)
+    v4 = gym.make("MineNav-v4").unwrapped.config
+    assert v4.roadway.branch_length == 15.0 and v4.roadway.width == (4.0, 7.0)
     v3 = gym.make("MineNav-v3", roadway={"turn_widening": 1.0}).unwrapped.config
     assert v3.roadway.exit_widening == 6.0 and v3.branch and v3.openings.axis_min_share == 0.3
     assert v3.roadway.width == 5.0 and v3.roadway.turn_widening == 1.0 and v3.roadway.bell == 1.0
@@ -393,7 +396,7 @@ def test_versions_fill_what_is_not_given_and_unknown_ones_raise() -> None:
     assert v1.roadway.exit_widening == 6.0 and not v1.branch
     assert gym.make("MineNav-v1", branch=True).unwrapped.config.branch  # a plain field's default gives way too
     assert gym.make_vec("MineNav-v0", num_envs=2).config.roadway.exit_widening == 0.0
-    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2, 3, 4\]"):
+    with pytest.raises(ValueError, match=r"valid versions: \[0, 1, 2, 3, 4, 5\]"):
         MineNavEnv(version=7)
     with pytest.raises(ValueError, match="valid options: \\['uniform', 'clear'\\]"):
         MineNavEnv(task={"start_noise": "wide"})

@@ -11,7 +11,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mine_nav_env import FAMILIES, Command, RoadwayConfig, ScenarioError, generate, load_scenario, save_scenario
+from mine_nav_env import ENV_ID, FAMILIES, Command, RoadwayConfig, ScenarioError, generate, load_scenario, save_scenario
 from mine_nav_env.sim.geometry import point_segment_distance, polylines_to_segments, segments_intersect
 
 GOOD = {
@@ -293,7 +293,7 @@ def test_a_route_vertex_written_twice_is_dropped_and_the_loader_drives_it(tmp_pa
     twice = {**GOOD, "route": [[2, 0], [30, 0], [30, 0], [30, 0], [58, 0]], "start": {"x": 2, "y": 0, "heading_deg": 0}}
     sc = load_scenario(_write(tmp_path, twice))
     np.testing.assert_array_equal(sc.route, [[2, 0], [30, 0], [58, 0]])
-    env = gym.make("MineNav-v4", scenario=sc, observation="both")
+    env = gym.make(ENV_ID, scenario=sc, observation="both")
     pid = PIDFollower.for_env(env)
     obs, _ = env.reset(seed=0)
     for _ in range(50):

@@ -37,11 +37,11 @@ def test_shipped_hyperparameters_are_the_scratch_settings(tmp_path: Path) -> Non
 def test_rl_zoo3_trains_with_the_shipped_hyperparameters(tmp_path: Path) -> None:
     pytest.importorskip("rl_zoo3", reason='the rl-zoo3 route needs the zoo extra: pip install ".[zoo]"')
     command = [
-        sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "MineNav-v4", "--gym-packages", "mine_nav_env",
+        sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "MineNav-v5", "--gym-packages", "mine_nav_env",
         "-conf", str(ROOT / "hyperparams" / "ppo.yml"), "-n", "4096", "--eval-freq", "-1", "--log-folder", str(tmp_path),
     ]  # fmt: skip
     done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "total_timesteps | 4096" in done.stdout  # one rollout: 256 steps x 16 envs
-    (run,) = (tmp_path / "ppo").glob("MineNav-v4_*")
-    assert (run / "MineNav-v4.zip").is_file() and (run / "MineNav-v4" / "vecnormalize.pkl").is_file()
+    (run,) = (tmp_path / "ppo").glob("MineNav-v5_*")
+    assert (run / "MineNav-v5.zip").is_file() and (run / "MineNav-v5" / "vecnormalize.pkl").is_file()

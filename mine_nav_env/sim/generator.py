@@ -86,8 +86,10 @@ class RoadwayConfig:
     lead: Span = (0.0, 30.0)
     """Extra straight laid before each roadway's first piece, m; drawn per roadway (v0-v3: 0, so
     the first junction lies about 20 m from the start)."""
-    branch_length: float = 15.0
-    """Length of the side branches not taken, m."""
+    branch_length: Span = (15.0, 40.0)
+    """Length of each arm the route does not take (a side branch, or the drift beyond a turn) past
+    the junction's centre, m, within [5, 100]; drawn per arm (v0-v4: 15, a dead end that a lidar
+    of 20 m range sees from the junction)."""
     branch_width_ratio: Span = (0.8, 1.25)
     """The width of a square junction's branches over the drift's (within [4, 7] m), drawn per
     branch (v0-v3: 1; the Y-junction and irregular families draw their own)."""
@@ -151,7 +153,7 @@ class RoadwayConfig:
             ("width", 4.0, 7.0), ("roughness", 0.0, 0.3), ("lead", 0.0, 200.0), ("branch_width_ratio", 0.5, 2.0),
             ("turn_radius", 0.5, 5.0), ("curve_radius", 3.0, 200.0), ("curve_angle", 5.0, 170.0),
             ("turn_widening", 0.0, 10.0), ("corner_radius", 0.0, 20.0), ("slash", 0.0, 20.0),
-            ("piece_gap", 0.0, 200.0),
+            ("piece_gap", 0.0, 200.0), ("branch_length", 5.0, 100.0),
         ):  # fmt: skip
             object.__setattr__(self, name, span(self, name, lo, hi))
         in_range(self, "side_branch_straight", 0.0, 1.0)
@@ -159,7 +161,7 @@ class RoadwayConfig:
         in_range(self, "widening_share", 0.0, 1.0)
         in_range(self, "square_jitter_deg", 0.0, 45.0)
         in_range(self, "fit_yaw_deg", 0.0, 30.0)
-        positive(self, "correlation_length", "branch_length")
+        positive(self, "correlation_length")
         positive(self, "exit_widening", "min_turn_radius", allow_zero=True)
         if self.fit_clearance is not None:
             positive(self, "fit_clearance", allow_zero=True)
@@ -199,6 +201,7 @@ def draw(rng: np.random.Generator, value: Span) -> float:
 
 
 _LEAD = 8.0  # m of closed roadway behind the start and beyond the goal
+_REACH = 15.0  # m: a junction's neighbourhood, where its corners are cut back and other route parts keep out
 
 
 @dataclass
@@ -229,10 +232,6 @@ class _Builder:
 
     def __post_init__(self) -> None:
         self.pts = [(-_LEAD, 0.0), (0.0, 0.0)]
-
-    @property
-    def branch_length(self) -> float:
-        return self.cfg.branch_length
 
     def draw(self, value: Span) -> float:
         """A value of a ``Span`` option, drawn from the layout's generator."""
@@ -338,7 +337,7 @@ class _Builder:
             if i == take:
                 continue
             a = self.heading + angle
-            tip = centre + self.branch_length * np.array([math.cos(a), math.sin(a)])
+            tip = centre + self.shape(cfg.branch_length) * np.array([math.cos(a), math.sin(a)])
             self.areas.append(LineString(np.stack([centre, tip])).buffer(bw / 2.0, cap_style="flat"))
         command = Command.STRAIGHT if taken is None else Command.LEFT if taken[0] > 0 else Command.RIGHT
         geometry = tuple(Branch(angle, bw, i == take) for i, (angle, bw) in enumerate(branches))
@@ -360,7 +359,7 @@ class _Builder:
             widened = cfg.widening_share >= 1.0 or self.shape((0.0, 1.0)) < cfg.widening_share
             self.areas.append(LineString(swept).buffer(0.5 * w + (self.shape(cfg.turn_widening) if widened else 0.0)))
             if through:  # the drift goes on beyond the junction, from where the route leaves it
-                tip = centre + self.branch_length * d
+                tip = centre + self.shape(cfg.branch_length) * d
                 self.areas.append(LineString(np.stack([centre - tangent * d, tip])).buffer(w / 2.0, cap_style="flat"))
             self._close_piece()
             self.width = taken[1]
@@ -398,9 +397,9 @@ class _Builder:
         self._close_piece()
         area = unary_union(self.areas)
         for centre, radius in self.corners:  # a closing within the junction's reach fills its rock corners
-            reach = Point(centre).buffer(3.0 * self.cfg.branch_length)
+            reach = Point(centre).buffer(3.0 * _REACH)
             closed = area.intersection(reach).buffer(radius).buffer(-radius)
-            area = area.union(closed.intersection(Point(centre).buffer(2.0 * self.cfg.branch_length)))
+            area = area.union(closed.intersection(Point(centre).buffer(2.0 * _REACH)))
         if area.geom_type != "Polygon":
             raise _Retry
         rings = [area.exterior, *list(area.interiors)]
@@ -411,7 +410,7 @@ class _Builder:
         route = full[keep]
         # self-overlap: distant parts of the route must not come close to each other
         rs = resample(route, 4.0)
-        apart, near = 6.0 * self.width + 30.0, 2.0 * self.width + self.branch_length
+        apart, near = 6.0 * self.width + 30.0, 2.0 * self.width + _REACH
         if _comes_near_itself(rs, cumulative_length(rs), apart, near):
             raise _Retry
         h = math.atan2(route[1, 1] - route[0, 1], route[1, 0] - route[0, 0])
