@@ -22,10 +22,14 @@ def nearest(value: str, choices: Iterable[str]) -> str:
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
-    """Defaults shown; the docstrings' ``literal`` markup shown as `literal`."""
+    """Defaults shown (but None, and where the help names its own); the docstrings' ``literal``
+    markup shown as `literal`."""
 
     def _get_help_string(self, action: argparse.Action) -> str:
-        text = super()._get_help_string(action) or ""
+        if action.default is None or "(default" in (action.help or ""):
+            text = action.help or ""
+        else:
+            text = super()._get_help_string(action) or ""
         return re.sub(r"``([^`]+)``", r"\1", text)
 
     def _format_text(self, text: str) -> str:

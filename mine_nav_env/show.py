@@ -19,7 +19,6 @@ Examples::
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import sys
@@ -319,7 +318,6 @@ def main(argv: list[str] | None = None, log: Callable[[str], None] = print, prog
         prog=prog or "python -m mine_nav_env.show",
         description=__doc__.split("\n\n")[0],
         epilog="example: python -m mine_nav_env.show scenarios/y_left_40.yaml --drive pid --gif y.gif",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     ap.add_argument("scenario", help=f"a family {list(FAMILIES)} or a scenario file ({', '.join(SCENARIO_SUFFIXES)})")
     ap.add_argument("--seed", type=int, default=0, help="the generated roadway's seed, and the episode's")

@@ -391,9 +391,7 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     from agents.residual import ResidualConfig
     from mine_nav_common.options import add_config_arguments, config_from_arguments
 
-    ap = ArgumentParser(
-        prog=prog, description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
-    )
+    ap = ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
     ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare", "sweep"])
     ap.add_argument(
         "--config",
@@ -420,7 +418,7 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     ap.add_argument("--workers", type=int, default=1, help="native: processes the loaders are split over")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--seeds", default="0,1,2", help="compare mode: seeds per observation")
-    ap.add_argument("--out", default="runs")
+    ap.add_argument("--out", default="runs", help="the folder the runs are written in")
     ap.add_argument("--name", help="run name (default: <observation>-s<seed>)")
     ap.add_argument(
         "--resume",
