@@ -391,7 +391,8 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     from agents.residual import ResidualConfig
     from mine_nav_common.options import add_config_arguments, config_from_arguments
 
-    ap = ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    paragraphs = __doc__.split("\n\n")
+    ap = ArgumentParser(prog=prog, description=paragraphs[0], epilog=paragraphs[3])
     ap.add_argument("mode", nargs="?", default="train", choices=["train", "compare", "sweep"])
     ap.add_argument(
         "--config",
