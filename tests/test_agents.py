@@ -581,7 +581,9 @@ def test_train_cli_exposes_every_config_field_with_its_doc(capsys) -> None:
     for cls, prefix in ((PPOConfig, "ppo"), (DaggerConfig, "dagger"), (ResidualConfig, "residual")):
         for field in dataclasses.fields(cls):
             assert f"--{prefix}-{field.name.replace('_', '-')}" in text
-            assert " ".join(field_docs(cls)[field.name].split()[:4]) in text, f"{cls.__name__}.{field.name}"
+            assert " ".join(field_docs(cls)[field.name].replace("``", "").split()[:4]) in text, (
+                f"{cls.__name__}.{field.name}"
+            )
 
 
 def test_a_policy_refuses_another_env_id(tmp_path: Path) -> None:
