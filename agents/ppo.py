@@ -497,6 +497,7 @@ def train(
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     meta = {
         **policy_settings(observation, scenario, seed, n_envs, cfg, pretrain if resume is None else None, residual),
+        "trained_from": "residual" if residual is not None else "dagger" if pretrain is not None else "scratch",
         "vec_env": kind.value,
         "workers": workers if kind is VecEnvKind.NATIVE else None,
         "pid_gains": asdict(EDGES_ONLY) if residual is not None else None,

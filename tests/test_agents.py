@@ -118,7 +118,7 @@ def test_resume_continues_the_step_count(trained: Path) -> None:
         vec_env="in_process",
     )
     meta = json.loads((final / "meta.json").read_text())
-    assert meta["steps"] >= steps_before + 1024
+    assert meta["steps"] >= steps_before + 1024 and meta["trained_from"] == "scratch"
 
 
 def test_start_along_route_reaches_the_training_envs_task_only() -> None:
@@ -415,6 +415,7 @@ def test_residual_policy_starts_exactly_at_the_pid(tmp_path: Path, drift_file) -
     meta_file = final / "meta.json"
     meta = json.loads(meta_file.read_text())
     assert meta["pid_gains"] == dataclasses.asdict(EDGES_ONLY)  # on the edges alone: the plan
+    assert meta["trained_from"] == "residual"
     meta["pid_gains"]["loop"]["kp"] = 0.9
     meta_file.write_text(json.dumps(meta))
     assert load_policy(final).driver().agent.pid.gains == EDGES_ONLY.replace(kp=0.9)
