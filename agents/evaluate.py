@@ -67,6 +67,8 @@ HELD_OUT_FAMILIES = tuple(f for f in FAMILIES if f != "mixed")
 """The families of tier 1 (``mixed`` is made of their pieces)."""
 HELD_OUT_SEED = 4000
 """Tier 1's first seed: training and tuning draw roadways from seeds below it and from 10000 on."""
+TIERS = ("families", "validation", "test")
+"""The tiers by name (``tier``): the held-out families, the validation files, the test files."""
 
 
 @dataclass(frozen=True)
@@ -87,11 +89,11 @@ def tier(name: str, episodes: int | None = None, scenario_dir: Path = Path("scen
     """A tier by name: ``families`` (tier 1: ``HELD_OUT_FAMILIES``, 100 episodes, seeds 4000+),
     ``validation`` (``scenario_dir/*.yaml``, 10 episodes, seeds 0+) or ``test``
     (``scenario_dir/test/*.yaml``, likewise); ``episodes`` overrides the default."""
+    if name not in TIERS:
+        raise ValueError(f"unknown tier {name!r}; valid: {list(TIERS)}")
     if name == "families":
         return Tier(name, HELD_OUT_FAMILIES, episodes or 100, HELD_OUT_SEED)
     folders = {"validation": scenario_dir, "test": scenario_dir / "test"}
-    if name not in folders:
-        raise ValueError(f"unknown tier {name!r}; valid: {['families', *folders]}")
     files = tuple(str(p) for p in sorted(folders[name].glob("*.yaml")))
     if not files:
         raise ValueError(f"tier {name!r}: no scenario files in {folders[name]} (run from the project's folder)")
@@ -425,7 +427,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
         "--tier",
         action="append",
         default=[],
-        choices=["families", "validation", "test"],
+        choices=TIERS,
         help="judge on a tier by name (repeatable), each with its own seeds: families (the held-out seeds "
         f"{HELD_OUT_SEED}+ of every family), validation (scenarios/*.yaml), test (scenarios/test/*.yaml)",
     )

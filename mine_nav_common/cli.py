@@ -21,6 +21,11 @@ def nearest(value: str, choices: Iterable[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+def _plain(text: str) -> str:
+    """The docstrings' ``literal`` markup as `literal`."""
+    return re.sub(r"``([^`]+)``", r"\1", text)
+
+
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """Defaults shown (but None, and where the help names its own); the docstrings' ``literal``
     markup shown as `literal`."""
@@ -30,10 +35,10 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
             text = action.help or ""
         else:
             text = super()._get_help_string(action) or ""
-        return re.sub(r"``([^`]+)``", r"\1", text)
+        return _plain(text)
 
     def _format_text(self, text: str) -> str:
-        return super()._format_text(re.sub(r"``([^`]+)``", r"\1", text))
+        return super()._format_text(_plain(text))
 
 
 class ArgumentParser(argparse.ArgumentParser):

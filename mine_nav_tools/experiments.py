@@ -191,9 +191,7 @@ def compare(
     """The comparison's trials (each observation and seed) through Ray; the same run directories as sequentially."""
     tune = require_ray()
     trials = [
-        {"observation": o, "seed": s, "policy": args.compare_policy, "dir": f"{o}-s{s}"}
-        for o in observations
-        for s in seeds
+        {"observation": o, "seed": s, "policy": args.policy, "dir": f"{o}-s{s}"} for o in observations for s in seeds
     ]
     t0 = time.time()
     run_trials(args, {"trial": tune.grid_search(trials)}, out, make_kwargs, name="compare")

@@ -315,7 +315,7 @@ def compare(args: argparse.Namespace) -> None:
 
         for seed in seeds:  # seed by seed, so that a stopped comparison leaves pairs of runs
             for observation in ("edges", "scan"):
-                kwargs = train_kwargs(args, observation, seed, out / f"{observation}-s{seed}", args.compare_policy)
+                kwargs = train_kwargs(args, observation, seed, out / f"{observation}-s{seed}", args.policy)
                 if (final := finished_run(kwargs)) is not None:
                     print(f"{observation}-s{seed}: reusing the finished run in {final.parent}")
                 else:
@@ -325,7 +325,7 @@ def compare(args: argparse.Namespace) -> None:
                     final = train(**kwargs)
                 finals[observation].append(final)
     dirs = {o: [p.parent for p in paths] for o, paths in finals.items()}
-    plot_curves(dirs, out / "learning_curves.png", args.compare_policy)
+    plot_curves(dirs, out / "learning_curves.png", args.policy)
     curves = curve_table(dirs)
     (out / "curves.md").write_text(curves + "\n")
     controllers = ["pid", "oracle"] + [f"ppo:{finals[o][0]}" for o in finals]
@@ -478,7 +478,6 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
     args = ap.parse_args(argv)
     if args.mode == "compare" and args.policy == "residual":
         ap.error("compare trains both observations: --policy scratch (default) or dagger; the residual reads edges")
-    args.compare_policy = args.policy
     scratch = args.policy == "scratch"
     if args.timesteps is None:
         args.timesteps = DEFAULT_TIMESTEPS[args.policy]
@@ -490,9 +489,11 @@ def parse(argv: list[str] | None = None, prog: str | None = None) -> argparse.Na
         args.eval_freq = min(SCRATCH_EVAL[0], max(args.timesteps // 4, 1)) if scratch else 50_000
     if args.eval_episodes is None:
         args.eval_episodes = SCRATCH_EVAL[1] if scratch else 10
-    bad_tiers = [t for t in args.report_tiers if t not in ("families", "validation", "test")]
+    from agents.evaluate import TIERS
+
+    bad_tiers = [t for t in args.report_tiers if t not in TIERS]
     if bad_tiers:
-        ap.error(f"--report-tiers: unknown tier(s) {bad_tiers}; valid: ['families', 'validation', 'test']")
+        ap.error(f"--report-tiers: unknown tier(s) {bad_tiers}; valid: {list(TIERS)}")
     if args.report_episodes < 1 or args.eval_workers < 1:
         ap.error("--report-episodes and --eval-workers must be >= 1")
     if args.timesteps < 1 or args.n_envs < 1 or args.checkpoint_freq < 1 or not 1 <= args.workers <= args.n_envs:
