@@ -8,7 +8,10 @@ episodes: ``agents.OracleFollower`` (pure pursuit of the true route, computed ou
 timed calls) takes the loader to the goal, about 630 steps an episode. A stress line holds a
 fixed action instead, which crashes about every 150 steps, so resets weigh four times more.
 A third line gives ``edges`` without the commanded branch (``branch=False``, v1's observation).
-Then the native vector env (``gymnasium.make_vec(ENV_ID, num_envs=N)``, N loaders in this
+Then the price of each observation (issue 43's targets, a ``MineNav-v3`` step of ``edges`` <= 1.2x
+one of ``scan``, ``both`` <= 1.3x), on v3 and on the newest version: one oracle drive per
+observation, advanced in turns round after round (a machine whose speed drifts slows all alike),
+steps alone timed and the resets apart. Then the native vector env (``gymnasium.make_vec(ENV_ID, num_envs=N)``, N loaders in this
 process, next-step autoreset) for N = 1, 4, 16, 64, a slow straight-ahead action (resets
 included). Last, where a step's time goes (the pieces timed on their own).
 
@@ -27,7 +30,7 @@ from _timing import pin_one_core
 
 from agents.oracle import OracleFollower
 from detector import find_openings
-from mine_nav_env import ENV_ID  # importing mine_nav_env registers the env
+from mine_nav_env import ENV_ID, env_id  # importing mine_nav_env registers the env
 from mine_nav_env.observation import edge_tracker
 
 Act = Callable[[object, dict], np.ndarray]
@@ -58,6 +61,37 @@ def steps_per_second(env: gym.Env, steps: int, act: Act, on_reset: Callable[[], 
             on_reset()
             resets += 1
     return steps / (in_step + in_reset), steps / in_step, resets
+
+
+def observation_costs(version: int, steps: int, rounds: int = 10) -> dict[str, tuple[float, float]]:
+    """Per observation, (median us per step, median ms per reset) of oracle drives on
+    multi_intersection, the drives advanced ``steps // rounds`` steps each in turns."""
+    drives = {}
+    for obs in ("scan", "edges", "both"):
+        env = gym.make(env_id(version), scenario="multi_intersection", observation=obs)
+        follower = OracleFollower(env)
+        drives[obs] = [env, follower, *env.reset(seed=0)]
+        follower.reset()
+    step_us: dict[str, list[float]] = {obs: [] for obs in drives}
+    reset_ms: dict[str, list[float]] = {obs: [] for obs in drives}
+    clock = time.perf_counter
+    for _ in range(rounds):
+        for obs, drive in drives.items():
+            env, follower, o, info = drive
+            in_step = 0.0
+            for _ in range(steps // rounds):
+                action = follower.act_info(o, info)
+                t = clock()
+                o, _, term, trunc, info = env.step(action)
+                in_step += clock() - t
+                if term or trunc:
+                    t = clock()
+                    o, info = env.reset()
+                    reset_ms[obs].append((clock() - t) * 1e3)
+                    follower.reset()
+            drive[2:] = o, info
+            step_us[obs].append(in_step / (steps // rounds) * 1e6)
+    return {obs: (float(np.median(step_us[obs])), float(np.median(reset_ms[obs] or [np.nan]))) for obs in drives}
 
 
 def vector_steps_per_second(observation: str, n: int, steps: int) -> float:
@@ -132,6 +166,16 @@ def main() -> None:
             print(
                 f"  {ENV_ID} {label:5s} {sps:9.0f} steps/s with {resets:3d} resets, {step_only:6.0f} steps alone"
                 f"  = {sps / pend_sps:.3f} x Pendulum-v1  (target {targets[obs]:,})"
+            )
+    print("the price of each observation, steps alone, in turns (resets apart):")
+    for version in sorted({3, int(ENV_ID.rsplit("v", 1)[1])}):
+        costs = observation_costs(version, args.steps)
+        scan_us = costs["scan"][0]
+        for obs, (us, ms) in costs.items():
+            target = {"edges": "  (target <= 1.2x)", "both": "  (target <= 1.3x)"}.get(obs, "") if version == 3 else ""
+            print(
+                f"  {env_id(version)} {obs:5s} {us:6.1f} us a step = {us / scan_us:.2f}x scan{target};"
+                f"  a reset {ms:6.2f} ms"
             )
     print("native vector env, N loaders in this process (env steps/s over all N):")
     for obs in ("edges", "scan"):

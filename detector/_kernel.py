@@ -92,21 +92,25 @@ def _fit_line(px, py, idx, n, prm, state, rec):
     bnx = bny = bc = 0.0
     needed = max_trials
     t = 0
+    # the points gathered in order, so that counting a hypothesis' inliers runs in SIMD
+    gx = np.empty(n)
+    gy = np.empty(n)
+    for q in range(n):
+        gx[q] = px[idx[q]]
+        gy[q] = py[idx[q]]
     while t < needed:
         t += 1
-        i = idx[int(_uniform(state) * n)]
-        j = idx[int(_uniform(state) * n)]
-        dx, dy = px[j] - px[i], py[j] - py[i]
+        i = int(_uniform(state) * n)
+        j = int(_uniform(state) * n)
+        dx, dy = gx[j] - gx[i], gy[j] - gy[i]
         ln = math.sqrt(dx * dx + dy * dy)
         if ln < min_sd:  # degenerate sample: identical or nearly identical points
             continue
         nx, ny = -dy / ln, dx / ln
-        c = nx * px[i] + ny * py[i]
+        c = nx * gx[i] + ny * gy[i]
         cnt = 0
         for q in range(n):
-            k = idx[q]
-            if abs(nx * px[k] + ny * py[k] - c) < thr:
-                cnt += 1
+            cnt += abs(nx * gx[q] + ny * gy[q] - c) < thr
         if cnt > best:
             best, bnx, bny, bc = cnt, nx, ny, c
             w = cnt / n

@@ -300,14 +300,18 @@ class EdgeDetector:
         self._labels = np.empty(a.shape[0], dtype=np.int64)
         self._features = np.empty(K.N_FEATURES)
 
-    def _run(self, ranges: np.ndarray, heading: float, rng: SeedLike) -> tuple[int, int]:
+    def _checked(self, ranges: np.ndarray) -> np.ndarray:
         r = np.asarray(ranges, dtype=np.float64)
         if r.shape != self.angles.shape:
             raise ValueError(f"ranges must have shape {self.angles.shape}, got {r.shape}")
+        return r
+
+    def _run(self, ranges: np.ndarray, heading: float, rng: SeedLike) -> tuple[int, int]:
         h = _check_heading(heading)
         return K.detect_kernel(
-            r, self._cos, self._sin, h, self.config.as_array, _seed(rng), self._lines, self._regions, self._labels
-        )
+            self._checked(ranges), self._cos, self._sin, h, self.config.as_array, _seed(rng),
+            self._lines, self._regions, self._labels,
+        )  # fmt: skip
 
     def detect(self, ranges: np.ndarray, *, heading: float = 0.0, rng: SeedLike = None) -> EdgeResult:
         """Full result for one scan (see :func:`detect`)."""

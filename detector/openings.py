@@ -541,6 +541,18 @@ def find_openings(result: EdgeResult, config: OpeningsConfig | dict | None = Non
     )  # fmt: skip
 
 
+def opening_record(opening: Opening) -> np.ndarray:
+    """``opening`` as the ``O_*`` record ``opening_records`` gives for it (the inverse of ``find_openings``)."""
+    o = np.empty(OPENING_FIELDS)
+    o[O_BEARING], o[O_RANGE], o[O_WIDTH] = opening.bearing, opening.range, opening.width
+    o[O_SIDE] = SIDES.index(opening.side)
+    o[O_AXIS], o[O_SIGMA], o[O_WALLS] = opening.axis, opening.axis_sigma, float(opening.axis_from_walls)
+    (o[O_AX], o[O_AY]), (o[O_BX], o[O_BY]) = opening.start, opening.end
+    o[O_BOUNDED], o[O_SUPPORT] = float(opening.bounded), opening.support
+    (o[O_CROSS_X], o[O_CROSS_Y]), o[O_DEPTH] = opening.axis_crossing, opening.depth
+    return o
+
+
 def plot_openings(
     result: EdgeResult,
     openings: tuple[Opening, ...],

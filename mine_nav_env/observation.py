@@ -17,10 +17,13 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+import numba
 import numpy as np
 from gymnasium import spaces
 
-from detector import FEATURES, EdgeTracker, Opening, Side, find_openings
+from detector import FEATURES, EdgeTracker, Opening, Side
+from detector import openings as O
+from detector.openings import opening_record
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.layout import Field, Layout
 
@@ -70,6 +73,7 @@ BRANCH_PART = slice(EDGE_LAYOUT.size, EDGE_BRANCH_LAYOUT.size)
 
 COMMAND_SIDES = (Side.LEFT, Side.AHEAD, Side.RIGHT)
 """The opening each route command (0 left, 1 straight, 2 right) asks for."""
+_COMMAND_CODES = tuple(O.SIDES.index(side) for side in COMMAND_SIDES)  # as O_SIDE codes
 
 
 def edge_layout(config: EnvConfig) -> Layout:
@@ -81,13 +85,30 @@ def edge_tracker(config: EnvConfig) -> EdgeTracker:
     """The detector as the env runs it: the lidar's beams, the detector and tracking configs, the
     heading gate starting at the front body's heading in the sensor frame."""
     lidar = config.lidar
-    return EdgeTracker(lidar.angles, config.detector, config.tracking, heading=-math.radians(lidar.mount_heading_deg))
+    return EdgeTracker(
+        lidar.angles,
+        config.detector,
+        config.tracking,
+        heading=-math.radians(lidar.mount_heading_deg),
+        openings=config.openings,
+    )
 
 
 def commanded_opening(openings: Sequence[Opening], command: int) -> Opening | None:
     """The nearest opening on the side the route command asks for (``COMMAND_SIDES``), or None."""
     side = COMMAND_SIDES[command]
     return next((o for o in openings if o.side is side), None)
+
+
+@numba.njit(cache=True)
+def _record_axis(o: np.ndarray) -> tuple[float, bool]:
+    if o[O.O_WALLS] > 0.0:
+        return o[O.O_AXIS], True
+    x0, y0, x1, y1 = o[O.O_AX], o[O.O_AY], o[O.O_BX], o[O.O_BY]
+    nx, ny = y0 - y1, x1 - x0
+    if nx * 0.5 * (x0 + x1) + ny * 0.5 * (y0 + y1) < 0.0:
+        nx, ny = -nx, -ny
+    return math.atan2(ny, nx), False
 
 
 def branch_axis(opening: Opening) -> tuple[float, bool]:
@@ -97,34 +118,42 @@ def branch_axis(opening: Opening) -> tuple[float, bool]:
     The normal stands in for the detector's free-space axis, which points along the beams through
     the mouth rather than along an oblique branch.
     """
-    if opening.axis_from_walls:
-        return opening.axis, True
-    (x0, y0), (x1, y1) = opening.start, opening.end
-    nx, ny = y0 - y1, x1 - x0
-    cx, cy = opening.centre
-    if nx * cx + ny * cy < 0.0:
-        nx, ny = -nx, -ny
-    return math.atan2(ny, nx), False
+    return _record_axis(opening_record(opening))
 
 
-def branch_features(opening: Opening | None, heading: float, range_scale: float, out: np.ndarray) -> None:
-    """Write ``BRANCH_LAYOUT``'s values for ``opening`` (None: not in view, all zeros) into ``out``.
+@numba.njit(cache=True)
+def branch_kernel(records: np.ndarray, side: int, heading: float, range_scale: float, out: np.ndarray) -> None:
+    """Write ``BRANCH_LAYOUT``'s values for the first (nearest) of the ``O_*`` opening ``records``
+    on ``side`` (an ``O_SIDE`` code; none: all zeros) into ``out``.
 
     ``heading``: the sensor's forward direction in the scan frame, rad; angles are relative to it.
     """
+    for i in range(records.shape[0]):
+        o = records[i]
+        if o[O.O_SIDE] != side:
+            continue
+        axis, walls = _record_axis(o)
+        x, y = o[O.O_CROSS_X], o[O.O_CROSS_Y]
+        out[0] = 1.0
+        out[1] = wrap_angle(o[O.O_BEARING] - heading) / math.pi
+        out[2] = min(o[O.O_RANGE] / range_scale, 1.0)
+        out[3] = wrap_angle(axis - heading) / math.pi
+        out[4] = min(o[O.O_WIDTH] / range_scale, 1.0)
+        out[5] = 1.0 if walls else 0.0
+        out[6] = wrap_angle(math.atan2(y, x) - heading) / math.pi
+        out[7] = min(math.hypot(x, y) / range_scale, 1.0)
+        return
+    out[:] = 0.0
+
+
+def branch_features(opening: Opening | None, heading: float, range_scale: float, out: np.ndarray) -> None:
+    """Write ``BRANCH_LAYOUT``'s values for ``opening`` (None: not in view, all zeros) into ``out``
+    (``branch_kernel`` on its record)."""
     if opening is None:
         out[:] = 0.0
         return
-    axis, walls = branch_axis(opening)
-    out[0] = 1.0
-    out[1] = wrap_angle(opening.bearing - heading) / math.pi
-    out[2] = min(opening.range / range_scale, 1.0)
-    out[3] = wrap_angle(axis - heading) / math.pi
-    out[4] = min(opening.width / range_scale, 1.0)
-    out[5] = 1.0 if walls else 0.0
-    x, y = opening.axis_crossing
-    out[6] = wrap_angle(math.atan2(y, x) - heading) / math.pi
-    out[7] = min(math.hypot(x, y) / range_scale, 1.0)
+    record = opening_record(opening)
+    branch_kernel(record[None], int(record[O.O_SIDE]), heading, range_scale, out)
 
 
 class Reading(NamedTuple):
@@ -197,10 +226,10 @@ class EdgesObservation(ObservationType):
     def observe(self, reading: Reading, rng: np.random.Generator) -> np.ndarray:
         edges = np.empty(self._n, dtype=np.float32)
         if self.config.branch:
-            result = self.detector.detect(reading.ranges, rng=rng)
+            records = self.detector.openings(reading.ranges, rng=rng)
             edges[DETECTOR_PART] = self.detector.last_features
-            opening = commanded_opening(find_openings(result, self.config.openings), reading.command)
-            branch_features(opening, self.detector.heading, self._range_max, edges[BRANCH_PART])
+            side = _COMMAND_CODES[reading.command]
+            branch_kernel(records, side, self.detector.heading, self._range_max, edges[BRANCH_PART])
         else:
             edges[DETECTOR_PART] = self.detector.features(reading.ranges, rng=rng)
         self.write_state(edges[STATE_PART], reading)
@@ -289,6 +318,7 @@ __all__ = [
     "ScanObservation",
     "branch_axis",
     "branch_features",
+    "branch_kernel",
     "commanded_opening",
     "edge_layout",
     "edge_tracker",

@@ -1,5 +1,6 @@
 """The commanded branch in the ``edges`` observation (since MineNav-v2) and the PID that plans along it."""
 
+import copy
 import dataclasses
 import math
 from pathlib import Path
@@ -12,12 +13,19 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import mine_nav_env
-from agents import PIDFollower, PIDGains
+from agents import OracleFollower, PIDFollower, PIDGains
 from agents.evaluate import make_controller, run_episode
 from agents.pid import EDGES_ONLY, rounded_corner
-from detector import Opening, Side, detect, find_openings
+from detector import EdgeTracker, Opening, Side, detect, find_openings
 from mine_nav_env import BRANCH_LAYOUT, EDGE_BRANCH_LAYOUT, EDGE_LAYOUT
-from mine_nav_env.observation import BRANCH_PART, branch_axis, branch_features, commanded_opening
+from mine_nav_env.observation import (
+    BRANCH_PART,
+    branch_axis,
+    branch_features,
+    branch_kernel,
+    commanded_opening,
+    edge_tracker,
+)
 
 B = EDGE_BRANCH_LAYOUT
 V3 = "MineNav-v3"  # the tests of the PID at generated junctions were written on v3's roadways
@@ -113,6 +121,46 @@ def test_arbitrary_scans_give_branch_features_inside_the_space(ranges: np.ndarra
     high = np.array([f.high for f in BRANCH_LAYOUT.fields], dtype=np.float32)
     assert np.all(np.isfinite(out)) and np.all(out >= low) and np.all(out <= high)
     assert out[0] in (0.0, 1.0) and (out[0] == 1.0 or np.all(out == 0.0))
+
+
+def _both_paths(tracker: EdgeTracker, ranges: np.ndarray, seed: int, command: int) -> tuple[np.ndarray, ...]:
+    """The branch features by the env's one compiled pass and by the objects, and the gates after."""
+    by_objects = copy.deepcopy(tracker)
+    records = tracker.openings(ranges, rng=seed)
+    fused = np.empty(BRANCH_LAYOUT.size, dtype=np.float32)
+    branch_kernel(records, command, tracker.heading, 20.0, fused)
+    result = by_objects.detect(ranges, rng=seed)
+    opening = commanded_opening(find_openings(result, tracker.openings_config), command)
+    objects = np.empty(BRANCH_LAYOUT.size, dtype=np.float32)
+    branch_features(opening, by_objects.heading, 20.0, objects)
+    assert np.array_equal(tracker.last_features, by_objects.last_features)
+    assert tracker.gate == by_objects.gate
+    return fused, objects
+
+
+@given(ranges=scans, seed=st.integers(0, 2**31), command=st.integers(0, 2), heading=st.floats(-0.5, 0.5))
+@settings(max_examples=60, deadline=None)
+def test_the_compiled_branch_is_the_objects_one_on_arbitrary_scans(ranges, seed, command, heading) -> None:
+    tracker = EdgeTracker(np.deg2rad(-135.0 + 0.5 * np.arange(541)), heading=heading)
+    fused, objects = _both_paths(tracker, ranges, seed, command)
+    np.testing.assert_array_equal(fused, objects)
+
+
+def test_the_compiled_branch_is_the_objects_one_through_junctions() -> None:
+    env = gym.make("MineNav-v5", scenario="multi_intersection", observation="edges")
+    tracker = edge_tracker(env.unwrapped.config)
+    oracle = OracleFollower(env)
+    obs, info = env.reset(seed=3)
+    oracle.reset()
+    seen = 0
+    for k in range(600):
+        obs, _, term, trunc, info = env.step(oracle.act_info(obs, info))
+        fused, objects = _both_paths(tracker, env.unwrapped.last_scan, k, info["route_command"])
+        np.testing.assert_array_equal(fused, objects)
+        seen += fused[0] == 1.0
+        if term or trunc:
+            break
+    assert seen > 50  # branches were in view
 
 
 def test_pid_gains_validate() -> None:

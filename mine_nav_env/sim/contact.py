@@ -151,6 +151,14 @@ def _wall_distance(segs, index, params, x, y, af, ar):
     return best if best <= reach else np.inf
 
 
+@numba.njit(cache=True)
+def _any_within(segs, index, params, xs, ys, afs, ars, limit):
+    for k in range(xs.shape[0]):
+        if _wall_distance(segs, index, params, xs[k], ys[k], afs[k], ars[k]) < limit:
+            return True
+    return False
+
+
 class ContactModel:
     """Exact clearance of the loader's two rectangles from one roadway's walls."""
 
@@ -163,3 +171,11 @@ class ContactModel:
         """Smallest distance from the rectangles to the walls' centre lines, m (inf beyond the reach)."""
         g = self.grid
         return _wall_distance(g.segments, g.index, self._params, x, y, front_heading, rear_heading)
+
+    def any_within(
+        self, xs: np.ndarray, ys: np.ndarray, front_headings: np.ndarray, rear_headings: np.ndarray, limit: float
+    ) -> bool:
+        """Does the loader come closer than ``limit`` m (at most the reach) to a wall at any of these poses?"""
+        g = self.grid
+        poses = (np.ascontiguousarray(a, dtype=np.float64) for a in (xs, ys, front_headings, rear_headings))
+        return _any_within(g.segments, g.index, self._params, *poses, limit)

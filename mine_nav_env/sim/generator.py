@@ -460,23 +460,26 @@ def _loader_fits(
     (rad), from a loader's length before each junction turn to two after its centre, so must the
     loader turned by it about the joint either way, by a quarter of the clearance: a loader leaves a
     junction turn with some heading error, into a branch that may be narrow."""
-    segs = scenario.wall_segments()
-    model = ContactModel(segs, vehicle.boxes, 2.0 * vehicle.length)
-    turns = [j.s for j in scenario.junctions if j.command is not Command.STRAIGHT]
+    # only walls nearer than the clearance matter, so that is the contact model's reach
+    model = ContactModel(scenario.wall_segments(), vehicle.boxes, clearance)
     route = resample(scenario.route, step)
     s = cumulative_length(route)
     heading = np.unwrap(np.arctan2(*np.diff(route, axis=0).T[::-1]))
     heading = np.append(heading, heading[-1])
-    front, rear = 0.5 * vehicle.front_overhang, 0.5 * vehicle.rear_overhang
-    for k in range(len(route)):  # the closed lead-in and lead-out hold the bodies at either end
-        th_f = float(np.interp(s[k] + front, s, heading))
-        th_r = float(np.interp(s[k] - rear, s, heading))
-        x, y = float(route[k, 0]), float(route[k, 1])
-        if model.distance(x, y, th_f, th_r) < clearance:
+    # the closed lead-in and lead-out hold the bodies at either end
+    th_f = np.interp(s + 0.5 * vehicle.front_overhang, s, heading)
+    th_r = np.interp(s - 0.5 * vehicle.rear_overhang, s, heading)
+    x, y = route[:, 0], route[:, 1]
+    if model.any_within(x, y, th_f, th_r, clearance):
+        return False
+    if yaw:
+        near = np.zeros(len(route), dtype=bool)
+        for j in scenario.junctions:
+            if j.command is not Command.STRAIGHT:
+                near |= (-vehicle.length <= s - j.s) & (s - j.s <= 2.0 * vehicle.length)
+        x, y, th_f, th_r = x[near], y[near], th_f[near], th_r[near]
+        if any(model.any_within(x, y, th_f + d, th_r + d, 0.25 * clearance) for d in (-yaw, yaw)):
             return False
-        if yaw and any(-vehicle.length <= s[k] - t <= 2.0 * vehicle.length for t in turns):
-            if min(model.distance(x, y, th_f + d, th_r + d) for d in (-yaw, yaw)) < 0.25 * clearance:
-                return False
     return True
 
 
