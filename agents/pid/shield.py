@@ -77,22 +77,32 @@ class CollisionShield:
         self._params = np.array([
             beams.range_max, sensor_ahead - l1, round(g.horizon / ROLLOUT_STEP), ROLLOUT_STEP,
             v.max_articulation_rate, v.max_articulation, l1, v.rear_axle_to_joint, v.front_overhang,
-            v.rear_overhang, 0.5 * v.width + g.margin, g.margin,
+            v.rear_overhang, 0.5 * v.width + g.margin, g.margin, v.max_speed,
         ])  # fmt: skip
 
     def check(self, o: np.ndarray, scan: np.ndarray, action: np.ndarray) -> np.ndarray:
         """``action`` for an ``edges`` observation ``o`` (float64) and its ``scan`` observation (ranges
         over the lidar's range, any float type), or the nearest clear one."""
-        v, chosen = self.vehicle, float(action[0])
-        commanded = 0.5 * (float(action[1]) + 1.0) * v.max_speed
-        speed = max(max(o[E.speed], 0.0) * v.max_speed, 0.5 * commanded)
-        start = o[E.articulation] * v.max_articulation
-        u = _shield(scan, self.beams.cos, self.beams.sin, self._params, chosen, SHIELD_RATES, start, speed)
+        u, chosen = _check(o, scan, action, self.beams.cos, self.beams.sin, self._params, SHIELD_RATES)
         return action if u == chosen else np.array([u, action[1]], dtype=np.float32)
 
 
 ROLLOUT_STEP = 0.2
 """The shield's rollout step, s."""
+
+
+_SPEED, _ARTICULATION = E.speed, E.articulation
+
+
+@numba.njit(cache=True)
+def _check(o, scan, action, cos, sin, params, rates):
+    """(the articulation-rate action to take, the one chosen): ``CollisionShield.check``'s reading
+    of the observation and the action, then ``_shield``."""
+    max_speed, limit = params[12], params[5]
+    chosen = np.float64(action[0])
+    commanded = 0.5 * (np.float64(action[1]) + 1.0) * max_speed
+    speed = max(max(o[_SPEED], 0.0) * max_speed, 0.5 * commanded)
+    return _shield(scan, cos, sin, params, chosen, rates, o[_ARTICULATION] * limit, speed), chosen
 
 
 @numba.njit(cache=True)
@@ -102,15 +112,20 @@ def _shield(scan, cos, sin, params, chosen, rates, start, speed):
     else the nearest of ``rates`` whose rollout does (ties: the lower), else ``chosen`` itself. The
     returns go into the front axle's frame, the sensor ``offset`` m ahead (``params``:
     ``CollisionShield._params``)."""
-    range_max, offset, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin = params
+    range_max, offset, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin = params[:12]
     steps = int(steps)
+    # only returns within reach of a body along any rollout can be hit: the front axle moves at
+    # most speed * horizon, the joint lies l1 behind it, a body's corners within this of the joint
+    reach = speed * dt * steps + l1 + math.hypot(max(ahead, behind) + margin, half) + 0.1
     px, py = np.empty(cos.shape[0]), np.empty(cos.shape[0])
     n = 0
     for i in range(cos.shape[0]):
         r = np.float64(scan[i]) * range_max
         if r < 0.999 * range_max:
-            px[n], py[n] = offset + r * cos[i], r * sin[i]
-            n += 1
+            x, y = offset + r * cos[i], r * sin[i]
+            if x * x + y * y <= reach * reach:
+                px[n], py[n] = x, y
+                n += 1
     if n == 0:
         return chosen
     px, py = px[:n], py[:n]
@@ -164,9 +179,18 @@ def _box_hits(grid, px, py, jx, jy, c, s, lo, hi, half):
     i1 = min(math.floor((max(xs) + eps - x0) / GRID_CELL), nx - 1)
     j0 = max(math.floor((min(ys) - eps - y0) / GRID_CELL), 0)
     j1 = min(math.floor((max(ys) + eps - y0) / GRID_CELL), ny - 1)
+    # a cell whose square lies wholly outside the box along or across it holds no point of it
+    # (skipped; the slack covers rounding at the cells' edges)
+    extent = 0.5 * GRID_CELL * (abs(c) + abs(s)) + 1e-6
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
             cell = i * ny + j
+            if start[cell] == start[cell + 1]:
+                continue
+            dx, dy = x0 + (i + 0.5) * GRID_CELL - jx, y0 + (j + 0.5) * GRID_CELL - jy
+            along = c * dx + s * dy
+            if along + extent <= lo or along - extent >= hi or abs(-s * dx + c * dy) - extent >= half:
+                continue
             for m in range(start[cell], start[cell + 1]):
                 k = order[m]
                 dx, dy = px[k] - jx, py[k] - jy
