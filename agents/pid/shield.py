@@ -130,7 +130,7 @@ def _shield(scan, cos, sin, params, chosen, rates, start, speed):
         return chosen
     px, py = px[:n], py[:n]
     grid = _grid(px, py)
-    args = (grid, px, py, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin)
+    args = (grid, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin)
     if _rollout_clear(chosen, *args):
         return chosen
     for i in np.argsort(np.abs(rates - chosen), kind="mergesort"):
@@ -146,8 +146,8 @@ GRID_CELL = 1.0
 @numba.njit(cache=True)
 def _grid(px, py):
     """The points sorted into square cells (``GRID_CELL``), so that a body's rollout looks only at
-    the points near it: (x0, y0, nx, ny, start, order), the points of cell c = i * ny + j being
-    ``order[start[c]:start[c + 1]]``."""
+    the points near it: (x0, y0, nx, ny, start, gx, gy), the points of cell c = i * ny + j being
+    ``gx[start[c]:start[c + 1]]``, ``gy[...]`` (copied in cell order: the search reads them in a row)."""
     x0, y0 = px.min(), py.min()
     nx = int((px.max() - x0) / GRID_CELL) + 1
     ny = int((py.max() - y0) / GRID_CELL) + 1
@@ -159,21 +159,22 @@ def _grid(px, py):
         counts[c + 1] += 1
     start = np.cumsum(counts)
     fill = start[:-1].copy()
-    order = np.empty(px.shape[0], dtype=np.int64)
+    gx, gy = np.empty(px.shape[0]), np.empty(px.shape[0])
     for k in range(px.shape[0]):
-        order[fill[cells[k]]] = k
-        fill[cells[k]] += 1
-    return x0, y0, nx, ny, start, order
+        m = fill[cells[k]]
+        gx[m], gy[m] = px[k], py[k]
+        fill[cells[k]] = m + 1
+    return x0, y0, nx, ny, start, gx, gy
 
 
 @numba.njit(cache=True)
-def _box_hits(grid, px, py, jx, jy, c, s, lo, hi, half):
+def _box_hits(grid, jx, jy, c, s, lo, hi, half):
     """Does a return lie in the rectangle along (lo, hi) and across (-half, half) of the frame at
     (jx, jy) with heading (c, s) = (cos, sin)? Only the cells its bounding box covers are searched
     (``_grid``); the test is the same for every point searched."""
     xs = (jx + c * lo - s * half, jx + c * lo + s * half, jx + c * hi - s * half, jx + c * hi + s * half)
     ys = (jy + s * lo + c * half, jy + s * lo - c * half, jy + s * hi + c * half, jy + s * hi - c * half)
-    x0, y0, nx, ny, start, order = grid
+    x0, y0, nx, ny, start, gx, gy = grid
     eps = 0.01  # the box is widened a little: a point on its edge is searched too
     i0 = max(math.floor((min(xs) - eps - x0) / GRID_CELL), 0)
     i1 = min(math.floor((max(xs) + eps - x0) / GRID_CELL), nx - 1)
@@ -192,8 +193,7 @@ def _box_hits(grid, px, py, jx, jy, c, s, lo, hi, half):
             if along + extent <= lo or along - extent >= hi or abs(-s * dx + c * dy) - extent >= half:
                 continue
             for m in range(start[cell], start[cell + 1]):
-                k = order[m]
-                dx, dy = px[k] - jx, py[k] - jy
+                dx, dy = gx[m] - jx, gy[m] - jy
                 along = c * dx + s * dy
                 if lo < along < hi and abs(-s * dx + c * dy) < half:
                     return True
@@ -201,9 +201,8 @@ def _box_hits(grid, px, py, jx, jy, c, s, lo, hi, half):
 
 
 @numba.njit(cache=True)
-def _rollout_clear(u, grid, px, py, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin):
-    """Do both bodies keep clear of the returns (px, py: m, the front axle's frame; ``grid``: them in
-    cells) while the loader drives ``steps`` steps of ``dt`` s at ``speed`` m/s and the articulation
+def _rollout_clear(u, grid, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin):
+    """Do both bodies keep clear of the returns (``grid``: in cells, m in the front axle's frame) while the loader drives ``steps`` steps of ``dt`` s at ``speed`` m/s and the articulation
     rate ``u`` times ``max_rate`` (held at the joint's ``limit``) from the articulation ``start``
     (rad)? The front axle's pose follows the articulated kinematics (``VehicleConfig.heading_rate``,
     written out: compiled)."""
@@ -217,9 +216,9 @@ def _rollout_clear(u, grid, px, py, start, speed, steps, dt, max_rate, limit, l1
         x, y = x + speed * dt * math.cos(th), y + speed * dt * math.sin(th)
         th, gamma = th + th_dot * dt, gamma + rate * dt
         jx, jy = x - l1 * math.cos(th), y - l1 * math.sin(th)  # the joint
-        if _box_hits(grid, px, py, jx, jy, math.cos(th), math.sin(th), 0.0, ahead + margin, half):
+        if _box_hits(grid, jx, jy, math.cos(th), math.sin(th), 0.0, ahead + margin, half):
             return False  # the front body, ahead of the joint
         rear = th - gamma
-        if _box_hits(grid, px, py, jx, jy, math.cos(rear), math.sin(rear), -behind - margin, 0.0, half):
+        if _box_hits(grid, jx, jy, math.cos(rear), math.sin(rear), -behind - margin, 0.0, half):
             return False
     return True
