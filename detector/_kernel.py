@@ -254,18 +254,23 @@ def detect_kernel(ranges, cos_a, sin_a, heading, prm, seed, lines, regions, labe
     edge = np.zeros(nv, dtype=np.bool_)
     base2 = base * base
     kmax = 8 * k
+    # each span's first and last point (the window stops there)
+    span_lo = np.empty(nv, dtype=np.int64)
+    span_hi = np.empty(nv, dtype=np.int64)
+    for i in range(nv):
+        span_lo[i] = i if i == 0 or brk[i] else span_lo[i - 1]
+    for i in range(nv - 1, -1, -1):
+        span_hi[i] = i if i == nv - 1 or brk[i + 1] else span_hi[i + 1]
     for i in range(nv):
         # k points either side, extended until they are at least ``base`` away (dense or close
-        # returns would otherwise turn range noise into curvature)
-        lo = i
-        while lo > 0 and not brk[lo] and i - lo < kmax:
-            if i - lo >= k and (px[lo] - px[i]) ** 2 + (py[lo] - py[i]) ** 2 >= base2:
-                break
+        # returns would otherwise turn range noise into curvature), within the span and kmax
+        stop = max(span_lo[i], i - kmax)
+        lo = max(i - k, stop)
+        while lo > stop and (px[lo] - px[i]) ** 2 + (py[lo] - py[i]) ** 2 < base2:
             lo -= 1
-        hi = i
-        while hi < nv - 1 and not brk[hi + 1] and hi - i < kmax:
-            if hi - i >= k and (px[hi] - px[i]) ** 2 + (py[hi] - py[i]) ** 2 >= base2:
-                break
+        stop = min(span_hi[i], i + kmax)
+        hi = min(i + k, stop)
+        while hi < stop and (px[hi] - px[i]) ** 2 + (py[hi] - py[i]) ** 2 < base2:
             hi += 1
         if lo == i or hi == i:
             continue
