@@ -46,6 +46,19 @@ def test_grid_look_up_equals_brute_force(x: float, y: float, af: float, gamma: f
     assert model.distance(x, y, af, af - gamma) == pytest.approx(expected, abs=1e-9)
 
 
+@settings(deadline=None, max_examples=40)
+@given(
+    poses=st.lists(st.tuples(st.floats(-20.0, 20.0), st.floats(-20.0, 20.0), st.floats(-math.pi, math.pi)), max_size=8),
+    limit=st.floats(0.0, 2.0),
+)
+def test_any_within_is_some_pose_nearer_than_the_limit(poses: list, limit: float) -> None:
+    rng = np.random.default_rng(1)
+    model = ContactModel(rng.uniform(-25.0, 25.0, (300, 4)), np.array([[0.0, 4.6, 1.35], [-5.9, 0.0, 1.35]]), 2.0)
+    xs, ys, headings = (np.array([p[k] for p in poses], dtype=np.float64) for k in range(3))
+    expected = any(model.distance(x, y, h, h - 0.3) < limit for x, y, h in zip(xs, ys, headings, strict=True))
+    assert model.any_within(xs, ys, headings, headings - 0.3, limit) == expected
+
+
 def test_crashed_loader_stays_where_it_hit() -> None:
     walls = [[[-8, 2.5], [40, 2.5]], [[-8, -2.5], [40, -2.5]], [[-8, -2.5], [-8, 2.5]], [[20, -3], [20, 3]]]
     # the goal lies beyond where the front end meets the wall: a file would be refused, a Scenario is not

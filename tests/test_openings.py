@@ -207,6 +207,7 @@ def test_the_records_are_the_openings_merged_and_nearest_first() -> None:
             r[O.O_DEPTH],
         )
         assert o.start == (r[O.O_AX], r[O.O_AY]) and o.end == (r[O.O_BX], r[O.O_BY]) and o.support == r[O.O_SUPPORT]
+        np.testing.assert_array_equal(O.opening_record(o), r)  # the record, rebuilt from the object
     for i, a in enumerate(openings):
         assert all(math.dist(a.centre, b.centre) > OpeningsConfig().merge_distance for b in openings[i + 1 :])
     cfg = OpeningsConfig(merge_distance=0.7)
