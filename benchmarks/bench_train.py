@@ -13,7 +13,7 @@ Pendulum.
 The ceiling: the same PPO on a vector env that costs nothing (constant observations of the same
 shapes, episodes that never end), which is what PPO itself costs per step.
 
-    python benchmarks/bench_train.py [--steps 40960]
+    python benchmarks/bench_train.py [--steps 40960] [--recipes]
 """
 
 from __future__ import annotations
@@ -82,8 +82,12 @@ def rate(venv: VecEnv, cfg: PPOConfig, steps: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=40_960)
+    ap.add_argument("--recipes", action="store_true", help="only the shipped recipes against their ceiling")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    if args.recipes:
+        recipes(args.steps)
+        return
     pend = rate(SubprocVecEnv([lambda: gym.make("Pendulum-v1")] * 4, start_method="fork"), PPOConfig(), args.steps)
     print(f"PPO, {args.steps} steps")
     print(f"Pendulum-v1, 4 SubprocVecEnv workers                  {pend:8.0f} steps/s   (the reference)")
@@ -107,13 +111,27 @@ def main() -> None:
                 f"  PPO alone, a free env of {name:5s}' shapes, batch {batch:4d}"
                 f" {free:8.0f} steps/s   = {free / pend:.2f}x  (the ceiling)"
             )
-    for name in ("edges", "scan"):
-        # what train.py --policy scratch would train with, bar the mirror wrapper
-        run = train_kwargs(parse(["--policy", "scratch", "--observation", name]), name, 0, Path("."), "scratch")
+    recipes(args.steps, pend)
+
+
+def recipes(steps: int, pend: float | None = None) -> None:
+    """What ``train.py --policy scratch`` trains with (bar the mirror wrapper; scan also with the CNN
+    encoder, ``models/scan``'s recipe), against the same PPO on a free vector env of its spaces and
+    settings: the fraction of SB3's ceiling (issue 43)."""
+    for name, extra in (("edges", []), ("scan", []), ("scan", ["--ppo-encoder", "cnn"])):
+        argv = ["--policy", "scratch", "--observation", name, *extra]
+        run = train_kwargs(parse(argv), name, 0, Path("."), "scratch")
         cfg = run["config"]
         venv = make_native_vec_env(run["scenario"], name, run["n_envs"], seed=0, **cfg.training_env_kwargs())
-        mine = rate(venv, cfg, args.steps)
-        print(f"{ENV_ID} {name:5s}, train.py --policy scratch's set-up  {mine:8.0f} steps/s   = {mine / pend:.2f}x")
+        space, actions = venv.observation_space, venv.action_space
+        mine = rate(venv, cfg, steps)
+        free = rate(FreeVecEnv(run["n_envs"], space, actions), cfg, steps)
+        versus = f"   = {mine / pend:.2f}x Pendulum" if pend else ""
+        label = f"{name} {' '.join(extra)}".strip()
+        print(
+            f"{ENV_ID} {label:26s} train.py --policy scratch's set-up {mine:6.0f} steps/s{versus};"
+            f" PPO alone on a free env {free:6.0f}: {mine / free:.2f} of the ceiling  (target >= 0.75)"
+        )
 
 
 if __name__ == "__main__":
