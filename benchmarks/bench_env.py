@@ -29,7 +29,6 @@ import numpy as np
 from _timing import pin_one_core
 
 from agents.oracle import OracleFollower
-from detector import find_openings
 from mine_nav_env import ENV_ID, env_id  # importing mine_nav_env registers the env
 from mine_nav_env.observation import edge_tracker
 
@@ -115,7 +114,7 @@ def breakdown(steps: int) -> None:
     rng = np.random.default_rng(0)
     parts: dict[str, list[float]] = {
         "physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector (features)": [],
-        "detector + openings (v2's branch)": [],
+        "detector + openings (the env's pass)": [],
     }  # fmt: skip
     resets = []
     env.reset(seed=0)
@@ -128,7 +127,7 @@ def breakdown(steps: int) -> None:
         t2 = time.perf_counter()
         tracker.features(sensed.ranges, rng=rng)
         t3 = time.perf_counter()
-        find_openings(tracker.detect(sensed.ranges, rng=rng))
+        tracker.openings(sensed.ranges, rng=rng)
         t4 = time.perf_counter()
         for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
             parts[key].append(dt)

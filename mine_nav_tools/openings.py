@@ -2,7 +2,7 @@
 
     python -m mine_nav_tools.openings [--poses 200] [--seed 0] [--json PATH] [--plots DIR]
                                       [--env-version N] [--openings-FIELD VALUE ...]
-                                      [--history M] [--tracking-FIELD VALUE ...]
+                                      [--history M] [--tracking-FIELD VALUE ...] [--workers N]
 
 Junction families: ``--poses`` random sensor poses per family, each on a new roadway, on the route
 from 18 m before a junction's centre to 3 m past it (lateral +-0.8 m, yaw +-5 deg, LMS111 noise).
@@ -53,6 +53,7 @@ from mine_nav_common.angles import wrap_angle
 from mine_nav_common.atomic import write_text
 from mine_nav_common.cli import ArgumentParser
 from mine_nav_common.options import add_config_arguments, config_from_arguments
+from mine_nav_common.parallel import default_workers, run_tasks
 from mine_nav_env import Scenario, generate
 from mine_nav_env.config import VERSIONS, roadway_config
 from mine_nav_env.sim.geometry import pose_on_route, segments_intersect
@@ -362,18 +363,23 @@ def judge_all(
     config: OpeningsConfig,
     tracking: OpeningTrackingConfig | None = None,
     history: float = 0.0,
+    workers: int = 1,
 ) -> tuple[dict, dict]:
     """Every junction family's and plain drift's figures (``judge_junctions``, ``judge_plain``),
-    each family on its own seed: ``seed`` + its index, plus 10 for the plain drifts."""
-    junctions = {
-        f: judge_junctions(f, poses, seed + k, lidar, config, tracking, history)
-        for k, f in enumerate(JUNCTION_FAMILIES)
-    }
-    plain = {
-        n: judge_plain(n, rd, poses, seed + 10 + k, lidar, config, tracking, history)
-        for k, (n, rd) in enumerate(PLAIN.items())
-    }
-    return junctions, plain
+    each family on its own seed: ``seed`` + its index, plus 10 for the plain drifts; the families
+    spread over ``workers`` processes (the figures do not depend on it)."""
+    tasks = [(f, None, seed + k) for k, f in enumerate(JUNCTION_FAMILIES)]
+    tasks += [(n, rd, seed + 10 + k) for k, (n, rd) in enumerate(PLAIN.items())]
+
+    def judge(task: tuple[str, dict | None, int]) -> dict:
+        name, roadway, task_seed = task
+        if roadway is None:
+            return judge_junctions(name, poses, task_seed, lidar, config, tracking, history)
+        return judge_plain(name, roadway, poses, task_seed, lidar, config, tracking, history)
+
+    done = run_tasks(judge, tasks, workers, lambda task: f"{task[0]} (seed {task[2]})")
+    figures = {name: r for (name, _, _), r in zip(tasks, done, strict=True)}
+    return {f: figures[f] for f in JUNCTION_FAMILIES}, {n: figures[n] for n in PLAIN}
 
 
 def plot_example(name: str, example: tuple, path: Path) -> None:
@@ -402,11 +408,12 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
         help="judge what an OpeningTracker reports after the scans every 0.25 m along this many metres"
         " of approach, with noisy odometry (default 0: each scan alone)",
     )
+    ap.add_argument("--workers", type=int, default=default_workers(), help="processes the families are spread over")
     add_config_arguments(ap, OpeningsConfig, "openings")
     add_config_arguments(ap, OpeningTrackingConfig, "tracking")
     args = ap.parse_args(argv)
-    if args.poses < 1:
-        ap.error("--poses must be >= 1")
+    if args.poses < 1 or args.workers < 1:
+        ap.error("--poses and --workers must be >= 1")
     if not (math.isfinite(args.history) and args.history >= 0.0):
         ap.error(f"--history must be a finite number >= 0, got {args.history}")
     try:
@@ -430,7 +437,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
         f" {'centre':>7s} {'axis RMS':>9s} {'walls':>6s} {'false':>6s} {'centre line':>12s} {'or entrance':>12s}"
         + (f" {'this scan':>10s}" if args.history > 0.0 else "")
     )
-    junctions, plain = judge_all(args.poses, args.seed, lidar, config, tracking, args.history)
+    junctions, plain = judge_all(args.poses, args.seed, lidar, config, tracking, args.history, args.workers)
     for family, r in junctions.items():
         ex = r.pop("_example")
         out["junctions"][family] = r

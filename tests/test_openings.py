@@ -289,8 +289,11 @@ def test_the_judge_reports_each_family_with_the_settings_asked_for(tmp_path) -> 
 
     from mine_nav_tools.openings import main as judge
 
-    out = judge(["--poses", "4", "--json", str(tmp_path / "j.json")])
+    out = judge(["--poses", "4", "--json", str(tmp_path / "j.json"), "--workers", "2"])
     assert json.loads((tmp_path / "j.json").read_text()) == json.loads(json.dumps(out, default=float))
+    # the families spread over processes: the same figures as in one
+    judge(["--poses", "4", "--json", str(tmp_path / "one.json"), "--workers", "1"])
+    assert (tmp_path / "one.json").read_text() == (tmp_path / "j.json").read_text()
     assert set(out["junctions"]) == {"intersection", "multi_intersection", "irregular_intersection"}
     for r in out["junctions"].values():
         assert r["poses"] == 4 and r["branches_judged"] > 0 and 0.0 <= r["detected_rate"] <= 1.0
