@@ -23,7 +23,6 @@ from gymnasium import spaces
 
 from detector import FEATURES, EdgeTracker, Opening, Side
 from detector import openings as O
-from detector.openings import opening_record
 from mine_nav_common.angles import wrap_angle
 from mine_nav_common.layout import Field, Layout
 
@@ -118,7 +117,7 @@ def branch_axis(opening: Opening) -> tuple[float, bool]:
     The normal stands in for the detector's free-space axis, which points along the beams through
     the mouth rather than along an oblique branch.
     """
-    return _record_axis(opening_record(opening))
+    return _record_axis(O.opening_record(opening))
 
 
 @numba.njit(cache=True)
@@ -152,7 +151,7 @@ def branch_features(opening: Opening | None, heading: float, range_scale: float,
     if opening is None:
         out[:] = 0.0
         return
-    record = opening_record(opening)
+    record = O.opening_record(opening)
     branch_kernel(record[None], int(record[O.O_SIDE]), heading, range_scale, out)
 
 

@@ -202,9 +202,10 @@ def _box_hits(grid, jx, jy, c, s, lo, hi, half):
 
 @numba.njit(cache=True)
 def _rollout_clear(u, grid, start, speed, steps, dt, max_rate, limit, l1, l2, ahead, behind, half, margin):
-    """Do both bodies keep clear of the returns (``grid``: in cells, m in the front axle's frame) while the loader drives ``steps`` steps of ``dt`` s at ``speed`` m/s and the articulation
-    rate ``u`` times ``max_rate`` (held at the joint's ``limit``) from the articulation ``start``
-    (rad)? The front axle's pose follows the articulated kinematics (``VehicleConfig.heading_rate``,
+    """Do both bodies keep clear of the returns (``grid``: in cells, m in the front axle's frame)
+    while the loader drives ``steps`` steps of ``dt`` s at ``speed`` m/s and the articulation rate
+    ``u`` times ``max_rate`` (held at the joint's ``limit``) from the articulation ``start`` (rad)?
+    The front axle's pose follows the articulated kinematics (``VehicleConfig.heading_rate``,
     written out: compiled)."""
     x = y = th = 0.0
     gamma = start
