@@ -39,27 +39,38 @@ def fixed(action: np.ndarray) -> Act:
     return lambda obs, info: action
 
 
-def steps_per_second(env: gym.Env, steps: int, act: Act, on_reset: Callable[[], None] = lambda: None):
-    """(steps/s including resets, steps/s of the steps alone, number of resets); only env calls are timed.
+class Drive:
+    """An env driven by ``act(obs, info)``, advanced some steps at a time; only env calls are timed.
 
-    ``act(obs, info)`` chooses each action; ``on_reset()`` runs after every reset, untimed.
+    ``on_reset()`` runs after every reset, untimed. ``in_step``: seconds in ``env.step`` so far;
+    ``resets``: the seconds of each reset after the first.
     """
-    obs, info = env.reset(seed=0)
-    on_reset()
-    resets, in_step, in_reset = 0, 0.0, 0.0
-    clock = time.perf_counter
-    for _ in range(steps):
-        action = act(obs, info)
-        t = clock()
-        obs, _, term, trunc, info = env.step(action)
-        in_step += clock() - t
-        if term or trunc:
+
+    def __init__(self, env: gym.Env, act: Act, on_reset: Callable[[], None] = lambda: None) -> None:
+        self.env, self.act, self.on_reset = env, act, on_reset
+        self.obs, self.info = env.reset(seed=0)
+        on_reset()
+        self.in_step, self.resets = 0.0, []
+
+    def advance(self, steps: int) -> None:
+        clock = time.perf_counter
+        for _ in range(steps):
+            action = self.act(self.obs, self.info)
             t = clock()
-            obs, info = env.reset()
-            in_reset += clock() - t
-            on_reset()
-            resets += 1
-    return steps / (in_step + in_reset), steps / in_step, resets
+            self.obs, _, term, trunc, self.info = self.env.step(action)
+            self.in_step += clock() - t
+            if term or trunc:
+                t = clock()
+                self.obs, self.info = self.env.reset()
+                self.resets.append(clock() - t)
+                self.on_reset()
+
+
+def steps_per_second(env: gym.Env, steps: int, act: Act, on_reset: Callable[[], None] = lambda: None):
+    """(steps/s including resets, steps/s of the steps alone, number of resets) of ``Drive(env, act, on_reset)``."""
+    drive = Drive(env, act, on_reset)
+    drive.advance(steps)
+    return steps / (drive.in_step + sum(drive.resets)), steps / drive.in_step, len(drive.resets)
 
 
 def observation_costs(version: int, steps: int, rounds: int = 10) -> dict[str, tuple[float, float]]:
@@ -68,29 +79,19 @@ def observation_costs(version: int, steps: int, rounds: int = 10) -> dict[str, t
     drives = {}
     for obs in ("scan", "edges", "both"):
         env = gym.make(env_id(version), scenario="multi_intersection", observation=obs)
-        follower = OracleFollower(env)
-        drives[obs] = [env, follower, *env.reset(seed=0)]
-        follower.reset()
+        follower = OracleFollower(env)  # reads each new route after a reset
+        drives[obs] = Drive(env, follower.act_info, follower.reset)
+    per_round = steps // rounds
     step_us: dict[str, list[float]] = {obs: [] for obs in drives}
-    reset_ms: dict[str, list[float]] = {obs: [] for obs in drives}
-    clock = time.perf_counter
     for _ in range(rounds):
         for obs, drive in drives.items():
-            env, follower, o, info = drive
-            in_step = 0.0
-            for _ in range(steps // rounds):
-                action = follower.act_info(o, info)
-                t = clock()
-                o, _, term, trunc, info = env.step(action)
-                in_step += clock() - t
-                if term or trunc:
-                    t = clock()
-                    o, info = env.reset()
-                    reset_ms[obs].append((clock() - t) * 1e3)
-                    follower.reset()
-            drive[2:] = o, info
-            step_us[obs].append(in_step / (steps // rounds) * 1e6)
-    return {obs: (float(np.median(step_us[obs])), float(np.median(reset_ms[obs] or [np.nan]))) for obs in drives}
+            before = drive.in_step
+            drive.advance(per_round)
+            step_us[obs].append((drive.in_step - before) / per_round * 1e6)
+    return {
+        obs: (float(np.median(step_us[obs])), float(np.median(drive.resets or [np.nan])) * 1e3)
+        for obs, drive in drives.items()
+    }
 
 
 def vector_steps_per_second(observation: str, n: int, steps: int) -> float:
@@ -114,7 +115,7 @@ def breakdown(steps: int) -> None:
     rng = np.random.default_rng(0)
     parts: dict[str, list[float]] = {
         "physics (2 sub-steps, contact)": [], "lidar + truth (sense)": [], "detector (features)": [],
-        "detector + openings (the env's pass)": [],
+        "detector + openings (env pass)": [],
     }  # fmt: skip
     resets = []
     env.reset(seed=0)
