@@ -307,6 +307,8 @@ class MineNavEnv(gym.Env):
             world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
         else:
             world.place(start)
+        if self._world is not None and self._world is not world:
+            self._world.release()
         self._world = world
         if self.config.lidar_noise:
             world.set_lidar_noise(*self.config.lidar_noise.draw(self.config.lidar, rng))
@@ -492,6 +494,8 @@ class MineNavEnv(gym.Env):
         return frame if self.render_mode == "rgb_array" else None
 
     def close(self) -> None:
+        if self._world is not None:
+            self._world.release()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -6,6 +6,7 @@ import numpy as np
 import pymunk
 import pytest
 
+from mine_nav_env import MineNavEnv
 from mine_nav_env.sim.vehicle import ArticulatedVehicle, VehicleConfig
 from mine_nav_env.sim.world import PhysicsConfig
 
@@ -146,3 +147,16 @@ def test_chipmunk_adapter_matches_pymunk() -> None:
     motor = pymunk.SimpleMotor(body, space.static_body, 0.0)
     cp.cpSimpleMotorSetRate(chipmunk.constraint(motor), 1.25)
     assert motor.rate == 1.25
+
+
+def test_a_replaced_world_leaves_no_body_in_its_space() -> None:
+    # a space collected with its bodies in one cycle may be freed after them, and pymunk's
+    # spacefree then reads freed memory: the env empties the old space before dropping it
+    env = MineNavEnv(scenario="straight", task={"start_along_route": 1.0})
+    env.reset(seed=0)
+    first_space = env.unwrapped._world.space
+    env.reset(seed=1)
+    assert not list(first_space.bodies) and not list(first_space.constraints)
+    assert list(env.unwrapped._world.space.bodies)  # the new world's loader
+    env.close()
+    assert not list(env.unwrapped._world.space.bodies)

@@ -224,11 +224,20 @@ class World:
 
     def place(self, start: tuple[float, float, float]) -> None:
         """Put the loader at rest at ``start`` (joint x, y in m, heading in rad; both bodies in line)."""
+        if hasattr(self, "space"):
+            self.release()
         self.space = pymunk.Space()
         self.vehicle = ArticulatedVehicle(self.space, self.vehicle_config, *start, exact=self.physics.exact_placement)
         self.collided = False
         self._update_contact()
         self.speed = self.vehicle.speed  # front axle, m/s, as of the last step
+
+    def release(self) -> None:
+        """Take the loader's bodies and joints out of the physics space; call before dropping the
+        world (or its space). Collected in one garbage-collection cycle with its bodies, a space
+        may be freed after them, and pymunk's ``spacefree`` then reads freed memory: a segfault,
+        seen in a Ray trial. The world is not stepped again until ``place``."""
+        self.space.remove(*self.space.constraints, *self.space.bodies)
 
     def _update_contact(self) -> None:
         self.pose = self.vehicle.pose()  # joint x, y (m), front and rear heading (rad)
