@@ -307,7 +307,7 @@ class MineNavEnv(gym.Env):
             world = World(scenario, self.config.vehicle, self.config.lidar, self.config.physics, start)
         else:
             world.place(start)
-        if self._world is not None and self._world is not world:
+        if self._world is not None:  # the world just built replaces it
             self._world.release()
         self._world = world
         if self.config.lidar_noise:

@@ -105,7 +105,8 @@ def _record_axis(o: np.ndarray) -> tuple[float, bool]:
         return o[O.O_AXIS], True
     x0, y0, x1, y1 = o[O.O_AX], o[O.O_AY], o[O.O_BX], o[O.O_BY]
     nx, ny = y0 - y1, x1 - x0
-    if nx * 0.5 * (x0 + x1) + ny * 0.5 * (y0 + y1) < 0.0:
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)  # the mouth's centre
+    if nx * cx + ny * cy < 0.0:
         nx, ny = -nx, -ny
     return math.atan2(ny, nx), False
 
