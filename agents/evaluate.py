@@ -123,9 +123,13 @@ class Controller:
 def controller_name(spec: str, observation: str | None = None) -> str:
     """A controller's name in tables: its spec, or for a policy directory named ``final`` or
     ``best`` ``ppo-OBSERVATION`` (``-best``; the observation from its ``meta.json`` unless
-    given), else ``ppo:DIRECTORY``."""
+    given), else ``ppo:DIRECTORY``; for several policies driven together, the first's name
+    and ``-median-of-N``."""
     if not spec.startswith("ppo:"):
         return spec
+    if "," in spec:
+        paths = spec[4:].split(",")
+        return f"{controller_name('ppo:' + paths[0], observation)}-median-of-{len(paths)}"
     path = Path(spec[4:])
     directory = path.parent if path.suffix == ".zip" else path
     if directory.name in ("final", "best") and observation is None:
@@ -143,7 +147,7 @@ def make_controller(
     observation, ``PIDFollower.for_config``; they read what the env gives), ``pid-classic`` (the
     classic follower on the edges alone, ``EDGES_ONLY``), ``oracle`` (which need the env) or
     ``ppo:PATH`` (a policy trained on ``policy_env_id``; None: on the version of ``env``, else the
-    newest)."""
+    newest; ``ppo:PATH,PATH,...``: several, driven by the median of their actions, ``MedianDriver``)."""
     if spec == "pid-classic":
         pid = PIDFollower.for_env(env, EDGES_ONLY)
         return Controller(spec, env.unwrapped.config.observation.value, pid.reset, lambda obs, info: pid.act(obs))
@@ -155,12 +159,13 @@ def make_controller(
         oracle = OracleFollower.for_env(env)
         return Controller(spec, "edges", oracle.reset, oracle.act_info)
     if spec.startswith("ppo:"):
-        from .policy import load_policy
+        from .policy import MedianDriver, load_policies
 
         if policy_env_id is None:
             policy_env_id = ENV_ID if env is None else mine_nav_env.config.env_id(env.unwrapped.version)
-        policy = load_policy(spec[4:], policy_env_id)
-        driver = policy.driver()
+        policies = load_policies(spec[4:], policy_env_id)
+        policy = policies[0]
+        driver = policy.driver() if len(policies) == 1 else MedianDriver(policies)
         name = controller_name(spec, policy.observation)
         return Controller(name, policy.observation, driver.reset, lambda obs, info: driver.act(obs), policy.env_options)
     raise ValueError(f"unknown controller {spec!r}; valid: {', '.join(CONTROLLERS)}")
@@ -413,7 +418,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
         action="append",
         required=True,
         help=f"{' | '.join(CONTROLLERS)} (repeatable): the PID follower with every part (pid; on a side wall: "
-        "pid-left, pid-right), the classic edges-only follower, the ground-truth oracle, a saved policy",
+        "pid-left, pid-right), the classic edges-only follower, the ground-truth oracle, a saved policy "
+        "(ppo:PATH,PATH,...: several, e.g. a recipe's seeds, driven by the median of their actions)",
     )
     ap.add_argument("--scenarios", help=f"comma-separated families from {list(FAMILIES)}")
     ap.add_argument(
@@ -481,14 +487,16 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict:
         gym.make(version, **args.env_kwargs)
     except (TypeError, ValueError) as exc:
         ap.error(f"--env-kwargs: {exc}")
-    from .policy import PolicyFileError, load_policy
+    from .policy import PolicyFileError, load_policies
 
     for spec in args.controller:
         if spec.startswith("ppo:"):
             try:
-                load_policy(spec[4:], version)
+                load_policies(spec[4:], version)
             except PolicyFileError as exc:
                 ap.error(f"{exc} (--env-version drives an older version)")
+            except ValueError as exc:
+                ap.error(str(exc))
     options = {"env_kwargs": args.env_kwargs, "pid_gains": gains, "env_id": version, "workers": args.workers}
     if tiers:
         by_tier = {}

@@ -135,6 +135,36 @@ class PolicyDriver:
         return self.agent.action(self.policy.act(self.agent.observe(obs)))
 
 
+class MedianDriver:
+    """Drives with several policies of one interface (seeds of a recipe): each step, the
+    element-wise median of their actions. Where the members disagree about a branch, the median
+    keeps the majority's choice; a mean would steer between the two ways, into the rock between."""
+
+    def __init__(self, policies: list[LoadedPolicy]) -> None:
+        self.drivers = [p.driver() for p in policies]
+
+    def reset(self) -> None:
+        for d in self.drivers:
+            d.reset()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return np.median([d.act(obs) for d in self.drivers], axis=0).astype(np.float32)
+
+
+def load_policies(paths: str, env_id: str = ENV_ID) -> list[LoadedPolicy]:
+    """The comma-separated policy directories of ``paths`` (``load_policy`` each), which must
+    share their observation and interface options (``MedianDriver`` drives them together)."""
+    policies = [load_policy(p, env_id) for p in paths.split(",")]
+    first = policies[0]
+    for path, p in zip(paths.split(",")[1:], policies[1:], strict=True):
+        if (p.observation, p.env_options) != (first.observation, first.env_options):
+            raise ValueError(
+                f"{path}: observes {p.observation!r} with {p.env_options}, where the first policy observes "
+                f"{first.observation!r} with {first.env_options}: policies driven together must share their interface"
+            )
+    return policies
+
+
 def load_policy(path: str | Path, env_id: str = ENV_ID) -> LoadedPolicy:
     """Load a policy directory (or its ``model.zip``) to act in ``env_id``; a missing or corrupt
     file, or a policy trained on another env ID, raises ``PolicyFileError``."""

@@ -13,13 +13,20 @@ Pendulum.
 The ceiling: the same PPO on a vector env that costs nothing (constant observations of the same
 shapes, episodes that never end), which is what PPO itself costs per step.
 
-    python benchmarks/bench_train.py [--steps 40960] [--recipes]
+``--levers`` measures, for the scan recipes, what SB3 users can turn against each one's own
+ceiling: the learner's torch threads, the native split of the loaders over both cores, the
+rollout (n_steps x envs) against the batch size, and (``--start DIR``, a saved policy of that
+recipe, e.g. ``models/scan``) training that goes on from a policy that drives, whose long
+episodes reset less often than a new policy's, as in the bulk of a run.
+
+    python benchmarks/bench_train.py [--steps 40960] [--recipes] [--levers [--start models/scan]]
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -67,10 +74,13 @@ class FreeVecEnv(VecEnv):
         return [False] * len(list(self._get_indices(indices)))
 
 
-def rate(venv: VecEnv, cfg: PPOConfig, steps: int) -> float:
-    """PPO's steps/s on ``venv`` (wrapped in ``VecNormalize``) after a warm-up."""
-    venv = VecNormalize(venv)
+def rate(venv: VecEnv, cfg: PPOConfig, steps: int, start: Path | None = None) -> float:
+    """PPO's steps/s on ``venv`` (wrapped in ``VecNormalize``) after a warm-up; from the policy and
+    the normalisation statistics saved in ``start`` if given."""
+    venv = VecNormalize(venv) if start is None else VecNormalize.load(str(start / "vecnormalize.pkl"), venv)
     model = make_model(venv, cfg, seed=0)
+    if start is not None:
+        model.set_parameters(str(start / "model.zip"))
     model.learn(4 * cfg.n_steps)  # warm-up: worker start, numba caches
     t = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
@@ -83,8 +93,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=40_960)
     ap.add_argument("--recipes", action="store_true", help="only the shipped recipes against their ceiling")
+    ap.add_argument("--levers", action="store_true", help="the scan recipes' levers against their ceilings")
+    ap.add_argument("--start", type=Path, help="--levers: also go on from this saved policy of the CNN recipe")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    if args.levers:
+        levers(args.steps, args.start)
+        return
     if args.recipes:
         recipes(args.steps)
         return
@@ -132,6 +147,44 @@ def recipes(steps: int, pend: float | None = None) -> None:
             f"{ENV_ID} {label:26s} train.py --policy scratch's set-up {mine:6.0f} steps/s{versus};"
             f" PPO alone on a free env {free:6.0f}: {mine / free:.2f} of the ceiling  (target >= 0.75)"
         )
+
+
+def levers(steps: int, start: Path | None) -> None:
+    """Each lever on the scan recipes, as steps/s, against the default set-up and against the same
+    PPO on a free env of the same settings (issue 43)."""
+    for extra in ([], ["--ppo-encoder", "cnn"]):
+        run = train_kwargs(
+            parse(["--policy", "scratch", "--observation", "scan", *extra]), "scan", 0, Path("."), "scratch"
+        )
+        base = run["config"]
+        rows = [("default: 1 torch thread, 1 process", base, 1, 1, None)]
+        rows += [
+            ("2 torch threads in the learner", base, 2, 1, None),
+            ("loaders split over 2 processes", base, 1, 2, None),
+            ("both of the above", base, 2, 2, None),
+            (f"batch {4 * base.batch_size}", replace(base, batch_size=4 * base.batch_size), 1, 1, None),
+            (f"n_steps {2 * base.n_steps}, batch {2 * base.batch_size}",
+             replace(base, n_steps=2 * base.n_steps, batch_size=2 * base.batch_size), 1, 1, None),
+        ]  # fmt: skip
+        if start is not None and extra:
+            rows += [(f"from {start}", base, 1, 1, start), (f"from {start}, 2 processes", base, 1, 2, start)]
+        label = f"scan {' '.join(extra)}".strip()
+        print(f"\n{ENV_ID} {label}: train.py --policy scratch's set-up, {steps} steps a row")
+        reference = None
+        for name, cfg, threads, workers, policy in rows:
+            torch.set_num_threads(threads)
+            venv = make_native_vec_env(
+                run["scenario"], "scan", run["n_envs"], seed=0, workers=workers, **cfg.training_env_kwargs()
+            )
+            space, actions = venv.observation_space, venv.action_space
+            mine = rate(venv, cfg, steps, policy)
+            free = rate(FreeVecEnv(run["n_envs"], space, actions), cfg, steps)
+            reference = reference or mine
+            print(
+                f"  {name:44s} {mine:6.0f} steps/s = {mine / reference:.2f}x the default;"
+                f" free env {free:6.0f}: {mine / free:.2f} of its ceiling  (target >= 0.75)"
+            )
+        torch.set_num_threads(1)
 
 
 if __name__ == "__main__":

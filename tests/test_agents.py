@@ -16,7 +16,7 @@ from agents.envs import TrainingWrappers, make_vec_env
 from agents.evaluate import METRICS, make_controller, run_episode
 from agents.evaluate import main as evaluate_main
 from agents.imitation import CriticWarmup, DaggerConfig, ImitationRegulariser, pretrain
-from agents.policy import PolicyFileError, load_policy
+from agents.policy import MedianDriver, PolicyFileError, load_policy
 from agents.ppo import PPOConfig, make_model, train
 from agents.residual import RESIDUAL_BRANCH_LAYOUT, RESIDUAL_LAYOUT, PIDResidual, ResidualAgent, ResidualConfig
 from mine_nav_env import EDGE_LAYOUT as E
@@ -214,6 +214,45 @@ def test_evaluate_tells_controllers_of_one_name_apart_by_their_specs(tmp_path: P
     evaluate_main([*argv, "--controller", specs[0], "--controller", specs[1], "--env-version", version])
     names = list(json.loads(out.read_text())["results"]["drift"])
     assert names == ["pid", f"ppo-scan ({specs[0]})", f"ppo-scan ({specs[1]})"]
+
+
+class _Fixed:
+    """A stand-in policy whose driver always gives one action."""
+
+    def __init__(self, action: list[float]) -> None:
+        self.action = np.array(action, np.float32)
+
+    def driver(self):
+        return self
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.action
+
+
+def test_the_median_driver_takes_each_action_component_from_the_majority() -> None:
+    driver = MedianDriver([_Fixed([0.1, 1.0]), _Fixed([0.5, -1.0]), _Fixed([0.3, 0.2])])
+    np.testing.assert_array_equal(driver.act(np.zeros(3)), np.array([0.3, 0.2], np.float32))
+
+
+@pytest.mark.slow
+def test_evaluate_drives_several_policies_by_the_median_of_their_actions(tmp_path: Path, drift_file, capsys) -> None:
+    shipped = Path(__file__).parents[1] / "models" / "scan"
+    for run in ("a", "b", "c"):
+        shutil.copytree(shipped, tmp_path / run / "final")
+    version = json.loads((shipped / "meta.json").read_text())["env_id"].split("-v")[1]
+    argv = ["--scenario-file", str(drift_file()), "--episodes", "1", "--env-version", version]
+    alone = evaluate_main([*argv, "--controller", f"ppo:{tmp_path / 'a' / 'final'}"])["drift"]["ppo-scan"]
+    three = ",".join(str(tmp_path / run / "final") for run in ("a", "b", "c"))
+    together = evaluate_main([*argv, "--controller", f"ppo:{three}"])["drift"]["ppo-scan-median-of-3"]
+    assert together == alone  # the median of three equal actions is that action, step after step
+    meta = tmp_path / "c" / "final" / "meta.json"
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "observation": "edges"}))
+    with pytest.raises(SystemExit, match="2"):
+        evaluate_main([*argv, "--controller", f"ppo:{three}"])
+    assert "must share their interface" in capsys.readouterr().err
 
 
 def test_evaluate_drives_the_env_version_it_is_given(v2_policy: Path, drift_file, capsys) -> None:
