@@ -16,7 +16,8 @@ import os
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 T = TypeVar("T")
@@ -39,11 +40,24 @@ def _start_worker() -> None:
     parallel region before the fork would otherwise wait forever on its thread pool, which the
     fork did not copy; and the workers already use every core. SIGTERM ends the worker: a
     handler inherited from the parent (SDL's, once pygame is initialised, only queues a quit
-    event) would leave ``Pool.terminate`` waiting for it forever."""
+    event) would leave ``Pool.terminate`` waiting for it forever. The worker is forked with
+    SIGTERM blocked (``_sigterm_blocked``) and unblocks it only once the default is back, so a
+    ``terminate`` that comes before this line still ends it."""
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
     torch = sys.modules.get("torch")
     if torch is not None:
         torch.set_num_threads(1)
+
+
+@contextmanager
+def _sigterm_blocked() -> Iterator[None]:
+    """SIGTERM blocked in this thread (and so in the threads and processes it starts) meanwhile."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _run(index_item: tuple[int, Any]) -> tuple[int, bool, Any]:
@@ -78,7 +92,8 @@ def run_tasks(
     global _TASK
     _TASK = task
     try:
-        pool = multiprocessing.get_context("fork").Pool(min(workers, len(items)), _start_worker)
+        with _sigterm_blocked():  # the pool's threads too, which fork replacement workers
+            pool = multiprocessing.get_context("fork").Pool(min(workers, len(items)), _start_worker)
         try:
             for index, ok, value in pool.imap_unordered(_run, enumerate(items)):
                 if not ok:

@@ -42,3 +42,23 @@ def test_workers_end_even_when_the_parent_catches_sigterm() -> None:
     root = Path(__file__).parents[1]
     out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=60)
     assert out.stdout.split() == ["[1,", "2,", "3,", "4]", "TaskError"], out.stderr
+
+
+def test_a_worker_stopped_before_it_has_started_still_ends() -> None:
+    """``terminate`` can reach a worker between its fork and its start-up, while it still has the
+    parent's SIGTERM handler: here the second worker is held there while the first one fails."""
+    code = (
+        "import os, signal, time\n"
+        "from mine_nav_common.parallel import run_tasks\n"
+        "signal.signal(signal.SIGTERM, lambda *_: None)\n"
+        "forks = [0]\n"
+        "os.register_at_fork(after_in_parent=lambda: forks.__setitem__(0, forks[0] + 1),\n"
+        "                    after_in_child=lambda: time.sleep(2.0 if forks[0] else 0.0))\n"
+        "try:\n"
+        "    run_tasks(lambda x: 1 // x, [0, 1, 2, 3], 2)\n"
+        "except Exception as exc:\n"
+        "    print(type(exc).__name__)\n"
+    )
+    root = Path(__file__).parents[1]
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=30)
+    assert out.stdout.split() == ["TaskError"], out.stderr
