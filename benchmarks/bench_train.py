@@ -157,8 +157,8 @@ def levers(steps: int, start: Path | None) -> None:
             parse(["--policy", "scratch", "--observation", "scan", *extra]), "scan", 0, Path("."), "scratch"
         )
         base = run["config"]
-        rows = [("default: 1 torch thread, 1 process", base, 1, 1, None)]
-        rows += [
+        rows = [
+            ("default: 1 torch thread, 1 process", base, 1, 1, None),
             ("2 torch threads in the learner", base, 2, 1, None),
             ("loaders split over 2 processes", base, 1, 2, None),
             ("both of the above", base, 2, 2, None),
