@@ -154,9 +154,10 @@ class MedianDriver:
 def load_policies(paths: str, env_id: str = ENV_ID) -> list[LoadedPolicy]:
     """The comma-separated policy directories of ``paths`` (``load_policy`` each), which must
     share their observation and interface options (``MedianDriver`` drives them together)."""
-    policies = [load_policy(p, env_id) for p in paths.split(",")]
+    names = paths.split(",")
+    policies = [load_policy(p, env_id) for p in names]
     first = policies[0]
-    for path, p in zip(paths.split(",")[1:], policies[1:], strict=True):
+    for path, p in zip(names[1:], policies[1:], strict=True):
         if (p.observation, p.env_options) != (first.observation, first.env_options):
             raise ValueError(
                 f"{path}: observes {p.observation!r} with {p.env_options}, where the first policy observes "

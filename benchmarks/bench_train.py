@@ -129,18 +129,30 @@ def main() -> None:
     recipes(args.steps, pend)
 
 
+def recipe(observation: str, extra: list[str]) -> dict:
+    """``train.py --policy scratch``'s training arguments for ``observation`` and ``extra`` options."""
+    argv = ["--policy", "scratch", "--observation", observation, *extra]
+    return train_kwargs(parse(argv), observation, 0, Path("."), "scratch")
+
+
+def against_ceiling(
+    run: dict, observation: str, cfg: PPOConfig, steps: int, workers: int = 1, start: Path | None = None
+) -> tuple[float, float]:
+    """(steps/s of ``run``'s set-up with ``cfg``, steps/s of the same PPO on a free env of its spaces)."""
+    venv = make_native_vec_env(
+        run["scenario"], observation, run["n_envs"], seed=0, workers=workers, **cfg.training_env_kwargs()
+    )
+    space, actions = venv.observation_space, venv.action_space
+    return rate(venv, cfg, steps, start), rate(FreeVecEnv(run["n_envs"], space, actions), cfg, steps)
+
+
 def recipes(steps: int, pend: float | None = None) -> None:
     """What ``train.py --policy scratch`` trains with (bar the mirror wrapper; scan also with the CNN
     encoder, ``models/scan``'s recipe), against the same PPO on a free vector env of its spaces and
     settings: the fraction of SB3's ceiling (issue 43)."""
     for name, extra in (("edges", []), ("scan", []), ("scan", ["--ppo-encoder", "cnn"])):
-        argv = ["--policy", "scratch", "--observation", name, *extra]
-        run = train_kwargs(parse(argv), name, 0, Path("."), "scratch")
-        cfg = run["config"]
-        venv = make_native_vec_env(run["scenario"], name, run["n_envs"], seed=0, **cfg.training_env_kwargs())
-        space, actions = venv.observation_space, venv.action_space
-        mine = rate(venv, cfg, steps)
-        free = rate(FreeVecEnv(run["n_envs"], space, actions), cfg, steps)
+        run = recipe(name, extra)
+        mine, free = against_ceiling(run, name, run["config"], steps)
         versus = f"   = {mine / pend:.2f}x Pendulum" if pend else ""
         label = f"{name} {' '.join(extra)}".strip()
         print(
@@ -153,9 +165,7 @@ def levers(steps: int, start: Path | None) -> None:
     """Each lever on the scan recipes, as steps/s, against the default set-up and against the same
     PPO on a free env of the same settings (issue 43)."""
     for extra in ([], ["--ppo-encoder", "cnn"]):
-        run = train_kwargs(
-            parse(["--policy", "scratch", "--observation", "scan", *extra]), "scan", 0, Path("."), "scratch"
-        )
+        run = recipe("scan", extra)
         base = run["config"]
         rows = [
             ("default: 1 torch thread, 1 process", base, 1, 1, None),
@@ -173,12 +183,7 @@ def levers(steps: int, start: Path | None) -> None:
         reference = None
         for name, cfg, threads, workers, policy in rows:
             torch.set_num_threads(threads)
-            venv = make_native_vec_env(
-                run["scenario"], "scan", run["n_envs"], seed=0, workers=workers, **cfg.training_env_kwargs()
-            )
-            space, actions = venv.observation_space, venv.action_space
-            mine = rate(venv, cfg, steps, policy)
-            free = rate(FreeVecEnv(run["n_envs"], space, actions), cfg, steps)
+            mine, free = against_ceiling(run, "scan", cfg, steps, workers, policy)
             reference = reference or mine
             print(
                 f"  {name:44s} {mine:6.0f} steps/s = {mine / reference:.2f}x the default;"

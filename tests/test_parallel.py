@@ -9,6 +9,15 @@ import pytest
 from mine_nav_common.parallel import TaskError, run_tasks
 
 
+def run_python(code: str, timeout: float) -> list[str]:
+    """The words ``code`` prints, run by a fresh interpreter in the project's folder; its stderr on failure."""
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=Path(__file__).parents[1], capture_output=True, text=True, timeout=timeout
+    )
+    assert out.returncode == 0, out.stderr
+    return out.stdout.split()
+
+
 def _square_or_fail(x: int) -> int:
     if x == 3:
         raise ValueError("three")
@@ -39,9 +48,7 @@ def test_workers_end_even_when_the_parent_catches_sigterm() -> None:
         "except Exception as exc:\n"
         "    print(type(exc).__name__)\n"
     )
-    root = Path(__file__).parents[1]
-    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=60)
-    assert out.stdout.split() == ["[1,", "2,", "3,", "4]", "TaskError"], out.stderr
+    assert run_python(code, timeout=60) == ["[1,", "2,", "3,", "4]", "TaskError"]
 
 
 def test_a_worker_stopped_before_it_has_started_still_ends() -> None:
@@ -59,6 +66,4 @@ def test_a_worker_stopped_before_it_has_started_still_ends() -> None:
         "except Exception as exc:\n"
         "    print(type(exc).__name__)\n"
     )
-    root = Path(__file__).parents[1]
-    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=30)
-    assert out.stdout.split() == ["TaskError"], out.stderr
+    assert run_python(code, timeout=30) == ["TaskError"]

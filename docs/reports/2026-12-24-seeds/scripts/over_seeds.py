@@ -31,6 +31,16 @@ TIERS = ("families", "validation", "test")
 ALL = "all files"
 
 
+def policy_tiers(path: Path) -> dict[str, dict[str, dict]]:
+    """tier -> scenario -> row of the one controller an ``agents.evaluate`` JSON holds."""
+    tiers = {}
+    for name, t in json.loads(path.read_text())["tiers"].items():
+        rows = t["results"]
+        (controller,) = {c for r in rows.values() for c in r}
+        tiers[name] = {sc: r[controller] for sc, r in rows.items()}
+    return tiers
+
+
 def load_seeds(paths: list[Path]) -> dict[int, dict[str, dict[str, dict]]]:
     """seed -> tier -> scenario -> the policy's row, from files named ``sN_*.json``."""
     seeds: dict[int, dict[str, dict]] = defaultdict(dict)
@@ -38,10 +48,7 @@ def load_seeds(paths: list[Path]) -> dict[int, dict[str, dict[str, dict]]]:
         match = re.match(r"s(\d+)_", path.name)
         if match is None:
             raise SystemExit(f"{path}: name it sN_....json (N the seed)")
-        for name, t in json.loads(path.read_text())["tiers"].items():
-            rows = t["results"]
-            (controller,) = {c for r in rows.values() for c in r}
-            seeds[int(match.group(1))][name] = {sc: r[controller] for sc, r in rows.items()}
+        seeds[int(match.group(1))].update(policy_tiers(path))
     missing = {s: [t for t in TIERS if t not in tiers] for s, tiers in seeds.items()}
     if any(missing.values()):
         raise SystemExit(f"tiers missing: {missing}")
@@ -59,13 +66,7 @@ def ci(e) -> str:
 
 def load_other(paths: list[Path]) -> dict[str, dict]:
     """tier -> scenario -> row of one more controller (``--also``), on whichever tiers it has."""
-    out: dict[str, dict] = {}
-    for path in paths:
-        for name, t in json.loads(path.read_text())["tiers"].items():
-            rows = t["results"]
-            (controller,) = {c for r in rows.values() for c in r}
-            out[name] = {sc: r[controller] for sc, r in rows.items()}
-    return out
+    return {name: rows for path in paths for name, rows in policy_tiers(path).items()}
 
 
 def also_table(other: dict[str, dict], pid: dict[str, dict], label: str) -> str:
